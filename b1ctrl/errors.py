@@ -1,0 +1,28 @@
+"""Exception types of b1ctrl.
+
+Every error a user can cause (bad data file, bad argument, non-converged trim) derives from
+:class:`B1ctrlError`, so the command line can print one line and exit with status 2 instead of a
+traceback.
+"""
+
+__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError"]
+
+
+class B1ctrlError(Exception):
+    """Base class of all user-facing b1ctrl errors."""
+
+
+class DataError(B1ctrlError, ValueError):
+    """A data file is missing, malformed or inconsistent (the message names file, column, row)."""
+
+
+class InputError(B1ctrlError, ValueError):
+    """A user argument is invalid (unknown configuration, non-finite number, out of range)."""
+
+
+class TrimError(B1ctrlError, RuntimeError):
+    """A trim (equilibrium) solve did not converge; the message carries residual and iterations."""
+
+
+class ScheduleError(B1ctrlError, ValueError):
+    """A gain schedule file is malformed or does not match the model it is used with."""
