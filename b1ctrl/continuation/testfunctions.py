@@ -1,0 +1,359 @@
+"""Derivatives, defining systems and test functions for equilibrium bifurcations.
+
+This module holds the pieces shared by one- and two-parameter continuation of equilibria:
+
+* :class:`FunctionSystem` wraps a user right-hand side ``f(x, *params)`` and evaluates it on
+  batches of points (one call per distinct parameter vector when ``vectorized=True``), with
+  central finite-difference first derivatives and mixed second derivatives.
+* Defining systems (residual and Jacobian) for fold (LP), Hopf (HB) and branch points (BP):
+  the minimally augmented fold system with a bordered-matrix scalar ``g`` (Govaerts 2000,
+  ch. 3; Kuznetsov 2004, sec. 10.2), the standard extended Hopf system
+  ``f = 0, (A - i omega I) q = 0`` with a linear normalisation of ``q`` (Kuznetsov 2004,
+  sec. 10.2.2), and Moore's regularised branch-point system (Allgower & Georg 1990, sec. 8.3).
+* A plain Newton solver for those square systems.
+
+References
+----------
+Kuznetsov, Yu. A. (2004). *Elements of Applied Bifurcation Theory*, 3rd ed. Springer.
+Govaerts, W. (2000). *Numerical Methods for Bifurcations of Dynamical Equilibria*. SIAM.
+Allgower, E. L. & Georg, K. (1990). *Numerical Continuation Methods*. Springer.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._common import ContinuationError
+
+__all__ = [
+    "FunctionSystem",
+    "newton_square",
+    "fold_borders",
+    "fold_bordered",
+    "fold_system",
+    "hopf_system",
+    "hopf_normalise",
+    "bp_system",
+    "critical_pair",
+]
+
+_EPS = np.finfo(float).eps
+# Optimal central-difference steps: eps**(1/3) for first, eps**(1/4) for second derivatives.
+_H1 = _EPS ** (1.0 / 3.0)
+_H2 = _EPS ** (1.0 / 4.0)
+
+
+class FunctionSystem:
+    """Right-hand side ``f(x, *params)`` with batched evaluation and finite-difference derivatives.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, *params) -> (n,)``; with ``vectorized=True`` also ``f(X, *params) -> (n, k)`` for
+        ``X`` of shape ``(n, k)``.
+    n : int
+        State dimension.
+    m : int
+        Number of scalar parameters passed after ``x``.
+    jac : callable, optional
+        ``jac(x, *params) -> (n, n)``, the exact state Jacobian.
+    dfdp : callable, optional
+        Only for ``m == 1``: ``dfdp(x, p) -> (n,)``.
+    vectorized : bool
+        Whether ``f`` accepts a matrix of states.
+    """
+
+    def __init__(self, f, n, m=1, jac=None, dfdp=None, vectorized=False):
+        self.f = f
+        self.n = int(n)
+        self.m = int(m)
+        self.user_jac = jac
+        self.user_dfdp = dfdp if m == 1 else None
+        self.vectorized = bool(vectorized)
+        self.nfev = 0
+
+    # ------------------------------------------------------------------ evaluation
+    def F(self, x, pr):
+        """``f`` at one point; ``pr`` is the parameter vector of length ``m``."""
+        self.nfev += 1
+        y = np.asarray(self.f(np.asarray(x, dtype=float), *[float(v) for v in pr]), dtype=float)
+        if y.shape != (self.n,):
+            y = y.reshape(-1)
+            if y.size != self.n:
+                raise ContinuationError(
+                    f"f returned {y.size} values, expected {self.n} (one per state)")
+        return y
+
+    def F_batch(self, X, PR):
+        """``f`` at the columns of ``X`` (n, k) with parameters ``PR`` (m, k) or (m,)."""
+        X = np.asarray(X, dtype=float)
+        k = X.shape[1]
+        PR = np.asarray(PR, dtype=float)
+        if PR.ndim == 1:
+            groups = [(np.arange(k), PR)]
+        else:
+            uniq, inv = np.unique(PR.T, axis=0, return_inverse=True)
+            inv = np.asarray(inv).reshape(-1)
+            groups = [(np.flatnonzero(inv == g), uniq[g]) for g in range(uniq.shape[0])]
+        out = np.empty((self.n, k))
+        for idx, pv in groups:
+            args = [float(v) for v in pv]
+            if self.vectorized:
+                self.nfev += idx.size
+                out[:, idx] = np.asarray(self.f(X[:, idx], *args), dtype=float).reshape(
+                    self.n, idx.size)
+            else:
+                for j in idx:
+                    out[:, j] = self.F(X[:, j], args)
+        return out
+
+    # ------------------------------------------------------------------ first derivatives
+    def jac(self, x, pr):
+        """Jacobian ``[f_x, f_p]`` of shape (n, n + m), exact where user derivatives are given."""
+        x = np.asarray(x, dtype=float)
+        pr = np.asarray(pr, dtype=float)
+        n, m = self.n, self.m
+        J = np.empty((n, n + m))
+        need_x = self.user_jac is None
+        need_p = self.user_dfdp is None
+        cols = []
+        if need_x:
+            cols += list(range(n))
+        else:
+            J[:, :n] = np.asarray(self.user_jac(x, *pr), dtype=float).reshape(n, n)
+        if need_p:
+            cols += list(range(n, n + m))
+        else:
+            J[:, n] = np.asarray(self.user_dfdp(x, pr[0]), dtype=float).reshape(n)
+        if cols:
+            u = np.concatenate([x, pr])
+            h = _H1 * np.maximum(1.0, np.abs(u[cols]))
+            k = len(cols)
+            U = np.repeat(u[:, None], 2 * k, axis=1)
+            U[cols, np.arange(k)] += h
+            U[cols, k + np.arange(k)] -= h
+            Y = self.F_batch(U[:n], U[n:])
+            J[:, cols] = (Y[:, :k] - Y[:, k:]) / (2.0 * h)
+        return J
+
+    # ------------------------------------------------------------------ second derivatives
+    def dAv(self, x, pr, v):
+        """Derivative of ``f_x(x, pr) v`` with respect to ``(x, pr)``, shape (n, n + m).
+
+        Uses the four-point mixed central difference (error O(h^2)); with a user ``jac`` the
+        central difference of ``jac(.) @ v``.
+        """
+        x = np.asarray(x, dtype=float)
+        v = np.asarray(v, dtype=float)
+        n, m = self.n, self.m
+        u = np.concatenate([x, np.asarray(pr, dtype=float)])
+        N = n + m
+        h = _H2 * np.maximum(1.0, np.abs(u))
+        if self.user_jac is not None:
+            out = np.empty((n, N))
+            for k in range(N):
+                up = u.copy(); up[k] += h[k]
+                um = u.copy(); um[k] -= h[k]
+                out[:, k] = (np.asarray(self.user_jac(up[:n], *up[n:])) @ v
+                             - np.asarray(self.user_jac(um[:n], *um[n:])) @ v) / (2 * h[k])
+            return out
+        nv = np.linalg.norm(v)
+        if nv == 0.0:
+            return np.zeros((n, N))
+        eps = _H2 * max(1.0, np.linalg.norm(x)) / nv
+        V = np.concatenate([v, np.zeros(m)]) * eps
+        E = np.diag(h)
+        base = u[:, None]
+        U = np.concatenate([base + E + V[:, None], base + E - V[:, None],
+                            base - E + V[:, None], base - E - V[:, None]], axis=1)
+        Y = self.F_batch(U[:n], U[n:])
+        Y = Y.reshape(n, 4, N)
+        return (Y[:, 0] - Y[:, 1] - Y[:, 2] + Y[:, 3]) / (4.0 * h[None, :] * eps)
+
+    def hess_proj(self, x, pr, phi):
+        """Hessian of the scalar ``phi . f`` with respect to ``(x, pr)``, shape (n+m, n+m)."""
+        x = np.asarray(x, dtype=float)
+        u = np.concatenate([x, np.asarray(pr, dtype=float)])
+        N = u.size
+        n = self.n
+        h = _H2 * np.maximum(1.0, np.abs(u))
+        pts = [u]
+        idx = {}
+        for j in range(N):
+            for k in range(j, N):
+                for sj in (1, -1):
+                    for sk in (1, -1):
+                        w = u.copy()
+                        w[j] += sj * h[j]
+                        w[k] += sk * h[k]
+                        idx[(j, k, sj, sk)] = len(pts)
+                        pts.append(w)
+        U = np.array(pts).T
+        s = phi @ self.F_batch(U[:n], U[n:])
+        H = np.empty((N, N))
+        for j in range(N):
+            for k in range(j, N):
+                val = (s[idx[(j, k, 1, 1)]] - s[idx[(j, k, 1, -1)]]
+                       - s[idx[(j, k, -1, 1)]] + s[idx[(j, k, -1, -1)]]) / (4 * h[j] * h[k])
+                H[j, k] = H[k, j] = val
+        return H
+
+
+# ---------------------------------------------------------------------- Newton
+def newton_square(resjac, z0, tol=1e-10, maxit=15, max_step=None):
+    """Newton's method for a square system.
+
+    Parameters
+    ----------
+    resjac : callable
+        ``z -> (G, J)``.
+    z0 : ndarray
+    tol : float
+        Convergence when ``max|dz| <= tol * (1 + max|z|)``.
+    maxit : int
+    max_step : float, optional
+        Reject (fail) if a single update exceeds this max-norm (guards against wandering off).
+
+    Returns
+    -------
+    z : ndarray
+    ok : bool
+    residual : float
+        Max-norm of ``G`` at the returned ``z``.
+    """
+    z = np.array(z0, dtype=float)
+    for _ in range(maxit):
+        G, J = resjac(z)
+        if not np.all(np.isfinite(G)) or not np.all(np.isfinite(J)):
+            return z, False, np.inf
+        try:
+            dz = np.linalg.solve(J, -G)
+        except np.linalg.LinAlgError:
+            dz = np.linalg.lstsq(J, -G, rcond=None)[0]
+        if max_step is not None and np.max(np.abs(dz)) > max_step:
+            return z, False, float(np.max(np.abs(G)))
+        z = z + dz
+        if np.max(np.abs(dz)) <= tol * (1.0 + np.max(np.abs(z))):
+            G, _ = resjac(z)
+            return z, bool(np.all(np.isfinite(G))), float(np.max(np.abs(G)))
+    G, _ = resjac(z)
+    return z, False, float(np.max(np.abs(G)))
+
+
+# ---------------------------------------------------------------------- fold (LP)
+def fold_borders(A):
+    """Border vectors ``(b, c)``: left and right singular vectors of the smallest singular value."""
+    U, _, Vt = np.linalg.svd(A)
+    return U[:, -1].copy(), Vt[-1].copy()
+
+
+def fold_bordered(A, b, c):
+    """Solve the bordered systems of the minimally augmented fold formulation.
+
+    ``[[A, b], [c^T, 0]] [v; g] = [0; 1]`` and ``[[A^T, c], [b^T, 0]] [w; g] = [0; 1]``; ``g``
+    vanishes exactly where ``A`` is singular (Govaerts 2000, Prop. 3.2.1).
+
+    Returns
+    -------
+    v, w : ndarray (n,)
+        Approximate right and left null vectors.
+    g : float
+    """
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = b
+    M[n, :n] = c
+    rhs = np.zeros(n + 1)
+    rhs[n] = 1.0
+    y = np.linalg.solve(M, rhs)
+    z = np.linalg.solve(M.T, rhs)
+    return y[:n], z[:n], y[n]
+
+
+def fold_system(sys, x, pr, b, c):
+    """Residual ``[f; g]`` (n+1,) and Jacobian (n+1, n+m) of the minimally augmented fold system.
+
+    ``g_z = -w^T (d/dz)(A v)`` (Govaerts 2000, eq. 3.2.6).
+    """
+    n = sys.n
+    f = sys.F(x, pr)
+    J = sys.jac(x, pr)
+    v, w, g = fold_bordered(J[:, :n], b, c)
+    dg = -w @ sys.dAv(x, pr, v)
+    return np.concatenate([f, [g]]), np.vstack([J, dg]), v, w
+
+
+# ---------------------------------------------------------------------- Hopf (HB)
+def critical_pair(lam, imag_tol):
+    """Index of the eigenvalue with ``Im > imag_tol`` closest to the imaginary axis, or None."""
+    cand = np.flatnonzero(lam.imag > imag_tol)
+    if cand.size == 0:
+        return None
+    return int(cand[np.argmin(np.abs(lam.real[cand]))])
+
+
+def hopf_normalise(q):
+    """Scale ``q`` to unit norm with ``Re q . Im q = 0`` and ``|Re q| >= |Im q|``."""
+    q = np.asarray(q, dtype=complex)
+    q = q / np.linalg.norm(q)
+    # The phase maximising |Re(e^{i t} q)| makes real and imaginary parts orthogonal.
+    a, b = q.real, q.imag
+    t = 0.5 * np.arctan2(-2 * a @ b, a @ a - b @ b)
+    q = q * np.exp(1j * t)
+    if np.linalg.norm(q.real) < np.linalg.norm(q.imag):
+        q = q * 1j
+    return q
+
+
+def hopf_system(sys, x, pr, omega, qr, qi, c):
+    """Residual (3n+2,) and Jacobian (3n+2, 3n+m+1) of the extended Hopf system.
+
+    Unknowns ``(x, pr, omega, Re q, Im q)``; equations ``f = 0``, ``A qr + omega qi = 0``,
+    ``A qi - omega qr = 0`` (i.e. ``A q = i omega q``), ``c.qr = 1``, ``c.qi = 0``
+    (Kuznetsov 2004, sec. 10.2.2).
+    """
+    n, m = sys.n, sys.m
+    f = sys.F(x, pr)
+    J = sys.jac(x, pr)
+    A = J[:, :n]
+    r1 = A @ qr + omega * qi
+    r2 = A @ qi - omega * qr
+    G = np.concatenate([f, r1, r2, [c @ qr - 1.0, c @ qi]])
+    N = n + m
+    JG = np.zeros((3 * n + 2, 3 * n + m + 1))
+    I = np.eye(n)
+    JG[:n, :N] = J
+    JG[n:2 * n, :N] = sys.dAv(x, pr, qr)
+    JG[n:2 * n, N] = qi
+    JG[n:2 * n, N + 1:N + 1 + n] = A
+    JG[n:2 * n, N + 1 + n:] = omega * I
+    JG[2 * n:3 * n, :N] = sys.dAv(x, pr, qi)
+    JG[2 * n:3 * n, N] = -qr
+    JG[2 * n:3 * n, N + 1:N + 1 + n] = -omega * I
+    JG[2 * n:3 * n, N + 1 + n:] = A
+    JG[3 * n, N + 1:N + 1 + n] = c
+    JG[3 * n + 1, N + 1 + n:] = c
+    return G, JG
+
+
+# ---------------------------------------------------------------------- branch point (BP)
+def bp_system(sys, x, p, phi, mu):
+    """Moore's regularised branch-point system for one parameter, square of size 2n+2.
+
+    Unknowns ``(x, p, phi, mu)``; equations ``f + mu phi = 0``, ``[f_x f_p]^T phi = 0``,
+    ``phi.phi = 1``. At a simple branch point ``mu = 0`` and the Jacobian is regular
+    (Allgower & Georg 1990, sec. 8.3).
+    """
+    n = sys.n
+    pr = np.array([p])
+    f = sys.F(x, pr)
+    J = sys.jac(x, pr)
+    G = np.concatenate([f + mu * phi, J.T @ phi, [phi @ phi - 1.0]])
+    JG = np.zeros((2 * n + 2, 2 * n + 2))
+    JG[:n, :n + 1] = J
+    JG[:n, n + 1:2 * n + 1] = mu * np.eye(n)
+    JG[:n, 2 * n + 1] = phi
+    JG[n:2 * n + 1, :n + 1] = sys.hess_proj(x, pr, phi)
+    JG[n:2 * n + 1, n + 1:2 * n + 1] = J.T
+    JG[2 * n + 1, n + 1:2 * n + 1] = 2 * phi
+    return G, JG
