@@ -855,13 +855,15 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
               f"{sv[0] / max(sv[-1], 1e-300):.1e}); relax the eigenvector specifications or "
               f"separate repeated eigenvalues{hint}")
     CV = C @ Vr
-    scv = np.linalg.svd(CV / np.linalg.norm(CV, axis=0, keepdims=True).clip(1e-300),
-                        compute_uv=False)
-    if not state_feedback and (scv[-1] <= _SINGULAR_RCOND * 1e3 * scv[0]
-                               or np.any(np.linalg.norm(CV, axis=0) == 0)):
-        _fail(f"C V is singular (cond {scv[0] / max(scv[-1], 1e-300):.1e}): the assigned "
-              f"eigenvectors are not distinguishable through the outputs; change C, the "
-              f"eigenvalues or the eigenvector specifications")
+    if not state_feedback:
+        # singular values of C V with unit eigenvectors, relative to ||C||: catches both
+        # dependent measured vectors and eigenvectors (nearly) invisible in the outputs
+        scv = np.linalg.svd(C @ _unit_columns(V), compute_uv=False)
+        cnorm = np.linalg.norm(C, 2)
+        if scv[-1] <= 1e-10 * cnorm:
+            _fail(f"C V is singular (smallest singular value {scv[-1] / cnorm:.1e} relative to "
+                  f"||C||): the assigned eigenvectors are not distinguishable through the "
+                  f"outputs; change C, the eigenvalues or the eigenvector specifications")
     # minimum-norm solution of K (C Vr) = Wr; square and nonsingular for k = p (exact inverse)
     K = np.linalg.lstsq(CV.T, Wr.T, rcond=None)[0].T
 
