@@ -58,6 +58,7 @@ True
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -76,8 +77,12 @@ _RANK_RTOL = 1e-10
 _EIG_RTOL = 1e-8
 # Specified entries count as "matched exactly" below this relative residual.
 _EXACT_RTOL = 1e-9
-# Eigenvector matrices with a smaller reciprocal condition number are treated as singular.
-_SINGULAR_RCOND = 1e-13
+# Eigenvector matrices with a smaller reciprocal condition number (times n) are treated as
+# singular: only numerically exact dependence is an error; merely ill-conditioned problems (a
+# single-input n = 8 placement easily has cond(V) ~ 1e10) are solved, reported and warned about.
+_SINGULAR_RCOND = 10.0 * np.finfo(float).eps
+# Above this relative eigenvalue error a RuntimeWarning is issued.
+_WARN_EIG_ERR = 1e-6
 
 
 class EAError(InputError):
@@ -533,7 +538,7 @@ def _polish(V, Wc, free, partner, Qs, Ws) -> None:
     """Local smooth minimisation of ||V^+||_F^2 (unit columns) over the free coefficients.
 
     The orthogonality sweep ignores that a complex pair contributes both v and conj(v); this
-    polish (BFGS, finite-difference gradient) captures that coupling. ``||V^+||_F^2 = sum 1/s_i^2``
+    polish (BFGS, analytic gradient) captures that coupling. ``||V^+||_F^2 = sum 1/s_i^2``
     is a smooth surrogate of cond(V) for unit-norm columns; the result is kept only if the 2-norm
     condition number decreases.
     """
@@ -560,14 +565,35 @@ def _polish(V, Wc, free, partner, Qs, Ws) -> None:
         return Vt
 
     def f(x):
-        s = np.linalg.svd(_unit_columns(build(x)), compute_uv=False)
-        return float(np.sum(1.0 / np.maximum(s, 1e-150) ** 2))
+        # f = tr((X^H X)^-1) = ||X^+||_F^2, X = V with unit columns; analytic gradient:
+        # df = Re tr(E^H dX), E = -2 X G^-2, G = X^H X; dx_j = (dv_j - x_j Re(x_j^H dv_j))/|v_j|,
+        # and a conjugate partner column adds conj(E[:, partner]) to the leader's E column.
+        Vt = build(x)
+        nv = np.linalg.norm(Vt, axis=0)
+        X = Vt / nv
+        G = X.conj().T @ X
+        try:
+            Gi = np.linalg.inv(G)
+        except np.linalg.LinAlgError:
+            return 1e300, np.zeros_like(x)
+        val = float(np.real(np.trace(Gi)))
+        E = -2.0 * X @ (Gi @ Gi)
+        grad = np.empty_like(x)
+        for t, i in enumerate(opt):
+            e = E[:, i] if partner[i] == -1 else E[:, i] + np.conj(E[:, partner[i]])
+            xi = X[:, i]
+            g = (e - xi * np.real(np.vdot(e, xi))) / nv[i]
+            h = Qs[i].conj().T @ g
+            grad[offs[t]:offs[t + 1]] = _pack(h, partner[i] == -1)
+        if not np.isfinite(val) or val <= 0:
+            return 1e300, np.zeros_like(x)
+        return val, grad
 
     x0 = np.concatenate([_pack(Qs[i].conj().T @ V[:, i], partner[i] == -1) for i in opt])
     c0 = _cond(V)
     with np.errstate(all="ignore"):
         try:
-            sol = minimize(f, x0, method="BFGS", options={"maxiter": 200, "gtol": 1e-8})
+            sol = minimize(f, x0, jac=True, method="BFGS", options={"maxiter": 200})
         except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
             return
     if not np.all(np.isfinite(sol.x)):
@@ -849,7 +875,7 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
             Vr[:, i], Wr[:, i] = V[:, i].real, Wc[:, i].real
             Vr[:, j], Wr[:, j] = V[:, i].imag, Wc[:, i].imag
     sv = np.linalg.svd(_unit_columns(V), compute_uv=False)
-    if sv[-1] <= _SINGULAR_RCOND * sv[0] * 1e3 or not np.all(np.isfinite(sv)):
+    if sv[-1] <= _SINGULAR_RCOND * n * sv[0] or not np.all(np.isfinite(sv)):
         hint = _uncontrollable_hint(A, B) if state_feedback and k == n else ""
         _fail(f"the assigned eigenvectors are linearly dependent (cond(V) = "
               f"{sv[0] / max(sv[-1], 1e-300):.1e}); relax the eigenvector specifications or "
@@ -881,6 +907,10 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
     ev_err = np.abs(achieved - lams) / denom
     Vn = _unit_columns(V)
     vres = np.linalg.norm(Acl @ Vn - Vn * lams[None, :], axis=0)
+    if np.max(ev_err) > _WARN_EIG_ERR:
+        warnings.warn(f"eigenstructure assignment is ill-conditioned (cond(V) = {_cond(V):.1e}): "
+                      f"achieved eigenvalues differ from the targets by up to "
+                      f"{np.max(ev_err):.1e} (relative)", RuntimeWarning, stacklevel=2)
     zres = np.zeros(k)
     for i in range(k):
         if G_l[i] is not None:

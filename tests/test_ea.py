@@ -128,8 +128,9 @@ def test_open_loop_eigenvalue_as_target():
 def test_repeated_eigenvalue_up_to_m_times():
     rng, A, B = random_plant(7, 4, 2)
     res = ea.assign(A, B, [-2.0, -2.0, -3.0, -3.0])
-    assert np.max(np.abs(np.linalg.eigvals(res.closed_loop).real + 2.5)) < 0.5 + 1e-6
+    assert np.max(res.eigenvalue_errors) < 1e-8
     assert res.condition < 1e6
+    assert np.linalg.matrix_rank(res.eigenvectors) == 4   # non-defective: independent vectors
     assert np.max(res.eigenvector_residuals) < 1e-10
 
 
@@ -148,7 +149,9 @@ def test_property_eigenvalues_assigned(sys_):
     seed, n, m = sys_
     rng, A, B = random_plant(seed, n, m)
     lams = random_targets(rng, n)
-    res = ea.assign(A, B, lams)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)   # ill-conditioned cases warn, by design
+        res = ea.assign(A, B, lams)
     assert np.isrealobj(res.K) and res.K.shape == (m, n)
     # always: within the first-order perturbation bound of the computed eigenvalues
     bound = perturbation_bound(res)
@@ -356,6 +359,21 @@ def test_partial_state_feedback_minimum_norm():
     Vr = res.eigenvectors.real
     P = Vr @ np.linalg.pinv(Vr)
     np.testing.assert_allclose(res.K @ P, res.K, atol=1e-10)
+
+
+def test_ill_conditioned_single_input_is_solved_and_warned():
+    """K is unique for m = 1; a huge cond(V) is reported (and warned about), not an error."""
+    rng, A, B = random_plant(27, 8, 1)          # found by Hypothesis: cond(V) ~ 6e10
+    lams = random_targets(rng, 8)
+    with pytest.warns(RuntimeWarning, match="ill-conditioned"):
+        res = ea.assign(A, B, lams)
+    assert res.condition > 1e8
+    K_ref = np.asarray(control.place(A, B, lams))
+    assert np.linalg.norm(res.K - K_ref) <= 1e-5 * np.linalg.norm(K_ref)
+    # no less accurate than control.place on the same (intrinsically sensitive) problem
+    ev_ref = np.linalg.eigvals(A - B @ K_ref)
+    err_ref = np.max(np.min(np.abs(ev_ref[:, None] - lams[None, :]), axis=0) / np.abs(lams))
+    assert np.max(res.eigenvalue_errors) <= 2.0 * err_ref
 
 
 def test_doctests():
