@@ -1,0 +1,390 @@
+"""Orthogonal collocation for periodic orbits of ``dx/dt = f(x, p)``.
+
+Time is rescaled to ``tau = t / T`` in ``[0, 1]``, so that ``x'(tau) = T f(x, p)``.
+The interval is split into ``ntst`` mesh intervals; on each one the solution is a
+Lagrange polynomial of degree ``ncol`` through ``ncol + 1`` equally spaced nodes, and
+the ODE is imposed at the ``ncol`` Gauss--Legendre points (AUTO-07p's scheme, Doedel's
+manual ch. 2; Ascher, Mattheij & Russell, *Numerical Solution of BVPs for ODEs*, 1995,
+ch. 5). Continuity is built in because neighbouring intervals share their end node,
+so the unknown is the node array ``Xn`` of shape ``(ntst*ncol + 1, n)``; periodicity
+``x(0) = x(1)`` is a separate equation (kept separate so that the Jacobian keeps the
+block-bidiagonal structure used for the Floquet multipliers).
+
+Everything here is vectorised over the mesh: there is no Python loop over intervals.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from ._common import ContinuationError
+
+__all__ = [
+    "Basis",
+    "ODEFunction",
+    "uniform_mesh",
+    "evaluate",
+    "collocation_values",
+    "node_weights",
+    "phase_row",
+    "block_indices",
+    "assemble",
+    "adapt_mesh",
+    "remesh",
+    "node_times",
+    "interval_error_monitor",
+    "error_estimate",
+    "basis",
+]
+
+
+class Basis:
+    """Lagrange basis of degree ``ncol`` on ``[0, 1]`` with Gauss--Legendre collocation points.
+
+    Attributes
+    ----------
+    s : ndarray (ncol+1,)
+        Equally spaced nodes ``i / ncol``.
+    z, w : ndarray (ncol,)
+        Gauss--Legendre points and weights on ``[0, 1]``.
+    Lz, Dz : ndarray (ncol, ncol+1)
+        ``L_i(z_k)`` and ``L_i'(z_k)``.
+    wnode : ndarray (ncol+1,)
+        ``int_0^1 L_i`` (closed Newton--Cotes weights, all positive for ncol <= 7).
+    dm : ndarray (ncol+1,)
+        ``d^m L_i / ds^m`` (a constant, ``m = ncol``), used by the mesh adaptation.
+    """
+
+    def __init__(self, ncol: int):
+        if not (isinstance(ncol, (int, np.integer)) and 2 <= ncol <= 7):
+            raise ContinuationError(f"ncol must be an integer in 2..7, got {ncol!r}")
+        m = int(ncol)
+        self.m = m
+        self.s = np.linspace(0.0, 1.0, m + 1)
+        x, w = np.polynomial.legendre.leggauss(m)
+        self.z = 0.5 * (x + 1.0)
+        self.w = 0.5 * w
+        self.polys = []
+        for i in range(m + 1):
+            others = np.delete(self.s, i)
+            c = np.poly(others) / np.prod(self.s[i] - others)
+            self.polys.append(c)
+        self.Lz = np.array([np.polyval(c, self.z) for c in self.polys]).T
+        self.Dz = np.array([np.polyval(np.polyder(c), self.z) for c in self.polys]).T
+        self.wnode = np.array([np.polyval(np.polyint(c), 1.0) for c in self.polys])
+        self.dm = np.array([math.factorial(m) * c[0] for c in self.polys])
+
+    def lagrange(self, s):
+        """Basis values ``L_i(s)`` at local coordinates ``s`` (any shape) -> (..., ncol+1)."""
+        s = np.asarray(s, dtype=float)
+        return np.stack([np.polyval(c, s) for c in self.polys], axis=-1)
+
+    def lagrange_derivative(self, s):
+        """``L_i'(s)`` -> (..., ncol+1)."""
+        s = np.asarray(s, dtype=float)
+        return np.stack([np.polyval(np.polyder(c), s) for c in self.polys], axis=-1)
+
+
+@lru_cache(maxsize=16)
+def basis(ncol: int) -> Basis:
+    """Cached :class:`Basis` for ``ncol``."""
+    return Basis(ncol)
+
+
+class ODEFunction:
+    """Uniform vectorised access to the user's vector field.
+
+    Internally states are stored column-wise, ``X`` of shape ``(n, k)``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, p)``; with ``vectorized=True`` it must accept ``X (n, k)`` and return ``(n, k)``.
+    n : int
+        State dimension.
+    vectorized : bool
+    jac : callable, optional
+        ``jac(x, p) -> (n, n)``, or with ``vectorized=True`` ``jac(X, p) -> (k, n, n)``.
+        Without it, central finite differences are used (central rather than forward
+        because the Floquet multipliers are computed from this Jacobian, and forward
+        differences would limit the trivial multiplier to ~1e-7).
+    """
+
+    def __init__(self, f, n, vectorized=False, jac=None):
+        if not callable(f):
+            raise ContinuationError("f must be callable f(x, p)")
+        if jac is not None and not callable(jac):
+            raise ContinuationError("jac must be callable jac(x, p) or None")
+        self.f = f
+        self.n = int(n)
+        self.vectorized = bool(vectorized)
+        self.jac_user = jac
+        self.nfev = 0
+
+    def __call__(self, X, p):
+        """Evaluate ``f`` at the columns of ``X (n, k)`` -> ``(n, k)``."""
+        X = np.asarray(X, dtype=float)
+        k = X.shape[1]
+        self.nfev += k
+        if self.vectorized:
+            F = np.asarray(self.f(X, p), dtype=float)
+            if F.shape != X.shape:
+                raise ContinuationError(
+                    f"vectorized f returned shape {F.shape}, expected {X.shape}")
+            return F
+        # not vectorised: the only loop is over function calls
+        F = np.empty_like(X)
+        for j in range(k):
+            F[:, j] = np.asarray(self.f(X[:, j], p), dtype=float).reshape(-1)
+        return F
+
+    def jacobian(self, X, p, F=None):
+        """``f_x`` at the columns of ``X (n, k)`` -> ``(k, n, n)``."""
+        X = np.asarray(X, dtype=float)
+        n, k = X.shape
+        if self.jac_user is not None:
+            if self.vectorized:
+                J = np.asarray(self.jac_user(X, p), dtype=float)
+            else:
+                J = np.array([np.asarray(self.jac_user(X[:, j], p), dtype=float)
+                              for j in range(k)])
+            if J.shape != (k, n, n):
+                raise ContinuationError(f"jac returned shape {J.shape}, expected {(k, n, n)}")
+            return J
+        # central differences, all n perturbations of all k points in one call
+        h = 6e-6 * np.maximum(1.0, np.abs(X))                # (n, k), ~eps^(1/3)
+        E = np.eye(n)[:, :, None] * h[None, :, :]            # (n_comp, n_dir, k)
+        Xp = (X[:, None, :] + E).reshape(n, n * k)
+        Xm = (X[:, None, :] - E).reshape(n, n * k)
+        Fp = self(np.concatenate([Xp, Xm], axis=1), p)
+        dF = (Fp[:, : n * k] - Fp[:, n * k:]).reshape(n, n, k)  # (comp, dir, k)
+        J = dF / (2.0 * h[None, :, :])
+        return np.transpose(J, (2, 0, 1))
+
+    def dfdp(self, X, p, F=None):
+        """``f_p`` at the columns of ``X`` by a central difference -> ``(n, k)``."""
+        hp = 6e-6 * max(1.0, abs(p))
+        Fpl = self(X, p + hp)
+        Fmi = self(X, p - hp)
+        return (Fpl - Fmi) / (2.0 * hp)
+
+
+def uniform_mesh(ntst: int) -> np.ndarray:
+    """Uniform mesh ``0 = tau_0 < ... < tau_ntst = 1``."""
+    return np.linspace(0.0, 1.0, int(ntst) + 1)
+
+
+def _interval_nodes(N, m):
+    """Global node index of local node i of interval j -> (N, m+1)."""
+    return np.arange(N)[:, None] * m + np.arange(m + 1)[None, :]
+
+
+def evaluate(mesh, Xn, tau, ncol, derivative=False):
+    """Evaluate the piecewise polynomial (or its tau-derivative) at times ``tau`` in [0, 1].
+
+    Parameters
+    ----------
+    mesh : ndarray (N+1,)
+    Xn : ndarray (N*ncol+1, n)
+    tau : array_like (q,)
+    ncol : int
+    derivative : bool
+
+    Returns
+    -------
+    ndarray (q, n)
+    """
+    B = basis(ncol)
+    m = B.m
+    tau = np.asarray(tau, dtype=float)
+    N = mesh.size - 1
+    j = np.clip(np.searchsorted(mesh, tau, side="right") - 1, 0, N - 1)
+    h = mesh[j + 1] - mesh[j]
+    s = (tau - mesh[j]) / h
+    L = B.lagrange_derivative(s) / h[:, None] if derivative else B.lagrange(s)
+    idx = j[:, None] * m + np.arange(m + 1)[None, :]
+    return np.einsum("qi,qic->qc", L, Xn[idx])
+
+
+def collocation_values(mesh, Xn, ncol):
+    """Values and tau-derivatives at all collocation points -> two arrays (N, m, n)."""
+    B = basis(ncol)
+    N = mesh.size - 1
+    h = np.diff(mesh)
+    Xj = Xn[_interval_nodes(N, B.m)]
+    Xc = np.einsum("ki,jic->jkc", B.Lz, Xj)
+    dXc = np.einsum("ki,jic->jkc", B.Dz, Xj) / h[:, None, None]
+    return Xc, dXc
+
+
+def node_weights(mesh, ncol):
+    """Quadrature weights on the nodes so that ``sum_g W_g u(tau_g) = int_0^1 u`` -> (N*m+1,)."""
+    B = basis(ncol)
+    N = mesh.size - 1
+    h = np.diff(mesh)
+    W = np.zeros(N * B.m + 1)
+    np.add.at(W, _interval_nodes(N, B.m), h[:, None] * B.wnode[None, :])
+    return W
+
+
+def phase_row(mesh, Xref, ncol):
+    """Coefficients ``c`` (N*m+1, n) with ``sum c*x = int_0^1 <x, x_ref'> dtau`` (Gauss quadrature).
+
+    This is AUTO's integral phase condition (Doedel's AUTO-07p manual, sec. 2.2.2):
+    ``int <x - x_ref, x_ref'> = 0`` selects the phase that minimises the L2 distance
+    to the reference orbit.
+    """
+    B = basis(ncol)
+    N = mesh.size - 1
+    m = B.m
+    Xj = Xref[_interval_nodes(N, m)]
+    dX = np.einsum("ki,jic->jkc", B.Dz, Xj)          # h_j cancels against the quadrature h_j
+    coef = np.einsum("k,ki,jkc->jic", B.w, B.Lz, dX)  # (N, m+1, n)
+    c = np.zeros((N * m + 1, Xref.shape[1]))
+    np.add.at(c, _interval_nodes(N, m), coef)
+    return c
+
+
+@lru_cache(maxsize=32)
+def block_indices(N, m, n):
+    """Row/column index arrays of the collocation blocks, shape (N, m, n, m+1, n) each.
+
+    Row ``(j*m + k)*n + c`` is the c-th component of the equation at collocation point k
+    of interval j; column ``(j*m + i)*n + d`` is component d of node i of interval j.
+    """
+    j = np.arange(N)[:, None, None, None, None]
+    k = np.arange(m)[None, :, None, None, None]
+    c = np.arange(n)[None, None, :, None, None]
+    i = np.arange(m + 1)[None, None, None, :, None]
+    d = np.arange(n)[None, None, None, None, :]
+    rows = np.broadcast_to((j * m + k) * n + c, (N, m, n, m + 1, n)).ravel()
+    cols = np.broadcast_to((j * m + i) * n + d, (N, m, n, m + 1, n)).ravel()
+    return rows, cols
+
+
+def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
+    """Collocation residuals and Jacobian blocks.
+
+    Rows are scaled by the interval length ``h_j`` (AUTO does the same) so that the
+    entries are O(1) whatever the mesh.
+
+    Returns
+    -------
+    r : ndarray (N*m*n,)
+        ``sum_i D_ki x_ji - h_j T f(x(z_jk), p)``.
+    blocks : ndarray (N, m, n, m+1, n) or None
+        ``d r / d x_nodes``.
+    dT : ndarray (N*m*n,) or None
+        ``d r / d T``.
+    dp : ndarray (N*m*n,) or None
+        ``d r / d p``.
+    Fc : ndarray (N, m, n)
+        ``f`` at the collocation points.
+    """
+    B = basis(ncol)
+    m = B.m
+    N = mesh.size - 1
+    n = Xn.shape[1]
+    h = np.diff(mesh)
+    Xj = Xn[_interval_nodes(N, m)]
+    Xc = np.einsum("ki,jic->jkc", B.Lz, Xj)
+    dXc = np.einsum("ki,jic->jkc", B.Dz, Xj)
+    Xcol = Xc.reshape(N * m, n).T
+    F = fun(Xcol, p)
+    if not np.all(np.isfinite(F)):
+        raise FloatingPointError("f returned non-finite values on the orbit")
+    Fc = F.T.reshape(N, m, n)
+    hT = (h * T)[:, None, None]
+    r = (dXc - hT * Fc).ravel()
+    if not need_jac:
+        return r, None, None, None, Fc
+    A = fun.jacobian(Xcol, p, F).reshape(N, m, n, n)        # f_x at (j, k)
+    eye = np.eye(n)
+    # blocks[j,k,c,i,d] = D[k,i] delta_cd - h_j T L[k,i] A_jk[c,d]
+    blocks = (B.Dz[None, :, None, :, None] * eye[None, None, :, None, :]
+              - hT[:, :, :, None, None] * B.Lz[None, :, None, :, None]
+              * A[:, :, :, None, :])
+    dT = (-h[:, None, None] * Fc).ravel()
+    Fp = fun.dfdp(Xcol, p).T.reshape(N, m, n)
+    dp = (-hT * Fp).ravel()
+    return r, blocks, dT, dp, Fc
+
+
+def interval_error_monitor(mesh, Xn, ncol):
+    """Per-interval equidistribution density ``|x^(m+1)|^(1/(m+1))`` (AUTO-style).
+
+    The m-th derivative of the local polynomial is constant on each interval; its
+    jumps between neighbouring intervals approximate ``x^(m+1)`` (Russell & Christiansen
+    1978; Doedel's AUTO-07p manual, "adaptive mesh selection").
+    """
+    B = basis(ncol)
+    m = B.m
+    N = mesh.size - 1
+    h = np.diff(mesh)
+    Xj = Xn[_interval_nodes(N, m)]
+    d = np.einsum("i,jic->jc", B.dm, Xj) / h[:, None] ** m       # (N, n)
+    dn = np.roll(d, -1, axis=0)
+    hn = np.roll(h, -1)
+    e = np.linalg.norm(dn - d, axis=1) / (0.5 * (h + hn))          # at right end of j (periodic)
+    e_int = 0.5 * (e + np.roll(e, 1))
+    return e_int ** (1.0 / (m + 1))
+
+
+def error_estimate(mesh, Xn, ncol):
+    """Estimated max local discretisation error relative to ``max(1, max|x|)``.
+
+    ``h_j^(m+1) |x^(m+1)|_j / m!``: the size of the leading neglected Taylor term on
+    each interval, using the same derivative estimate as the mesh adaptation.
+    """
+    m = basis(ncol).m
+    theta = interval_error_monitor(mesh, Xn, ncol)
+    h = np.diff(mesh)
+    est = (theta * h) ** (m + 1) / math.factorial(m)
+    return float(np.max(est) / max(1.0, np.max(np.abs(Xn))))
+
+
+def adapt_mesh(mesh, Xn, ncol, ntst=None):
+    """New mesh equidistributing ``int |x^(m+1)|^(1/(m+1)) dtau``.
+
+    Parameters
+    ----------
+    mesh, Xn : current mesh and nodes.
+    ncol : int
+    ntst : int, optional
+        Number of intervals of the new mesh (default: unchanged).
+
+    Returns
+    -------
+    new_mesh : ndarray (ntst+1,)
+    """
+    N = mesh.size - 1
+    ntst = N if ntst is None else int(ntst)
+    theta = interval_error_monitor(mesh, Xn, ncol)
+    # a floor keeps intervals from growing without bound where the solution is flat
+    theta = theta + 0.05 * max(np.mean(theta), 1e-300)
+    if not np.all(np.isfinite(theta)) or theta.sum() <= 0:
+        return uniform_mesh(ntst)
+    cum = np.concatenate([[0.0], np.cumsum(theta * np.diff(mesh))])
+    cum /= cum[-1]
+    new = np.interp(np.linspace(0.0, 1.0, ntst + 1), cum, mesh)
+    new[0], new[-1] = 0.0, 1.0
+    return new
+
+
+def remesh(mesh, Xn, ncol, new_mesh):
+    """Interpolate a node array onto ``new_mesh`` (same ncol) -> (len(new_mesh)-1)*ncol+1 nodes."""
+    B = basis(ncol)
+    h = np.diff(new_mesh)
+    tau = (new_mesh[:-1, None] + h[:, None] * B.s[None, :-1]).ravel()
+    tau = np.concatenate([tau, [1.0]])
+    return evaluate(mesh, Xn, tau, ncol)
+
+
+def node_times(mesh, ncol):
+    """Times in [0, 1] of all nodes -> (N*m+1,)."""
+    B = basis(ncol)
+    h = np.diff(mesh)
+    tau = (mesh[:-1, None] + h[:, None] * B.s[None, :-1]).ravel()
+    return np.concatenate([tau, [1.0]])

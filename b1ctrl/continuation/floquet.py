@@ -1,0 +1,171 @@
+"""Floquet multipliers from the collocation Jacobian.
+
+The linearised collocation equations of one mesh interval relate the nodes of that
+interval; eliminating the interior nodes (block elimination, as in AUTO-07p's
+condensation of parameters, Doedel's manual sec. 2.3; Fairgrieve & Jepson, SIAM J.
+Numer. Anal. 28, 1991) gives the interval transfer matrix ``P_j`` with
+``x(tau_{j+1}) = P_j x(tau_j)``. The monodromy matrix is ``M = P_{N-1} ... P_0``.
+
+Forming ``M`` explicitly loses the small multipliers (and the trivial one) when the
+orbit is strongly unstable, e.g. near a homoclinic orbit where the multipliers range
+over ``exp(+-100)``. We therefore group consecutive transfer matrices only while the
+partial product stays well conditioned and solve the *lifted* cyclic eigenproblem
+
+    C = [[0, ..., 0, Q_{G-1}], [Q_0, 0, ...], ..., [..., Q_{G-2}, 0]],
+
+whose eigenvalues are the G-th roots of the multipliers. This is backward stable in
+the factors ``Q_g`` (the same idea as the periodic Schur decomposition; Bojanczyk,
+Golub & Van Dooren 1992; Kuznetsov, *Elements of Applied Bifurcation Theory*, 3rd ed.,
+sec. 10.3.3).
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+__all__ = [
+    "transfer_matrices",
+    "multipliers",
+    "monodromy",
+    "trivial_index",
+    "eigenfunction",
+]
+
+
+def transfer_matrices(blocks):
+    """Interval transfer matrices by block elimination of the interior nodes.
+
+    Parameters
+    ----------
+    blocks : ndarray (N, m, n, m+1, n)
+        Collocation Jacobian blocks (see :func:`collocation.assemble`).
+
+    Returns
+    -------
+    S : ndarray (N, m*n, n)
+        ``[x_interior; x_right] = S_j x_left``.
+    P : ndarray (N, n, n)
+        ``x_right = P_j x_left``.
+    """
+    N, m, n, m1, _ = blocks.shape
+    A = blocks.reshape(N, m * n, m1 * n)
+    AL = A[:, :, :n]
+    AR = A[:, :, n:]                      # interior and right nodes: square (m*n, m*n)
+    S = -np.linalg.solve(AR, AL)
+    return S, S[:, -n:, :]
+
+
+def monodromy(P):
+    """Plain product ``P_{N-1} ... P_0`` (only used where it is well conditioned)."""
+    M = np.eye(P.shape[1])
+    for Pj in P:  # n x n products; N of them (cheap, no system assembly here)
+        M = Pj @ M
+    return M
+
+
+def _grouped_products(P, cond_max=1e4):
+    """Products of consecutive ``P_j`` kept while their condition number < cond_max."""
+    groups = []
+    Q = None
+    for Pj in P:
+        Qn = Pj if Q is None else Pj @ Q
+        if Q is not None and np.linalg.cond(Qn) > cond_max:
+            groups.append(Q)
+            Q = Pj
+        else:
+            Q = Qn
+    groups.append(Q)
+    return groups
+
+
+def multipliers(P, cond_max=1e4):
+    """Floquet multipliers sorted by decreasing modulus.
+
+    Parameters
+    ----------
+    P : ndarray (N, n, n)
+        Interval transfer matrices.
+    cond_max : float
+        Grouping threshold of the lifted eigenproblem.
+
+    Returns
+    -------
+    mu : complex ndarray (n,)
+    """
+    n = P.shape[1]
+    Q = _grouped_products(P, cond_max)
+    G = len(Q)
+    if G == 1:
+        mu = np.linalg.eigvals(Q[0])
+    else:
+        C = np.zeros((n * G, n * G))
+        for g in range(G):
+            r = ((g + 1) % G) * n
+            C[r:r + n, g * n:(g + 1) * n] = Q[g]
+        lam = sla.eigvals(C, overwrite_a=True, check_finite=False)
+        mu = _cluster_roots(lam, G, n)
+    mu = np.asarray(mu, dtype=complex)
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+
+def _cluster_roots(lam, G, n):
+    """Recover n multipliers from the n*G eigenvalues ``lam`` (G-th roots of each)."""
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        # G-th power through logs so that huge multipliers do not overflow early
+        lam = lam.astype(complex)
+        lam = np.where(np.abs(lam) < 1e-300, 1e-300, lam)
+        logm = G * np.log(lam)
+    free = np.ones(lam.size, bool)
+    out = []
+    for _ in range(n):
+        i = int(np.flatnonzero(free)[0])
+        # distance in (log|mu|, arg mu): relative distance of the multipliers
+        dr = np.abs(logm.real - logm[i].real)
+        da = np.abs(np.angle(np.exp(1j * (logm.imag - logm[i].imag))))
+        dist = np.where(free, dr + da, np.inf)
+        members = np.argsort(dist)[:G]
+        free[members] = False
+        # average in log space, angles around the seed's angle
+        re = np.mean(logm.real[members])
+        im = logm[i].imag + np.mean(np.angle(np.exp(1j * (logm.imag[members] - logm[i].imag))))
+        out.append(np.exp(re + 1j * im))
+    return np.array(out)
+
+
+def trivial_index(mu):
+    """Index of the multiplier closest to +1 (the trivial one)."""
+    return int(np.argmin(np.abs(mu - 1.0)))
+
+
+def eigenfunction(S, P, target):
+    """Floquet eigenfunction for the multiplier nearest ``target``, on all nodes.
+
+    Parameters
+    ----------
+    S, P : from :func:`transfer_matrices`.
+    target : complex
+        Typically -1 (period doubling).
+
+    Returns
+    -------
+    mu : complex
+        The multiplier used.
+    V : ndarray (N*m+1, n)
+        Real eigenfunction on the nodes, ``V[-1] = mu V[0]``, normalised to max |V| = 1.
+    """
+    N, mn, n = S.shape
+    m = mn // n
+    M = monodromy(P)
+    w, vec = np.linalg.eig(M)
+    k = int(np.argmin(np.abs(w - target)))
+    v = vec[:, k]
+    v = np.real(v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))])))
+    V = np.empty((N * m + 1, n))
+    x = v
+    for j in range(N):  # propagation of one n-vector per interval; not part of Newton
+        V[j * m] = x
+        y = S[j] @ x
+        V[j * m + 1:(j + 1) * m + 1] = y.reshape(m, n)
+        x = y[-n:]
+    V /= np.max(np.abs(V))
+    return w[k], V
