@@ -685,7 +685,9 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
     * Exact specification: with ``s_i`` specified entries and an achievable subspace of
       dimension ``d_i`` (``= m`` generically), the entries are matched exactly when
       ``s_i <= d_i``; for ``s_i < d_i`` the minimum-norm coefficient vector is used (the remaining
-      freedom is not spent on conditioning).
+      freedom is not spent on conditioning). This can make ``V`` singular, e.g. one entry
+      specified for a complex mode when ``m = n`` gives ``v`` parallel to ``conj(v)``; the error
+      message then says so.
     * For output feedback the free eigenvectors are conditioned with respect to ``cond(V)``, not
       ``cond(C V)``; a singular ``C V`` is reported as an error.
     * Robustness of the unassigned eigenvalues (output feedback / partial assignment) is not
@@ -798,6 +800,7 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
     dims = np.zeros(k, dtype=int)
     coeffs: dict = {}
     free: list = []
+    under: list = []     # specified on fewer entries than the subspace dimension (min-norm)
     for i in leaders:
         lam = lams[i]
         is_real = partner[i] == -1
@@ -838,6 +841,8 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
                 _fail(f"desired eigenvector of eigenvalue #{i} ({_fmt(lam)}) projects to zero in "
                       f"its achievable subspace; specify a non-zero entry the subspace can reach")
             coeffs[i] = y
+            if int(mk.sum()) < Q.shape[1]:
+                under.append(i)
             v = Q @ y
             residuals[i] = float(np.linalg.norm(v[mk] - vd[mk]))
             exact[i] = residuals[i] <= _EXACT_RTOL * max(1.0, float(np.linalg.norm(vd[mk])))
@@ -877,6 +882,10 @@ def assign(A, B, eigenvalues, C=None, vectors=None, masks=None, zero_outputs=Non
     sv = np.linalg.svd(_unit_columns(V), compute_uv=False)
     if sv[-1] <= _SINGULAR_RCOND * n * sv[0] or not np.all(np.isfinite(sv)):
         hint = _uncontrollable_hint(A, B) if state_feedback and k == n else ""
+        if under:
+            hint += (f"; eigenvalue(s) #{', #'.join(map(str, under))} specify fewer entries than "
+                     f"their subspace dimension and use the minimum-norm vector, which can be "
+                     f"parallel to another (or to its own conjugate): specify more entries")
         _fail(f"the assigned eigenvectors are linearly dependent (cond(V) = "
               f"{sv[0] / max(sv[-1], 1e-300):.1e}); relax the eigenvector specifications or "
               f"separate repeated eigenvalues{hint}")

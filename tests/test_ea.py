@@ -452,6 +452,14 @@ def test_error_singular_eigenvectors():
         ea.assign(A, B, [-1.0, -2.0], vectors=[[1.0, 1.0], [2.0, 2.0]])
 
 
+def test_error_underspecified_min_norm_vector_parallel_to_conjugate():
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, -2.0, -3.0]])
+    lam = complex(-1.4, 4.9)
+    with pytest.raises(ea.EAError, match="minimum-norm vector"):
+        ea.assign(A, np.eye(3), [lam, lam.conjugate(), -2.4],
+                  vectors=[[np.nan, 0.24 + 0.45j, np.nan], None, None])
+
+
 def test_error_output_feedback_singular_CV():
     A = np.diag([-1.0, -2.0, -3.0]) + np.diag([1.0, 1.0], 1)
     B = np.eye(3)[:, :2]
