@@ -235,7 +235,7 @@ class Aircraft:
             v = float(np.degrees(np.atleast_1d(a)[np.atleast_1d(bad)][0]))
             raise InputError(
                 f"alpha = {v:.4g} deg is outside the aerodynamic tables ({math.degrees(lo):g}..{math.degrees(hi):g} deg) "
-                "and extrapolation is off (enable it with extrapolate=True / --extrapolate)"
+                "and extrapolation is off (drop --no-extrapolate, or pass extrapolate=True)"
             )
 
     def coefficients(self, x, u):
