@@ -37,10 +37,10 @@ class MultilinearForms:
         self.x0 = np.asarray(x0, dtype=float)
         self.pr = np.asarray(pr, dtype=float)
         s = max(1.0, float(np.max(np.abs(self.x0))))
-        # eps^(1/4) balances O(h^2) truncation against eps/h^2 rounding for second differences,
-        # eps^(1/5) does the same for third differences.
-        self.h2 = _EPS ** 0.25 * s
-        self.h3 = _EPS ** 0.2 * s
+        # Fourth-order stencils; eps^(1/6) balances O(h^4) truncation against eps/h^2 rounding
+        # for second differences, eps^(1/7) against eps/h^3 for third differences.
+        self.h2 = _EPS ** (1 / 6) * s
+        self.h3 = _EPS ** (1 / 7) * s
         self.f0 = sys.F(self.x0, self.pr)
 
     def _eval(self, cols):
@@ -51,9 +51,13 @@ class MultilinearForms:
         h = self.h2
         cols = []
         for u in us:
-            cols += [self.x0 + h * u, self.x0 - h * u]
+            cols += [self.x0 + k * h * u for k in (2, 1, -1, -2)]
         Y = self._eval(cols)
-        return [(Y[:, 2 * i] - 2 * self.f0 + Y[:, 2 * i + 1]) / h**2 for i in range(len(us))]
+        out = []
+        for i in range(len(us)):
+            y2, y1, ym1, ym2 = (Y[:, 4 * i + j] for j in range(4))
+            out.append((-y2 + 16 * y1 - 30 * self.f0 + 16 * ym1 - ym2) / (12 * h**2))
+        return out
 
     def B(self, u, v):
         """Symmetric bilinear form for real or complex ``u, v`` by polarisation."""
@@ -73,15 +77,13 @@ class MultilinearForms:
     def C3(self, *us):
         """``C(u, u, u)`` for each real direction ``u`` (returns list)."""
         h = self.h3
+        ks = (3, 2, 1, -1, -2, -3)
+        wts = np.array([-1.0, 8.0, -13.0, 13.0, -8.0, 1.0]) / (8 * h**3)
         cols = []
         for u in us:
-            cols += [self.x0 + 2 * h * u, self.x0 + h * u, self.x0 - h * u, self.x0 - 2 * h * u]
+            cols += [self.x0 + k * h * u for k in ks]
         Y = self._eval(cols)
-        out = []
-        for i in range(len(us)):
-            y2, y1, ym1, ym2 = Y[:, 4 * i], Y[:, 4 * i + 1], Y[:, 4 * i + 2], Y[:, 4 * i + 3]
-            out.append((y2 - 2 * y1 + 2 * ym1 - ym2) / (2 * h**3))
-        return out
+        return [Y[:, 6 * i:6 * i + 6] @ wts for i in range(len(us))]
 
     def C_qqqbar(self, q):
         """``C(q, q, conj(q))`` for complex ``q = a + i b`` from four diagonal cubes.

@@ -221,10 +221,13 @@ def newton_square(resjac, z0, tol=1e-10, maxit=15, max_step=None):
         Max-norm of ``G`` at the returned ``z``.
     """
     z = np.array(z0, dtype=float)
+    g0 = None
     for _ in range(maxit):
         G, J = resjac(z)
         if not np.all(np.isfinite(G)) or not np.all(np.isfinite(J)):
             return z, False, np.inf
+        if g0 is None:
+            g0 = float(np.max(np.abs(G)))
         try:
             dz = np.linalg.solve(J, -G)
         except np.linalg.LinAlgError:
@@ -234,7 +237,9 @@ def newton_square(resjac, z0, tol=1e-10, maxit=15, max_step=None):
         z = z + dz
         if np.max(np.abs(dz)) <= tol * (1.0 + np.max(np.abs(z))):
             G, _ = resjac(z)
-            return z, bool(np.all(np.isfinite(G))), float(np.max(np.abs(G)))
+            r = float(np.max(np.abs(G)))
+            # A vanishing update with a large residual means a singular Jacobian, not a root.
+            return z, bool(np.isfinite(r) and r <= 1e-6 * (1.0 + g0)), r
     G, _ = resjac(z)
     return z, False, float(np.max(np.abs(G)))
 

@@ -1,0 +1,98 @@
+"""Validation of two-parameter fold and Hopf continuation (:mod:`b1ctrl.continuation.twopar`)
+against analytic bifurcation loci of normal forms and the Brusselator (Kuznetsov 2004,
+Elements of Applied Bifurcation Theory, 3rd ed., ch. 8; Lefever & Nicolis 1971)."""
+import numpy as np
+import pytest
+
+from b1ctrl import continuation as cn
+from b1ctrl.continuation import ContinuationError, Status
+
+
+def cusp(x, a, b):
+    return np.array([a + b * x[0] - x[0] ** 3])
+
+
+def test_cusp_fold_curve_from_lp_row():
+    """x' = a + b x - x^3: folds on 27 a^2 = 4 b^3 (parametrised by x: b = 3x^2, a = -2x^3),
+    with the cusp point at a = b = 0 (Kuznetsov 2004, sec. 8.2)."""
+    eq = cn.equilibria(lambda x, a: cusp(x, a, 3.0), [-2.0], -2.0,
+                       p_min=-3.0, p_max=3.0)
+    lp = eq.special[eq.special["type"] == "LP"]
+    assert np.allclose(sorted(lp["p"]), [-2.0, 2.0], atol=1e-10)
+    row = lp.iloc[0]
+    fc = cn.fold_curve(cusp, row, 3.0, p1_range=(-3.0, 3.0), p2_range=(-1.0, 4.0))
+    P = fc.points
+    assert {"p1", "p2", "x0", "arclength", "residual"} <= set(P.columns)
+    assert np.max(np.abs(27 * P["p1"] ** 2 - 4 * P["p2"] ** 3)) < 1e-8
+    assert np.allclose(P["p2"], 3 * P["x0"] ** 2, atol=1e-9)
+    assert P["p2"].min() < 1e-2 and P["x0"].min() < -0.9 and P["x0"].max() > 0.9
+    assert fc.statuses == {"forward": Status.RANGE_LEFT, "backward": Status.RANGE_LEFT}
+    cp = fc.special[fc.special["type"] == "CP"]
+    assert len(cp) == 1
+    assert abs(cp["p1"].iloc[0]) < 1e-8 and abs(cp["p2"].iloc[0]) < 1e-8
+    assert cp["residual"].iloc[0] < 1e-8
+
+
+def test_bogdanov_takens_on_fold_curve():
+    """x' = y, y' = b1 + b2 x + x^2 - x y (Bogdanov-Takens normal form, Kuznetsov 2004,
+    sec. 8.4): fold curve b1 = b2^2/4 at x = -b2/2; BT point at the origin where the fold's
+    left and right null vectors become orthogonal."""
+    bt = lambda x, b1, b2: np.array([x[1], b1 + b2 * x[0] + x[0] ** 2 - x[0] * x[1]])
+    fc = cn.fold_curve(bt, ([-0.4, 0.0], 0.3), 1.0, p1_range=(-1.0, 2.0), p2_range=(-1.5, 1.5))
+    P = fc.points
+    assert np.allclose(P["p1"], P["p2"] ** 2 / 4, atol=1e-9)
+    assert np.allclose(P["x0"], -P["p2"] / 2, atol=1e-9)
+    assert P["p2"].iloc[0] == -1.5 and P["p2"].iloc[-1] == 1.5
+    b = fc.special[fc.special["type"] == "BT"]
+    assert len(b) == 1 and abs(b["p2"].iloc[0]) < 1e-8 and abs(b["p1"].iloc[0]) < 1e-8
+
+
+def brusselator(x, B, A):
+    u, v = x
+    return np.array([A - (B + 1) * u + u * u * v, B * u - u * u * v])
+
+
+def test_brusselator_hopf_curve():
+    """Brusselator (Lefever & Nicolis 1971): Hopf locus B = 1 + A^2 with omega = A."""
+    eq = cn.equilibria(lambda x, B: brusselator(x, B, 1.0), [1.0, 0.5], 0.5, p_min=0.0, p_max=3.0)
+    hb = eq.special[eq.special["type"] == "HB"].iloc[0]
+    hc = cn.hopf_curve(brusselator, hb, 1.0, p1_range=(0.0, 12.0), p2_range=(0.3, 3.0))
+    P = hc.points
+    assert {"p1", "p2", "x0", "x1", "omega", "period", "l1"} <= set(P.columns)
+    assert np.max(np.abs(P["p1"] - 1 - P["p2"] ** 2)) < 1e-8
+    assert np.max(np.abs(P["omega"] - P["p2"])) < 1e-8
+    assert np.allclose(P["period"], 2 * np.pi / P["p2"], rtol=1e-8)
+    assert P["p2"].min() == 0.3 and P["p2"].max() == 3.0
+    assert (P["l1"] < 0).all()  # supercritical all along
+    assert P["residual"].max() < 1e-8
+
+
+def test_bautin_point_on_hopf_curve():
+    """Bautin normal form x' = b1 x - y + b2 x r^2 - x r^4 (and the rotated y equation),
+    Kuznetsov 2004, sec. 8.3: Hopf curve b1 = 0 with l1 = 2 b2 (|q| = 1 normalisation), so a
+    generalised Hopf (GH) point at b2 = 0."""
+    def f(x, b1, b2):
+        r2 = x[0] ** 2 + x[1] ** 2
+        g = b2 * r2 - r2 * r2
+        return np.array([b1 * x[0] - x[1] + g * x[0], x[0] + b1 * x[1] + g * x[1]])
+
+    eq = cn.equilibria(lambda x, b1: f(x, b1, 1.0), [0.0, 0.0], -0.5, p_min=-0.5, p_max=0.5)
+    hb = eq.special.iloc[0]
+    assert hb["type"] == "HB" and abs(hb["l1"] - 2.0) < 1e-6
+    hc = cn.hopf_curve(f, hb, 1.0, p1_range=(-1, 1), p2_range=(-1, 1))
+    P = hc.points
+    assert np.max(np.abs(P["p1"])) < 1e-10 and np.allclose(P["omega"], 1.0)
+    assert np.allclose(P["l1"], 2 * P["p2"], atol=1e-5)
+    gh = hc.special
+    assert gh["type"].tolist() == ["GH"] and abs(gh["p2"].iloc[0]) < 1e-6
+
+
+def test_twopar_errors():
+    with pytest.raises(ContinuationError, match="outside"):
+        cn.fold_curve(cusp, ([1.0], -2.0), 3.0, p2_range=(4.0, 5.0))
+    with pytest.raises(ContinuationError, match="no complex eigenvalue pair"):
+        cn.hopf_curve(cusp, ([1.0], -2.0), 3.0)
+    with pytest.raises(ContinuationError, match="start must be"):
+        cn.fold_curve(cusp, 3.0, 3.0)
+    with pytest.raises(ContinuationError, match="no fold point"):
+        cn.fold_curve(lambda x, a, b: np.array([x[0] - a + b]), ([0.0], 0.0), 0.0)
