@@ -162,8 +162,12 @@ class Curve:
             z[k] = bound
         return z, Jz, ok
 
-    def run(self, z0, t0, J0, skip_closure=False):
-        """Follow the curve from ``z0`` along ``t0`` until a stopping condition."""
+    def run(self, z0, t0, J0, skip_closure=False, free_first=False):
+        """Follow the curve from ``z0`` along ``t0`` until a stopping condition.
+
+        ``free_first`` skips the distance and angle checks on the first step: when switching
+        at a branch point ``t0`` is only a direction into the new branch, not its tangent.
+        """
         zs, ts, Js, its = [z0], [t0], [J0], [0]
         z, t, J = z0, t0, J0
         ds = self.ds
@@ -176,15 +180,19 @@ class Curve:
                 message = f"point limit {self.max_points} reached at {self.label(z)}"
                 break
             zp = z + ds * t
-            # The first step uses a fresh Jacobian: at a branch point J0 is singular on the
-            # pseudo-arclength hyperplane of the second branch.
-            zn, Jn, it, ok, _ = self.correct(zp, t, J if len(zs) > 1 else None)
+            # Full Newton from the predictor (fresh Jacobian): quadratic convergence makes the
+            # iteration count a reliable step-size signal, and at a branch point J0 would be
+            # singular on the pseudo-arclength hyperplane of the second branch.
+            zn, Jn, it, ok, _ = self.correct(zp, t, None)
             reason = "Newton did not converge"
             if ok:
                 dist = self.wnorm(zn - z)
                 tn = self.tangent(Jn, t)
                 cosang = self.wdot(tn, t)
-                if dist > 2.0 * ds or dist == 0.0:
+                if free_first and len(zs) == 1:
+                    if dist == 0.0 or dist > 10.0 * ds:
+                        ok, reason = False, "corrector moved too far"
+                elif dist > 2.0 * ds or dist == 0.0:
                     ok, reason = False, "corrector moved too far"
                 elif cosang < self.cos_min and ds > 10 * self.ds_min:
                     ok, reason = False, "tangent turned too fast"
@@ -210,6 +218,10 @@ class Curve:
             if out is not None:
                 k, bound = out
                 zc, Jc, okc = self._clip(z, zn, J, k, bound)
+                if not okc and ds > self.ds_min * 2:
+                    # The boundary correction failed from a long step: approach more slowly.
+                    ds *= 0.5
+                    continue
                 if okc and self.wnorm(zc - z) > 1e-12 * (1 + self.wnorm(z)):
                     if self.accept is not None:
                         zc, changed = self.accept(zc)
@@ -234,10 +246,9 @@ class Curve:
                         break
             zs.append(zn); ts.append(tn); Js.append(Jn); its.append(it)
             z, t, J = zn, tn, Jn
-            # Chord-Newton needs about 3-4 iterations on a well-resolved branch.
-            if it <= 4:
+            if it <= 3:
                 ds = min(ds * 1.5, self.ds_max)
-            elif it >= 8:
+            elif it >= 7:
                 ds = max(ds * 0.7, self.ds_min)
         return CurveRun(zs, ts, Js, its, status, message, closed)
 
@@ -549,7 +560,7 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
             runs[d] = CurveRun([z0], [-t0], [J0], [0], Status.LOOP_CLOSED,
                                "not needed: branch closed in the forward direction")
             continue
-        runs[d] = curve.run(z0, t0 if d == "forward" else -t0, J0)
+        runs[d] = curve.run(z0, t0 if d == "forward" else -t0, J0, free_first=switching)
 
     # Join: backward half reversed, then forward half (start point once).
     zs, ts, Js, its = [], [], [], []
@@ -562,6 +573,13 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         start = 1 if zs else 0
         zs += rf.z[start:]; ts += rf.t[start:]; Js += rf.J[start:]; its += rf.iters[start:]
     Z = np.array(zs)
+    if switching and len(zs) > 1:
+        # The start direction of a switched branch is not its tangent; use the chord instead so
+        # the fold test does not see a spurious sign change at the branch point.
+        i0 = len(runs["backward"].z) - 1 if "backward" in runs else 0
+        j = i0 + 1 if i0 + 1 < len(zs) else i0 - 1
+        chord = (Z[j] - Z[i0]) * (1 if j > i0 else -1)
+        ts[i0] = chord / curve.wnorm(chord)
     T = np.array(ts)
     JJ = np.array(Js)
     N = Z.shape[0]
@@ -591,10 +609,12 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
     warnings_ = []
     rows = []
     bpdet = np.array([np.linalg.det(np.vstack([JJ[i], T[i]])) for i in range(N)])
-    skip = {istart - 1, istart} if switching else set()  # intervals touching the BP start
+    # Intervals touching the start of a switched branch: the branch point itself (reported on
+    # the parent branch) makes both test functions degenerate there.
+    skip = {istart - 1, istart} if switching else set()
     for i in range(N - 1):
         za, zb, ta, Ja = Z[i], Z[i + 1], T[i], JJ[i]
-        if "LP" in detect and T[i, n] * T[i + 1, n] < 0:
+        if "LP" in detect and i not in skip and T[i, n] * T[i + 1, n] < 0:
             row = _refine_lp(sys, curve, za, ta, Ja, zb, T[i, n], T[i + 1, n], newton_tol)
             rows.append(dict(row, index=i))
         if "BP" in detect and i not in skip and bpdet[i] * bpdet[i + 1] < 0:
