@@ -334,8 +334,10 @@ def test_orbit_start_recovers_branch(ab_eq):
         assert ref.status == Status.RANGE_LEFT
         assert abs(ref.points.p.iloc[-1] - pend) < 1e-10
         assert abs(ref.points.period.iloc[-1] - P.period.iloc[k]) < 1e-6
-        # profile extrema between nodes are O(h^(m+1)) accurate (~error_estimate)
-        assert abs(ref.points.max_u2.iloc[-1] - P.max_u2.iloc[k]) < 5e-3
+        # profile extrema between nodes are only O(h^(m+1)) accurate: compare within the
+        # reported error estimates (the period is superconvergent, checked above to 1e-6)
+        tol = 3 * (ref.points.error_estimate.iloc[-1] + P.error_estimate.iloc[k]) * 10.0
+        assert abs(ref.points.max_u2.iloc[-1] - P.max_u2.iloc[k]) < tol
 
 
 def test_orbit_start_hopf_nf_exact():
