@@ -317,3 +317,20 @@ def test_start_far_from_any_equilibrium():
 def test_switch_needs_bp_row(ab_branch):
     with pytest.raises(ContinuationError, match="BP"):
         ab_branch.switch(ab_branch.special.iloc[0])
+
+
+def test_switch_at_asymmetric_branch_points():
+    """f = (x - p^2 + 1)(x - p)(1 + 0.3 x^2): the line x = p meets the parabola x = p^2 - 1 at
+    p = (1 +- sqrt 5)/2 (transversal crossings, i.e. simple branch points; Allgower & Georg 1990,
+    sec. 8.1); switching from the line at either point lands on the parabola."""
+    f = lambda x, p: np.array([(x[0] - p * p + 1) * (x[0] - p) * (1 + 0.3 * x[0] ** 2)])
+    eq = cn.equilibria(f, [-2.0], -2.0, p_min=-2.0, p_max=3.0)
+    sp = eq.special
+    assert sp["type"].tolist() == ["BP", "BP"]
+    assert np.allclose(sp["p"], [(1 - 5**0.5) / 2, (1 + 5**0.5) / 2], rtol=1e-9)
+    assert (sp["residual"] < 1e-10).all()
+    for i in range(2):
+        other = eq.switch(i)
+        assert np.max(np.abs(other.x[:, 0] - other.p**2 + 1)) < 1e-8
+        assert other.p[0] == -2.0 and other.p[-1] == 3.0
+        assert "LP" not in other.special["type"].tolist()
