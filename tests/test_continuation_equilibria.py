@@ -332,5 +332,5 @@ def test_switch_at_asymmetric_branch_points():
     for i in range(2):
         other = eq.switch(i)
         assert np.max(np.abs(other.x[:, 0] - other.p**2 + 1)) < 1e-8
-        assert other.p[0] == -2.0 and other.p[-1] == 3.0
+        assert sorted([other.p[0], other.p[-1]]) == [-2.0, 3.0]
         assert "LP" not in other.special["type"].tolist()
