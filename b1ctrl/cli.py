@@ -350,9 +350,12 @@ def build_parser():
 
 def _register_later(sub):
     """Subcommands of the continuation, control-law and simulation layers (imported lazily)."""
+    from .cli_analysis import register as register_analysis
+
+    register_analysis(sub, _add_model_args, finite_float, positive_float)
     try:
         from .cli_more import register
-    except ImportError:  # layer not installed in this build
+    except ImportError:  # control-law layer not present in this build
         return
     register(sub, _add_model_args, finite_float, positive_float)
 
