@@ -335,13 +335,22 @@ def interval_error_monitor(mesh, Xn, ncol):
 def error_estimate(mesh, Xn, ncol):
     """Estimated max local discretisation error relative to ``max(1, max|x|)``.
 
-    ``h_j^(m+1) |x^(m+1)|_j / m!``: the size of the leading neglected Taylor term on
-    each interval, using the same derivative estimate as the mesh adaptation.
+    ``h^m |[x^(m)]| / m!`` at each mesh point, where ``[x^(m)]`` is the jump of the
+    (piecewise constant) m-th derivative, ``h^m |[x^(m)]| ~ h^(m+1) |x^(m+1)|``, and h is
+    the geometric mean of the two adjacent intervals (robust where the mesh grades
+    quickly). It bounds the profile error between the nodes, which is O(h^(m+1)); the
+    period, the node values and the multipliers are superconvergent and usually far more
+    accurate. Conservative by a factor of about 10 on the test problems.
     """
-    m = basis(ncol).m
-    theta = interval_error_monitor(mesh, Xn, ncol)
+    B = basis(ncol)
+    m = B.m
+    N = mesh.size - 1
     h = np.diff(mesh)
-    est = (theta * h) ** (m + 1) / math.factorial(m)
+    Xj = Xn[_interval_nodes(N, m)]
+    d = np.einsum("i,jic->jc", B.dm, Xj) / h[:, None] ** m
+    jump = np.linalg.norm(np.roll(d, -1, axis=0) - d, axis=1)
+    hg = np.sqrt(h * np.roll(h, -1))
+    est = hg ** m * jump / math.factorial(m)
     return float(np.max(est) / max(1.0, np.max(np.abs(Xn))))
 
 
