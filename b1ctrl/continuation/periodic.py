@@ -219,7 +219,9 @@ class _Continuer:
             R = np.concatenate([r, Xn[-1] - Xn[0], [cphase @ y[:nx] - phase_const, arc]])
             A = self._matrix(blocks, dT, dp, cphase, last_row, N)
             try:
-                lu = splu(A)
+                # threshold pivoting (0.1, as UMFPACK's default) keeps the fill-reducing
+                # column order largely intact: half the fill and time of strict pivoting
+                lu = splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.1)
             except RuntimeError:
                 return None, "singular Jacobian"
             dy = -lu.solve(R)
