@@ -63,7 +63,7 @@ def monodromy(P):
     return M
 
 
-def _grouped_products(P, cond_max=1e4):
+def _grouped_products(P, cond_max=1e6):
     """Products of consecutive ``P_j`` kept while their condition number < cond_max."""
     groups = []
     Q = None
@@ -78,7 +78,7 @@ def _grouped_products(P, cond_max=1e4):
     return groups
 
 
-def multipliers(P, cond_max=1e4):
+def multipliers(P, cond_max=1e6):
     """Floquet multipliers sorted by decreasing modulus.
 
     Parameters
