@@ -63,7 +63,59 @@ def cmd_bifurcate(args):
         print(f"wrote {args.plot}")
 
 
+def cmd_simulate(args):
+    import numpy as np
+
+    from .datafiles import write_atomic
+    from .errors import InputError
+    from .simulate import Ramp, lco_from_history, parse_perturb, simulate
+
+    ac, cl = _closed_loop(args)
+    ramp = Ramp.parse(args.ramp) if args.ramp else None
+    if ramp is None and args.alpha_com is None:
+        raise InputError("simulate needs --alpha-com DEG or --ramp START:END:RATE")
+    x0 = None
+    if args.x0:
+        try:
+            x0 = np.array([float(v) for v in args.x0.split(",")])
+        except ValueError:
+            raise InputError(f"--x0 {args.x0!r}: expected comma-separated numbers (SI) for {', '.join(cl.states)}") from None
+    df = simulate(cl, alpha_com_deg=None if ramp else args.alpha_com, ramp=ramp, t_end=args.t_end, x0=x0,
+                  perturb=parse_perturb(args.perturb, cl.states), method=args.method, rtol=args.rtol, atol=args.atol)
+    if args.csv:
+        write_atomic(args.csv, df.to_csv(index=False))
+    tail = df["t"] >= 0.7 * df["t"].iloc[-1]
+    lco = lco_from_history(df["t"][tail], df["alpha_deg"][tail])
+    summary = {"t_end": float(df["t"].iloc[-1]), "samples": len(df), "nfev": df.attrs["nfev"],
+               "wall_s": df.attrs["wall_s"], "method": args.method, "final_alpha_deg": float(df["alpha_deg"].iloc[-1]),
+               "last30pct_alpha_max_deg": lco["max"], "last30pct_alpha_min_deg": lco["min"],
+               "last30pct_period_s": lco["period"], "csv": str(args.csv) if args.csv else None}
+    if args.json:
+        print(json.dumps(summary, indent=1, default=float))
+    else:
+        print(f"{ac.config}+{args.law.upper()}: {summary['t_end']:.6g} s simulated ({args.method}, "
+              f"{summary['nfev']} f-evals, {summary['wall_s']:.2f} s wall); final alpha {summary['final_alpha_deg']:.4f} deg; "
+              f"last 30%: alpha in [{lco['min']:.4f}, {lco['max']:.4f}] deg, period {lco['period']:.4g} s"
+              + (f"\nwrote {args.csv}" if args.csv else ""))
+
+
 def register(sub, add_model_args, finite_float, positive_float):
+    s = sub.add_parser("simulate", help="closed-loop time history (solve_ivp)")
+    add_model_args(s)
+    s.add_argument("--law", choices=["scas-c0", "scas-c1"], required=True)
+    s.add_argument("--schedule", type=Path, default=None, metavar="CSV")
+    s.add_argument("--alpha-com", type=finite_float, default=None, metavar="DEG")
+    s.add_argument("--ramp", default=None, metavar="START:END:RATE", help="slowly varying alpha_com, deg, deg, deg/s")
+    s.add_argument("--t-end", type=positive_float, default=None, metavar="S")
+    s.add_argument("--perturb", action="append", default=[], metavar="NAME=VALUE",
+                   help="initial perturbation of a state (deg / deg/s for angles and rates); repeatable")
+    s.add_argument("--x0", default=None, help="initial state, comma-separated SI values (overrides the trim start)")
+    s.add_argument("--method", default="LSODA", choices=["LSODA", "Radau", "BDF", "DOP853", "RK45"])
+    s.add_argument("--rtol", type=positive_float, default=1e-8)
+    s.add_argument("--atol", type=positive_float, default=1e-10)
+    s.add_argument("--csv", type=Path, default=None)
+    s.set_defaults(func=cmd_simulate)
+
     s = sub.add_parser("bifurcate", help="continuation and bifurcation diagram (open or closed loop)")
     add_model_args(s)
     s.add_argument("--cp", choices=["delta_sht", "alpha_com"], default="delta_sht",
