@@ -453,4 +453,4 @@ def elastic_table_columns(coef: ElasticCoefficients):
 def write_elastic_table(path, coef: ElasticCoefficients, comments=()):
     """Write ``aero_elastic.csv`` atomically (format: :mod:`b1ctrl.datafiles`)."""
     cols, units = elastic_table_columns(coef)
-    return write_csv_table(path, cols, units, comments=comments, fmt="{:.10g}")
+    return write_csv_table(path, cols, units, comments=comments, fmt="{:.15g}")
