@@ -1,0 +1,362 @@
+"""SCAS-C0 / SCAS-C1: placed eigenvalues at every breakpoint, interpolation midpoints, eigenvector
+constraints, closed-loop trims, the schedule CSV (round trip and every reader error), the CLI."""
+import csv
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import linear_sum_assignment
+
+import b1ctrl
+from b1ctrl import scas
+from b1ctrl.cli import main
+from b1ctrl.datafiles import default_data_dir
+from b1ctrl.errors import InputError, ScheduleError
+from b1ctrl.schedule import GainSchedule
+
+HAVE_ELASTIC = (default_data_dir() / "aero_elastic.csv").exists()
+
+
+def match(ev, targets):
+    """Relative error of the closed-loop eigenvalues nearest (one-to-one) to the targets."""
+    cost = np.abs(targets[:, None] - ev[None, :])
+    r, c = linear_sum_assignment(cost)
+    err = np.empty(targets.size)
+    err[r] = np.abs(ev[c] - targets[r]) / np.abs(targets[r])
+    return err
+
+
+def closed_loop_eigs(cl, a_deg):
+    x, res = cl.trim(a_deg)
+    return np.linalg.eigvals(cl.jacobian(x, math.radians(a_deg))), x, res
+
+
+@pytest.fixture(scope="module")
+def c0():
+    ac = b1ctrl.aircraft("C0")
+    return ac, scas.design_schedule("scas-c0", ac)
+
+
+@pytest.fixture(scope="module")
+def c1(tmp_path_factory):
+    """C1 design: the bundled data if the elastic table exists, else synthetic coefficients."""
+    if HAVE_ELASTIC:
+        ac = b1ctrl.aircraft("C1")
+    else:  # pragma: no cover - only before aero_elastic.csv is generated
+        import shutil
+
+        from conftest import write_synthetic_elastic
+
+        d = tmp_path_factory.mktemp("syn")
+        for f in ("aircraft.json", "aero_rigid.csv"):
+            shutil.copy(default_data_dir() / f, d / f)
+        write_synthetic_elastic(d)
+        ac = b1ctrl.aircraft("C1", data=d)
+    return ac, scas.design_schedule("scas-c1", ac)
+
+
+# ---- placed eigenvalues ---------------------------------------------------------------------------
+@pytest.mark.parametrize("which", ["c0", "c1"])
+def test_breakpoints_exact(which, request):
+    ac, sch = request.getfixturevalue(which)
+    cl = scas.closed_loop(ac, sch.law, sch)
+    assert sch.alpha_com_deg[0] == -10.0 and sch.alpha_com_deg[-1] == 20.0
+    worst = 0.0
+    for a in sch.alpha_com_deg:
+        ev, x, res = closed_loop_eigs(cl, a)
+        assert res < 1e-9
+        assert x[0] == pytest.approx(math.radians(a), abs=1e-12)      # integral action: alpha = alpha_com
+        worst = max(worst, float(np.max(match(ev, sch.targets))))
+        assert np.all(ev.real < 0)                                      # actuator roots stable too
+    assert worst < 1e-8
+    assert np.max(sch.max_eig_rel_err) < 1e-8
+    # the unassigned eigenvalues are the actuators (one per actuator), real and fast
+    assert sch.unassigned.shape[1] == len(scas.get_law(sch.law).actuators)
+    assert np.all(sch.unassigned.real < -5.0)
+
+
+@pytest.mark.parametrize("which", ["c0", "c1"])
+def test_midpoints_within_one_percent(which, request):
+    ac, sch = request.getfixturevalue(which)
+    cl = scas.closed_loop(ac, sch.law, sch)
+    mids = 0.5 * (sch.alpha_com_deg[1:] + sch.alpha_com_deg[:-1])
+    worst = max(float(np.max(match(closed_loop_eigs(cl, a)[0], sch.targets))) for a in mids)
+    assert worst < 0.01
+
+
+def test_sp_c0_values(c0):
+    ac, sch = c0
+    assert sch.targets[0] == complex(-1.5, 1.5) and sch.targets[-1] == scas.INTEGRATOR_EIG
+    cols = sch.columns()
+    np.testing.assert_allclose(cols["sp_zeta"], 1 / math.sqrt(2), rtol=1e-10)
+    np.testing.assert_allclose(cols["sp_wn_radps"], 1.5 * math.sqrt(2), rtol=1e-10)
+    # three gains, the integrator gain has the sign that makes the loop stable (CM_delta < 0)
+    assert sch.K.shape == (sch.alpha_com_deg.size, 1, 3)
+    assert sch.signals == ["alpha", "q", "integrator"]
+
+
+def test_c1_eigenvectors(c1):
+    ac, sch = c1
+    cl = scas.closed_loop(ac, "scas-c1", sch)
+    assert len(cl.states) == 13
+    assert cl.states[:2] == ["alpha", "q"] and cl.states[-3:] == ["delta_sht", "delta_cv", "integrator"]
+    iq = cl.states.index("q")
+    for a in (-10.0, 0.0, 5.0, 12.5, 20.0):
+        d = scas.design_point(ac, "scas-c1", a)
+        r = d.result
+        # elastic modes: no pitch rate, exactly (zero_outputs feasible with 2 inputs)
+        assert np.all(r.zero_output_exact)
+        assert np.max(r.zero_output_residuals) < 1e-8
+        Acl = cl.jacobian(d.x, math.radians(a))
+        w, V = np.linalg.eig(Acl)
+        for t in sch.targets[2:-1]:
+            i = int(np.argmin(np.abs(w - t)))
+            v = V[:, i] / np.linalg.norm(V[:, i])
+            assert abs(v[iq]) < 1e-8
+        # short period / integrator: least squares, residual reported (finite, and in the schedule)
+        assert np.all(np.isfinite(r.residuals))
+    assert np.all(np.isfinite(sch.vec_res))
+    assert np.max(sch.vec_res[:, 2:-1]) < 1e-8
+
+
+def test_c1_table4(c1):
+    ac, sch = c1
+    t = sch.targets
+    for lam in (complex(-0.52, 12.4), complex(-2.67, 17.8), complex(-0.44, 21.2), complex(-0.30, 22.0)):
+        assert np.min(np.abs(t - lam)) == 0 and np.min(np.abs(t - lam.conjugate())) == 0
+    assert t.size == 11
+
+
+def test_synthetic_c1_design(synthetic_dir):
+    ac = b1ctrl.aircraft("C1", data=synthetic_dir)
+    sch = scas.design_schedule("scas-c1", ac, [-5.0, 0.0, 5.0])
+    assert np.max(sch.max_eig_rel_err) < 1e-8
+
+
+# ---- closed-loop model ----------------------------------------------------------------------------
+@pytest.mark.parametrize("cfg,law", [("C1", "scas-c0"), ("C2", "scas-c0"), ("C2", "scas-c1"), ("C0", "scas-c0")])
+def test_closed_loop_on_other_configurations(cfg, law, c0, c1):
+    if cfg != "C0" and not HAVE_ELASTIC:
+        pytest.skip("bundled aero_elastic.csv not generated yet")
+    sch = c0[1] if law == "scas-c0" else c1[1]
+    ac = b1ctrl.aircraft(cfg)
+    cl = scas.closed_loop(ac, law, sch)
+    n_act = len(scas.get_law(law).actuators)
+    assert len(cl.states) == ac.n + n_act + 1
+    for a in (-5.0, 3.45, 12.5):
+        x, res = cl.trim(a)
+        assert res < 1e-9 and x[0] == pytest.approx(math.radians(a), abs=1e-12)
+
+
+def test_jacobian_and_dfdp_match_finite_differences(c1):
+    ac, sch = c1
+    cl = scas.closed_loop(ac, "scas-c1", sch)
+    a = 7.3
+    p = math.radians(a)
+    x = cl.trim(a).x + 1e-3 * np.random.default_rng(1).normal(size=cl.n)
+    J = cl.jacobian(x, p)
+    h = 1e-7
+    Jfd = np.column_stack([(cl.rhs(x + h * e, p) - cl.rhs(x - h * e, p)) / (2 * h) for e in np.eye(cl.n)])
+    np.testing.assert_allclose(J, Jfd, rtol=1e-5, atol=1e-5 * np.max(np.abs(J)))
+    g = cl.dfdp(x, p)
+    gfd = (cl.rhs(x, p + h) - cl.rhs(x, p - h)) / (2 * h)
+    np.testing.assert_allclose(g, gfd, rtol=1e-5, atol=1e-6 * np.max(np.abs(g)))
+    # vectorized over columns
+    X = np.column_stack([x, 2 * x, -x])
+    F = cl.rhs(X, p)
+    for j in range(3):
+        np.testing.assert_allclose(F[:, j], cl.rhs(X[:, j], p), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(cl.jacobian(X, p)[1], cl.jacobian(X[:, 1], p), rtol=1e-13)
+
+
+def test_on_the_fly_equals_schedule_at_breakpoint(c0):
+    ac, sch = c0
+    cl = scas.closed_loop(ac, "scas-c0", "on-the-fly")
+    np.testing.assert_allclose(cl.provider.gains(5.0), sch.gains(5.0), rtol=1e-10)
+    ev = np.linalg.eigvals(np.asarray(cl.linearize(5.13).A))       # exact anywhere, not only on the grid
+    assert np.max(match(ev, sch.targets)) < 1e-8
+    # dfdp includes dK/dalpha_com by central differences; compare with the spline derivative
+    np.testing.assert_allclose(cl.provider.dgains(5.0), sch.dgains(5.0), rtol=2e-2, atol=1e-3)
+
+
+def test_gains_clipped_outside_grid(c0):
+    _, sch = c0
+    np.testing.assert_array_equal(sch.gains(-30.0), sch.K[0])
+    np.testing.assert_array_equal(sch.gains(25.0), sch.K[-1])
+    assert np.all(sch.dgains(25.0) == 0)
+    assert sch.gains(np.array([0.0, 1.0])).shape == (2, 1, 3)
+
+
+def test_scas_c1_on_rigid_is_refused(c1):
+    with pytest.raises(ScheduleError, match="eta1"):
+        scas.closed_loop(b1ctrl.aircraft("C0"), "scas-c1", c1[1])
+
+
+def test_bad_arguments():
+    with pytest.raises(InputError, match="unknown control law"):
+        scas.get_law("pid")
+    with pytest.raises(InputError, match="negative"):
+        scas.design_point(b1ctrl.aircraft("C0"), "scas-c0", 0.0, integrator_eig=0.5)
+    with pytest.raises(InputError, match="alpha-max"):
+        scas.default_grid(5, 1, 0.5)
+    g = scas.default_grid(-10, 20, 0.7)
+    assert g[-1] == 20.0 and np.all(np.diff(g) > 0)
+
+
+# ---- CSV ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("which", ["c0", "c1"])
+def test_csv_round_trip(which, request, tmp_path):
+    _, sch = request.getfixturevalue(which)
+    f = sch.to_csv(tmp_path / "s.csv")
+    back = GainSchedule.from_csv(f, law=sch.law)
+    assert back.law == sch.law and back.design_config == sch.design_config
+    assert back.signals == sch.signals and back.commands == sch.commands
+    np.testing.assert_array_equal(back.K, sch.K)
+    np.testing.assert_array_equal(back.trim, sch.trim)
+    np.testing.assert_array_equal(back.eig, sch.eig)
+    np.testing.assert_array_equal(back.targets, sch.targets)
+    a = np.linspace(-12, 22, 57)
+    np.testing.assert_array_equal(back.gains(a), sch.gains(a))
+    assert not list(tmp_path.glob(".*.tmp"))                                  # atomic: no leftovers
+
+
+def _lines(sch, tmp_path):
+    return sch.to_csv(tmp_path / "ok.csv").read_text().splitlines()
+
+
+def _write(tmp_path, lines):
+    p = tmp_path / "bad.csv"
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+def _meta_idx(lines):
+    return next(i for i, ln in enumerate(lines) if ln.startswith("# meta:"))
+
+
+def _hdr_idx(lines):
+    return next(i for i, ln in enumerate(lines) if not ln.startswith("#"))
+
+
+def _row(line):
+    return next(csv.reader([line]))
+
+
+def _join(cells):
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow(cells)
+    return buf.getvalue()
+
+
+def test_reader_errors(c0, tmp_path):
+    _, sch = c0
+    L = _lines(sch, tmp_path)
+    im, ih = _meta_idx(L), _hdr_idx(L)
+    meta = json.loads(L[im][len("# meta:"):])
+    names = _row(L[ih])
+
+    def edit_meta(**kw):
+        m = dict(meta)
+        for k, v in kw.items():
+            if v is None:
+                m.pop(k)
+            else:
+                m[k] = v
+        M = list(L)
+        M[im] = "# meta: " + json.dumps(m)
+        return M
+
+    def edit_cell(row, col, val):
+        M = list(L)
+        cells = _row(M[ih + row])
+        cells[names.index(col)] = val
+        M[ih + row] = _join(cells)
+        return M
+
+    def drop_column(col):
+        j = names.index(col)
+        return L[:ih] + [_join([c for i, c in enumerate(_row(ln)) if i != j]) for ln in L[ih:]]
+
+    cases = [
+        (L[:im] + L[im + 1:], "no '# meta"),
+        (edit_meta(schema="b1ctrl-gain-schedule/99"), "schema"),
+        (edit_meta(signals=None), "lacks the key 'signals'"),
+        (edit_meta(interpolation="akima"), "interpolation"),
+        ([ln if i != im else "# meta: {not json" for i, ln in enumerate(L)], "not valid JSON"),
+        (edit_cell(3, "K[delta_sht_cmd,q]", "abc"), r"column 'K\[delta_sht_cmd,q\]', row 3: 'abc' is not a number"),
+        (edit_cell(2, "eig0_re", "nan"), "column 'eig0_re', row 2: non-finite"),
+        (edit_cell(4, "alpha_com_deg", "-20"),
+         "column 'alpha_com_deg', row 4: breakpoints must be strictly increasing"),
+        (L[:ih + 2], "at least 2 breakpoint rows"),
+        (L[:ih + 3] + [L[ih + 3] + ",1.0"], "row 3 has"),
+        (drop_column("K[delta_sht_cmd,alpha]"), r"required column 'K\[delta_sht_cmd,alpha\]' is missing"),
+        (drop_column("trim:q"), "required column 'trim:q' is missing"),
+    ]
+    for lines, pat in cases:
+        p = _write(tmp_path, lines)
+        with pytest.raises(ScheduleError, match=pat) as ei:
+            GainSchedule.from_csv(p, law="scas-c0")
+        assert "\n" not in str(ei.value) and "bad.csv" in str(ei.value)
+    with pytest.raises(ScheduleError, match="for law 'scas-c0', not 'scas-c1'"):
+        GainSchedule.from_csv(tmp_path / "ok.csv", law="scas-c1")
+    with pytest.raises(ScheduleError, match="not found"):
+        GainSchedule.from_csv(tmp_path / "missing.csv")
+
+
+# ---- CLI ------------------------------------------------------------------------------------------
+def _eigs_from_json(out):
+    d = json.loads(out)
+    assert {"states", "inputs", "outputs", "A", "B", "C", "D", "trim"} <= set(d)
+    return np.linalg.eigvals(np.array(d["A"])), d
+
+
+def test_cli_schedule_then_linearize_c0(tmp_path, capsys):
+    f = tmp_path / "c0.csv"
+    assert main(["schedule", "--law", "scas-c0", "--design", "C0", "--out", str(f), "--step", "1", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["n_breakpoints"] == 31 and s["max_eig_rel_err"] < 1e-8
+    assert main(["linearize", "--config", "C0", "--law", "scas-c0", "--schedule", str(f), "--alpha-com", "5",
+                 "--json"]) == 0
+    ev, d = _eigs_from_json(capsys.readouterr().out)
+    assert d["states"] == ["alpha", "q", "delta_sht", "integrator"] and d["inputs"] == ["alpha_com"]
+    assert np.max(match(ev, np.array([-1.5 + 1.5j, -1.5 - 1.5j, -1.0]))) < 1e-8
+    for k in ("alpha_deg", "alpha_com_deg", "delta_sht_deg", "q_degps"):
+        assert isinstance(d["trim"][k], float)
+    assert d["trim"]["alpha_deg"] == pytest.approx(5.0)
+
+
+@pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")
+def test_cli_schedule_then_linearize_c1(tmp_path, capsys):
+    f = tmp_path / "c1.csv"
+    assert main(["schedule", "--law", "scas-c1", "--design", "C1", "--out", str(f), "--alpha-min", "0",
+                 "--alpha-max", "10", "--step", "1"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert main(["linearize", "--config", "C1", "--law", "scas-c1", "--schedule", str(f), "--alpha-com", "4",
+                 "--json"]) == 0
+    ev, d = _eigs_from_json(capsys.readouterr().out)
+    t = np.array([-1.5 + 1.5j, -0.52 + 12.4j, -2.67 + 17.8j, -0.44 + 21.2j, -0.30 + 22.0j])
+    t = np.concatenate([t, t.conj(), [-1.0]])
+    assert np.max(match(ev, t)) < 1e-8 and len(d["states"]) == 13
+
+
+@pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")
+def test_cli_linearize_c2_and_modes(capsys):
+    assert main(["linearize", "--config", "C2", "--law", "scas-c0", "--alpha-com", "5", "--json"]) == 0
+    ev, d = _eigs_from_json(capsys.readouterr().out)
+    assert len(d["states"]) == 12 and d["trim"]["alpha_deg"] == pytest.approx(5.0)
+    assert main(["modes", "--config", "C2", "--law", "scas-c1", "--alpha-com", "10", "--json"]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert len(m["modes"]) > 0 and m["trim"]["alpha_com_deg"] == 10.0
+
+
+def test_cli_errors(tmp_path, capsys):
+    assert main(["linearize", "--law", "scas-c0"]) == 2
+    assert "--alpha-com" in capsys.readouterr().err
+    assert main(["linearize", "--law", "scas-c0", "--alpha-com", "3", "--schedule", str(tmp_path / "no.csv")]) == 2
+    assert "not found" in capsys.readouterr().err
+    assert main(["schedule", "--law", "scas-c1", "--design", "C0"]) == 2
+    assert "flexible" in capsys.readouterr().err
+    assert main(["schedule", "--law", "scas-c0", "--alpha-min", "5", "--alpha-max", "0"]) == 2
+    assert "alpha-max" in capsys.readouterr().err
