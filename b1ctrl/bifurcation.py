@@ -98,6 +98,48 @@ def _cl_trim(cl, alpha_com_deg):
     return np.asarray(x, dtype=float), float(getattr(r, "residual", 0.0))
 
 
+class _BranchView:
+    """A periodic branch cut at a given point count (points, special, status, message, orbit)."""
+
+    def __init__(self, po, stop, message):
+        self._po = po
+        self.points = po.points.iloc[:stop].reset_index(drop=True)
+        sp = po.special
+        self.special = sp[sp["index"] < stop].reset_index(drop=True) if "index" in sp else sp
+        self.status = "reached a Hopf point"
+        self.message = message
+        self.state_names = getattr(po, "state_names", None)
+
+    def orbit(self, i):
+        return self._po.orbit(i)
+
+    def __getattr__(self, name):
+        return getattr(self._po, name)
+
+
+def _cut_at_hopf(po, hb_p, tol_amp=4.0):
+    """End a periodic branch where its amplitude collapses again (it has reached a Hopf point).
+
+    The engine follows the branch through a Hopf point and back out along the same orbits; a
+    branch from one Hopf that ends at another (an LCO "bubble") is cut at the first point after
+    the growth phase whose amplitude is within ``tol_amp`` times the starting amplitude.
+    """
+    amp = po.points["amplitude"].to_numpy() if "amplitude" in po.points else None
+    if amp is None or len(amp) < 4:
+        return po, None
+    a0 = max(amp[0], 1e-12)
+    grown = np.flatnonzero(amp > 10 * tol_amp * a0)
+    if not grown.size:
+        return po, None
+    back = np.flatnonzero((np.arange(len(amp)) > grown[0]) & (amp < tol_amp * a0))
+    if not back.size:
+        return po, None
+    stop = int(back[0]) + 1
+    p_end = float(po.points["p"].iloc[stop - 1])
+    msg = f"amplitude collapsed at p = {p_end:.8g}: the branch ends on a Hopf point"
+    return _BranchView(po, stop, msg), p_end
+
+
 @dataclass
 class BifurcationStudy:
     """Result of :func:`run_bifurcation`: equilibrium branch, periodic branches, timings."""
@@ -131,8 +173,12 @@ class BifurcationStudy:
                 "residual": _num(r.get("residual")), "branch": "equilibrium",
             })
         for label, po, _parent in self.periodic:
+            amp = po.points["amplitude"].to_numpy() if "amplitude" in po.points else None
             for _, r in po.special.iterrows():
                 i = int(r["index"]) if "index" in r and not _isnan(r["index"]) else None
+                if (amp is not None and i is not None and 0 < i < len(amp) and amp[i] < 4 * amp[0]
+                        and _parent == "equilibrium"):
+                    continue  # the branch turning through its end Hopf point, not a fold of orbits
                 amax = None
                 if i is not None and 0 <= i < len(po.points):
                     amax = math.degrees(po.points["max_alpha"].iloc[i])
@@ -223,8 +269,12 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
     lo, hi = (prob.p_min, prob.p_max) if po_p_window_deg is None else tuple(map(math.radians, po_p_window_deg))
     t1 = time.perf_counter()
     hbs = eq.special[eq.special["type"] == "HB"]
+    reached = []  # Hopf parameters where an earlier periodic branch ended
     for k, (idx, row) in enumerate(hbs.iterrows()):
         label = f"LCO from HB{k + 1}"
+        if any(abs(row["p"] - pe) < 1e-4 * max(1.0, abs(pe)) + 1e-6 for pe in reached):
+            say(f"{label}: skipped, it is the other end of an LCO branch already computed")
+            continue
         try:
             po = cn.periodic(prob.f_vec, eq, row, p_min=lo, p_max=hi, ntst=ntst, ncol=ncol, vectorized=True,
                              jac=prob.jac_vec, max_points=max_points_po, period_max=period_max,
@@ -232,6 +282,9 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
         except cn.ContinuationError as exc:
             say(f"{label}: failed to start ({exc})")
             continue
+        po, p_end = _cut_at_hopf(po, row["p"])
+        if p_end is not None:
+            reached.append(p_end)
         study.periodic.append((label, po, "equilibrium"))
         say(f"{label}: {len(po.points)} orbits, special {list(po.special['type'])} ({po.status})")
         queue = [(label, po, 1)]

@@ -25,6 +25,7 @@ class Status(str, enum.Enum):
     POINT_LIMIT = "point limit"
     LOOP_CLOSED = "branch closed on itself"
     PERIOD_LIMIT = "period limit (homoclinic approach)"
+    HOPF_REACHED = "reached a Hopf point (amplitude collapsed)"
 
     def __str__(self) -> str:  # pragma: no cover - trivial
         return self.value

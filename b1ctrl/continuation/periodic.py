@@ -397,7 +397,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              amplitude=1e-3, period_max=np.inf, adapt_mesh=True, adapt_every=3,
              state_names=None, newton_tol=1e-9, newton_maxiter=10, vectorized=False,
              jac=None, direction=1, detect=True, mesh_tol=0.1, floquet_tol=1e-3,
-             fold_tol=1e-6):
+             fold_tol=1e-6, stop_at_hopf=True):
     """Continue a branch of periodic orbits of ``dx/dt = f(x, p)``.
 
     Three ways to start:
@@ -436,6 +436,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         Initial amplitude of the Hopf / PD predictor relative to ``max(1, |x|_inf)``.
     period_max : float
         Stop when the period exceeds this (Status.PERIOD_LIMIT: homoclinic approach).
+    stop_at_hopf : bool
+        Stop with Status.HOPF_REACHED when a branch that grew from a Hopf point shrinks back to
+        the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
     adapt_mesh : bool
         Re-equidistribute the mesh every ``adapt_every`` steps.
     state_names : list of str, optional
@@ -467,7 +470,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     """
     o = dict(p_min=float(p_min), p_max=float(p_max), ncol=ncol, ds=float(ds),
              ds_min=float(ds_min), ds_max=float(ds_max), max_points=max_points,
-             amplitude=float(amplitude), period_max=float(period_max),
+             amplitude=float(amplitude), period_max=float(period_max), stop_at_hopf=bool(stop_at_hopf),
              adapt_mesh=bool(adapt_mesh), adapt_every=adapt_every,
              newton_tol=float(newton_tol), newton_maxiter=int(newton_maxiter),
              detect=bool(detect), mesh_tol=float(mesh_tol),
@@ -765,6 +768,13 @@ def _loop(cont, br, A):
             _detect(cont, br, A, Bp, ds)
         _record(br, cont, Bp)
         est = br._rows[-1][-2]
+        # a branch that grew from a Hopf point and shrinks back to zero amplitude has reached a
+        # (possibly other) Hopf point; continuing would retrace the same orbits backwards
+        amps = [r[4] for r in br._rows]
+        if o["stop_at_hopf"] and len(amps) > 3 and max(amps) > 40 * amps[0] and amps[-1] < 4 * amps[0]:
+            br._finish(Status.HOPF_REACHED, f"amplitude {amps[-1]:.3g} back to the Hopf level at "
+                                            f"p={Bp.sol.p:.10g}: the branch ends on a Hopf point")
+            return br
         if Bp.sol.T > o["period_max"]:
             br._finish(Status.PERIOD_LIMIT, f"period {Bp.sol.T:.6g} > period_max="
                                             f"{o['period_max']:g} at p={Bp.sol.p:.10g}: "
