@@ -22,7 +22,7 @@ def _closed_loop(args):
         from .scas import GainSchedule
 
         sched = GainSchedule.from_csv(args.schedule)
-    return ac, closed_loop(ac, args.law, schedule=sched, data=args.data)
+    return ac, closed_loop(ac, args.law, schedule=sched)
 
 
 def cmd_bifurcate(args):

@@ -5,6 +5,9 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 from .report import Report
 
 __all__ = ["run_paper"]
@@ -24,26 +27,118 @@ class Progress:
         sys.stderr.flush()
 
 
+def _paper_vs_workbench(r):
+    rows = []
+    for _, f in r["rigid"]["folds"].iterrows():
+        rows.append({"item": f"Table 3 fold {f['label']}: delta_sht / alpha / q",
+                     "paper": f"{f['paper_delta_sht_deg']} / {f['paper_alpha_deg']} / {f['paper_q_degps']}",
+                     "workbench": f"{f['delta_sht_deg']:.3f} / {f['alpha_deg']:.3f} / {f['q_degps']:.3f}",
+                     "reason if different": "rigid tables calibrated to Table 3 (representative data)"})
+    fl = r["flex"]
+    rows.append({"item": "C2 unstable above alpha (Sec. IV.B)", "paper": "4.5 deg",
+                 "workbench": f"{fl['onset']['C2']:.2f} deg",
+                 "reason if different": "constant strip-theory coefficients cannot remove folds 2-3 and keep fold 1 at 4.5 deg "
+                                        "(docs/elastic_coupling.md)"})
+    for k, (lam_p, name) in enumerate(zip(["-0.52+12.4i", "-2.67+17.8i", "-0.44+21.2i", "-0.30+22.0i"],
+                                          ["elastic 1", "elastic 2", "elastic 3", "elastic 4"])):
+        m = fl["modes"]["C1"]
+        m = m[m["name"] == name]
+        got = f"{m['real'].iloc[0]:.2f}+{m['imag'].iloc[0]:.2f}i" if len(m) else "-"
+        rows.append({"item": f"Table 4 {name} (C1 open loop, cruise)", "paper": lam_p, "workbench": got,
+                     "reason if different": "representative mode shapes; Table 4 values are placed exactly by SCAS-C1"})
+    rows.append({"item": "Table 4 short period (SCAS-C1 on C1)", "paper": "-1.50+1.50i, zeta 0.70",
+                 "workbench": "placed exactly at every breakpoint (tests/test_scas.py)", "reason if different": ""})
+    c2 = r["scas_c0"]["table5"]
+    c2 = c2[c2["model"] == "C2+SCAS-C0"]
+    hb = c2[c2["type"] == "Hopf"]
+    for k, (lab, acom, a, typ) in enumerate(__import__("b1ctrl.studies.augmented", fromlist=["TABLE5"]).TABLE5):
+        match = c2[c2["type"] == typ]
+        got = "; ".join(f"{v:.2f}" for v in match["alpha_com_deg"]) if len(match) else "not found"
+        rows.append({"item": f"Table 5 #{lab} {typ}", "paper": f"alpha_com {acom} / alpha {a}", "workbench": got if k == 0 or typ != "Hopf" else got,
+                     "reason if different": "" if len(match) else "structure differs with the representative data"})
+    if len(hb):
+        rows.append({"item": "C2+SCAS-C0 Hopf criticality", "paper": "supercritical",
+                     "workbench": ", ".join("supercritical" if v < 0 else "subcritical" for v in hb["l1"]),
+                     "reason if different": ""})
+    return pd.DataFrame(rows).drop_duplicates(subset=["item"])
+
+
 def run_paper(out_dir="reports", quick=False, data=None):
     """Run the studies and write ``b1ctrl_report.html``, ``b1ctrl_report.pdf`` and CSV data to out_dir."""
     from . import __version__
     from .datafiles import write_atomic
-    from .studies.unaugmented import rigid_study
+    from .studies.augmented import scas_c0_study, scas_c1_study, time_history_study
+    from .studies.unaugmented import flexible_study, rigid_study
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
     rep = Report("b1ctrl: flexible B-1-like aircraft, bifurcation and control-law study",
-                 f"b1ctrl {__version__}; representative data (see README: published vs representative)")
-    steps = [("unaugmented C0 (Table 3, Figs. 6-7)", lambda: rigid_study(rep, data=data, n_grid=121 if quick else 301))]
-    prog = Progress(len(steps) + 1)
-    results = {}
-    for name, fn in steps:
-        prog.step(name)
-        results[name] = fn()
-    r0 = results[steps[0][0]]
-    write_atomic(out / "c0_folds.csv", r0["folds"].to_csv(index=False))
+                 f"b1ctrl {__version__}; representative data (README: published vs representative)")
+    prog = Progress(7)
+    r = {}
+    prog.step("unaugmented C0 (Table 3, Figs. 6-7)")
+    r["rigid"] = rigid_study(rep, data=data)
+    prog.step("unaugmented C1/C2 (Figs. 8-11)")
+    r["flex"] = flexible_study(rep, data=data)
+    prog.step("SCAS-C0 on C0/C1/C2, periodic orbits, PD switching (Figs. 13-16, Table 5)")
+    r["scas_c0"] = scas_c0_study(rep, data=data, quick=quick)
+    prog.step("time histories and the Fig. 19 ramp")
+    r["th"] = time_history_study(rep, data=data, c2=r["scas_c0"], quick=quick)
+    prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
+    r["scas_c1"] = scas_c1_study(rep, data=data, quick=quick)
+    prog.step("cross-checks, efficiency, tables")
+    rep.section("Linear prediction vs continuation (cross-check)")
+    cross = pd.concat([r["rigid"]["crosscheck"], r["flex"]["crosscheck"], r["scas_c0"]["crosscheck"]], ignore_index=True)
+    rep.text("For each special point of an equilibrium branch: where an eigenvalue of the linearizations along the "
+             "branch crosses the imaginary axis (interpolated between branch points: what a classical analysis on a "
+             "grid of trims predicts) beside the refined continuation result. What only the nonlinear analysis adds: "
+             "Hopf criticality (l1), LCO amplitudes and periods, folds of periodic orbits and bistable ranges, "
+             "period doubling.")
+    rep.table(cross, "Cross-check: linear prediction vs continuation (deg)")
+    # efficiency (Sec. V.C claim)
+    c2s = r["scas_c0"]["studies"]["C2"]
+    t_cont = sum(c2s.seconds.values())
+    th = r["th"]
+    t_sim_runs = sum(df.attrs["wall_s"] for df in th["runs"].values()) / max(len(th["runs"]), 1)
+    sim_dur = float(np.mean([df["t"].iloc[-1] for df in th["runs"].values()]))
+    n_grid = 31  # constant-alpha_com runs to see the same structure on a 1-deg grid over -10..20 deg
+    t_grid = n_grid * t_sim_runs
+    ratio = (th["ramp_seconds"] + t_grid) / t_cont
+    eff = pd.DataFrame([
+        {"task": "continuation of the C2+SCAS-C0 diagram (equilibria + periodic + PD)", "seconds": t_cont},
+        {"task": f"Fig. 19 ramp simulation ({th['ramp_spec'].duration_s:.0f} s of flight)", "seconds": th["ramp_seconds"]},
+        {"task": f"grid of {n_grid} constant-alpha_com simulations ({sim_dur:.0f} s each, measured mean x {n_grid})",
+         "seconds": t_grid},
+        {"task": "ratio simulation effort / continuation", "seconds": ratio},
+    ])
+    rep.section("Efficiency: continuation vs simulation (Sec. V.C, Conclusions)")
+    rep.text(f"Measured in this run. The simulations together cost {ratio:.1f} times the continuation, and still "
+             "show only the attracting solutions: unstable equilibria and unstable LCOs are invisible to them.")
+    rep.table(eff, "Wall-clock seconds on this machine")
+    rep.section("Paper vs workbench")
+    rep.text("Every number of Tables 3-5 beside the workbench's, with the reason wherever they differ. The bundled data "
+             "are representative (the NASA B-1 tables are not public).")
+    pvw = _paper_vs_workbench(r)
+    rep.table(pvw, "Paper vs workbench")
+    # CSV outputs
+    r["scas_c0"]["schedule"].to_csv(out / "schedule_scas_c0.csv")
+    r["scas_c1"]["schedule"].to_csv(out / "schedule_scas_c1.csv")
+    for name, st in [("c0_open_loop", r["rigid"]["study"])] + \
+            [(f"{c.lower()}_scas_c0", s) for c, s in r["scas_c0"]["studies"].items()]:
+        write_atomic(out / f"branch_{name}.csv", st.equilibrium_points().to_csv(index=False))
+        for k, (label, po, _p) in enumerate(st.periodic):
+            write_atomic(out / f"branch_{name}_periodic{k + 1}.csv", st.periodic_points(po).to_csv(index=False))
+    write_atomic(out / "special_points.csv", r["scas_c0"]["table5"].to_csv(index=False))
+    write_atomic(out / "crosscheck.csv", cross.to_csv(index=False))
+    write_atomic(out / "paper_vs_workbench.csv", pvw.to_csv(index=False))
     prog.step("writing reports")
+    total = time.perf_counter() - t_start
+    rep.subtitle += f"; generated in {total:.0f} s"
     rep.write_html(out / "b1ctrl_report.html")
     n = rep.write_pdf(out / "b1ctrl_report.pdf")
-    sys.stderr.write(f"wrote {out / 'b1ctrl_report.html'}, {out / 'b1ctrl_report.pdf'} ({n} pages)\n")
-    return results
+    sys.stderr.write(f"wrote {out / 'b1ctrl_report.html'}, {out / 'b1ctrl_report.pdf'} ({n} pages) in "
+                     f"{time.perf_counter() - t_start:.0f} s\n")
+    r["pages"] = n
+    r["seconds"] = total
+    return r

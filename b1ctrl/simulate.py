@@ -137,8 +137,13 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         dt_out = 0.02 if t_end <= 400 else t_end / 20000
     t_eval = np.arange(0.0, t_end + 0.5 * dt_out, dt_out) if dt_out else np.linspace(0, t_end, n_out)
     t_eval = t_eval[t_eval <= t_end]
+    kw = {}
+    if method in ("LSODA", "BDF", "Radau") and hasattr(cl, "jacobian"):
+        # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
+        kw["jac"] = lambda t, x: cl.jacobian(x, math.radians(float(cmd(t))))
     t0 = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, t_end), x0, method=method, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step)
+    sol = solve_ivp(rhs, (0.0, t_end), x0, method=method, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step,
+                    **kw)
     wall = time.perf_counter() - t0
     X = sol.y
     df = pd.DataFrame({"t": sol.t, "alpha_com_deg": np.array([float(cmd(t)) for t in sol.t]) if ramp else a0})

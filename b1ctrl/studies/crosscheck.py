@@ -26,12 +26,15 @@ def linear_crossings(eq, imag_tol=1e-6):
     p = np.asarray(eq.p)
     out = []
     for kind in ("LP", "HB"):
-        vals = []
-        for row in lam:
-            sel = np.abs(row.imag) <= imag_tol * max(1.0, np.abs(row).max()) if kind == "LP" else \
-                np.abs(row.imag) > imag_tol * max(1.0, np.abs(row).max())
-            vals.append(row[sel].real.max() if np.any(sel) else np.nan)
-        vals = np.asarray(vals)
+        if kind == "LP":
+            # a real eigenvalue through zero <=> det(f_x) = prod(lambda) changes sign
+            vals = np.prod(lam, axis=1).real
+        else:
+            vals = []
+            for row in lam:
+                sel = np.abs(row.imag) > imag_tol * max(1.0, np.abs(row).max())
+                vals.append(row[sel].real.max() if np.any(sel) else np.nan)
+            vals = np.asarray(vals)
         for i in range(len(vals) - 1):
             a, b = vals[i], vals[i + 1]
             if np.isnan(a) or np.isnan(b) or a == b or np.sign(a) == np.sign(b):
@@ -54,7 +57,9 @@ def crosscheck_table(eq, model_label, cp_name):
     for _, s in eq.special.iterrows():
         if s["type"] not in ("LP", "HB"):
             continue
-        cands = [(abs(r["p"] - s["p"]), k) for k, r in enumerate(lin) if r["type"] == s["type"] and k not in used]
+        # a linear crossing belongs to this point only if it lies within ~0.5 deg of it
+        cands = [(abs(r["p"] - s["p"]), k) for k, r in enumerate(lin)
+                 if r["type"] == s["type"] and k not in used and abs(r["p"] - s["p"]) < math.radians(0.5)]
         lp = None
         if cands:
             d, k = min(cands)

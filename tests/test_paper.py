@@ -1,0 +1,74 @@
+"""End-to-end: the main job on a reduced grid; report contents; cross-checks; LCO vs periodic branch."""
+import re
+
+import numpy as np
+import pytest
+
+from b1ctrl.paper import run_paper
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reports")
+    return out, run_paper(out_dir=out, quick=True)
+
+
+def test_reports_and_csvs_exist(paper):
+    out, r = paper
+    for f in ("b1ctrl_report.html", "b1ctrl_report.pdf", "schedule_scas_c0.csv", "schedule_scas_c1.csv",
+              "branch_c2_scas_c0.csv", "special_points.csv", "crosscheck.csv", "paper_vs_workbench.csv"):
+        assert (out / f).stat().st_size > 100, f
+
+
+def test_html_is_self_contained(paper):
+    out, _ = paper
+    html = (out / "b1ctrl_report.html").read_text()
+    assert not re.search(r"""(src|href)\s*=\s*['"]?(https?:)?//""", html)
+    assert "<script" not in html and "@import" not in html
+    assert html.count("data:image/png;base64,") >= 10
+    for title in ("Unaugmented rigid model C0", "Unaugmented flexible models", "SCAS-C0", "Time histories",
+                  "SCAS-C1", "Linear prediction vs continuation", "Efficiency", "Paper vs workbench"):
+        assert title in html
+
+
+def test_pdf_has_expected_pages(paper):
+    out, r = paper
+    data = (out / "b1ctrl_report.pdf").read_bytes()
+    assert data[:5] == b"%PDF-"
+    assert len(re.findall(rb"/Type\s*/Page[^s]", data)) == r["pages"] >= 15
+
+
+def test_linear_and_continuation_agree(paper):
+    """LP/HB of every equilibrium branch: the linear prediction (eigenvalue crossing interpolated between
+    branch points) is within 0.05 deg of the refined continuation value."""
+    _, r = paper
+    for key in ("rigid", "flex", "scas_c0"):
+        cr = r[key]["crosscheck"]
+        matched = cr[cr["type"].isin(["LP", "HB"])]
+        assert len(matched) > 0
+        assert np.all(np.abs(matched["difference_deg"].to_numpy()) < 0.05), matched
+
+
+def test_lco_at_point_B_matches_periodic_branch(paper):
+    _, r = paper
+    cmp = r["th"]["lco_compare"]
+    assert cmp is not None
+    amp = cmp[cmp["quantity"] == "amplitude (max-min), deg"].iloc[0]
+    assert abs(amp["relative difference"]) < 0.02
+    per = cmp[cmp["quantity"] == "period, s"].iloc[0]
+    assert abs(per["relative difference"]) < 0.01
+
+
+def test_c2_scas_c0_has_supercritical_hopf(paper):
+    _, r = paper
+    t5 = r["scas_c0"]["table5"]
+    hb = t5[(t5["model"] == "C2+SCAS-C0") & (t5["type"] == "Hopf")]
+    assert len(hb) >= 1 and (hb["l1"] < 0).all()
+    # the rigid design keeps C0 stable over the whole range (Fig. 13)
+    assert r["scas_c0"]["studies"]["C0"].equilibrium_points().query("-10 <= cp <= 20")["stable"].all()
+    assert r["scas_c0"]["sp_errors"].max() < 1e-8
+
+
+def test_scas_c1_stabilises_both(paper):
+    _, r = paper
+    assert r["scas_c1"]["stable_everywhere"] == {"C1": True, "C2": True}
