@@ -238,29 +238,35 @@ class Aircraft:
                 "and extrapolation is off (drop --no-extrapolate, or pass extrapolate=True)"
             )
 
-    def coefficients(self, x, u):
-        """Total ``C_Z``, ``C_M`` and (flexible) generalized coefficients at ``(x, u)``.
-
-        Returns a dict of arrays (vectorized over trailing axis of ``x``).
-        """
+    def _columns(self, x, u):
+        """Broadcast x (n,)|(n,k), u (2,)|(2,k) to 2-D columns; returns X, U, single."""
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         single = x.ndim == 1
         X = x[:, None] if single else x
         U = u[:, None] if u.ndim == 1 else u
-        U = np.broadcast_to(U, (2, X.shape[1]))
+        return X, np.broadcast_to(U, (2, X.shape[1])), single
+
+    def _aero(self, X, U):
+        """Total C_Z and C_M of Eqs. (4)-(5) (rigid tables + elastic terms) and the table values."""
         a, q = X[0], X[1]
         self._check_alpha(a)
         v, _ = self.table(a)
         d, dcv = U[0], U[1]
         CZ = v[:, 0] + v[:, 1] * a + v[:, 2] * d + v[:, 3] * dcv + self.chat * v[:, 4] * q
         CM = v[:, 5] + v[:, 6] * a + v[:, 7] * d + v[:, 8] * dcv + self.chat * v[:, 9] * q
-        out = {"CZ": CZ, "CM": CM}
         if self.flexible:
             nm = self.n_modes
             eta, etad = X[2:2 + nm], X[2 + nm:2 + 2 * nm]
-            out["CZ"] = CZ + self.Z_eta @ eta + self.chat * (self.Z_etad @ etad)
-            out["CM"] = CM + self.M_eta @ eta + self.chat * (self.M_etad @ etad)
+            CZ = CZ + self.Z_eta @ eta + self.chat * (self.Z_etad @ etad)
+            CM = CM + self.M_eta @ eta + self.chat * (self.M_etad @ etad)
+        return CZ, CM
+
+    def coefficients(self, x, u):
+        """Total ``C_Z`` and ``C_M`` at ``(x, u)`` (vectorized over the trailing axis of ``x``)."""
+        X, U, single = self._columns(x, u)
+        CZ, CM = self._aero(X, U)
+        out = {"CZ": CZ, "CM": CM}
         if single:
             out = {k: val[0] for k, val in out.items()}
         return out
@@ -279,28 +285,18 @@ class Aircraft:
         -------
         ndarray, shape like ``x``
         """
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
-        single = x.ndim == 1
-        if x.shape[0] != self.n:
-            raise InputError(f"state has {x.shape[0]} entries, configuration {self.config} has {self.n} ({self.states})")
-        if u.shape[0] != 2:
-            raise InputError(f"input has {u.shape[0]} entries, expected 2 (delta_sht, delta_cv)")
-        X = x[:, None] if single else x
-        U = u[:, None] if u.ndim == 1 else u
-        U = np.broadcast_to(U, (2, X.shape[1]))
+        if np.shape(x)[0] != self.n:
+            raise InputError(f"state has {np.shape(x)[0]} entries, configuration {self.config} has {self.n} ({self.states})")
+        if np.shape(u)[0] != 2:
+            raise InputError(f"input has {np.shape(u)[0]} entries, expected 2 (delta_sht, delta_cv)")
+        X, U, single = self._columns(x, u)
         a, q = X[0], X[1]
-        self._check_alpha(a)
-        v, _ = self.table(a)
         d, dcv = U[0], U[1]
-        CZ = v[:, 0] + v[:, 1] * a + v[:, 2] * d + v[:, 3] * dcv + self.chat * v[:, 4] * q
-        CM = v[:, 5] + v[:, 6] * a + v[:, 7] * d + v[:, 8] * dcv + self.chat * v[:, 9] * q
+        CZ, CM = self._aero(X, U)
         out = np.empty_like(X)
         if self.flexible:
             nm = self.n_modes
             eta, etad = X[2:2 + nm], X[2 + nm:2 + 2 * nm]
-            CZ = CZ + self.Z_eta @ eta + self.chat * (self.Z_etad @ etad)
-            CM = CM + self.M_eta @ eta + self.chat * (self.M_etad @ etad)
             adot = q + self.kz * CZ
             Ceta = (self.g0[:, None] + self.ga[:, None] * a + self.gd[:, None] * d + self.gcv[:, None] * dcv
                     + self.G_eta @ eta
