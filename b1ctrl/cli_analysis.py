@@ -100,6 +100,7 @@ def cmd_simulate(args):
 
 
 def register(sub, add_model_args, finite_float, positive_float):
+    register_study(sub)
     s = sub.add_parser("simulate", help="closed-loop time history (solve_ivp)")
     add_model_args(s)
     s.add_argument("--law", choices=["scas-c0", "scas-c1"], required=True)
@@ -129,3 +130,50 @@ def register(sub, add_model_args, finite_float, positive_float):
     s.add_argument("--ntst", type=int, default=40, help="collocation mesh intervals")
     s.add_argument("--plot", type=Path, default=None, help="bifurcation diagram figure (.png/.pdf)")
     s.set_defaults(func=cmd_bifurcate)
+
+
+STUDIES = ("rigid", "flexible", "scas-c0", "time-histories", "scas-c1")
+
+
+def cmd_study(args):
+    """One study of the paper, with its own HTML + PDF report (``report_<name>.html/.pdf``)."""
+    from .datafiles import write_atomic
+    from .report import Report
+    from .studies import augmented, unaugmented
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = Report(f"b1ctrl study: {args.name}")
+    if args.name == "rigid":
+        res = unaugmented.rigid_study(rep, data=args.data)
+        write_atomic(out / "c0_folds.csv", res["folds"].to_csv(index=False))
+    elif args.name == "flexible":
+        res = unaugmented.flexible_study(rep, data=args.data)
+        write_atomic(out / "flexible_special_points.csv", res["special"].to_csv(index=False))
+    elif args.name == "scas-c0":
+        res = augmented.scas_c0_study(rep, data=args.data, quick=args.quick)
+        write_atomic(out / "special_points.csv", res["table5"].to_csv(index=False))
+        res["schedule"].to_csv(out / "schedule_scas_c0.csv")
+    elif args.name == "time-histories":
+        c2 = augmented.scas_c0_study(None, data=args.data, quick=args.quick)
+        res = augmented.time_history_study(rep, data=args.data, c2=c2, quick=args.quick)
+        for k, df in res["runs"].items():
+            write_atomic(out / f"history_{k.split()[0]}.csv", df.to_csv(index=False))
+        write_atomic(out / "history_ramp.csv", res["ramp"].to_csv(index=False))
+    else:
+        res = augmented.scas_c1_study(rep, data=args.data, quick=args.quick)
+        write_atomic(out / "scas_c1_handling_qualities.csv", res["hq"].to_csv(index=False))
+        res["schedule"].to_csv(out / "schedule_scas_c1.csv")
+    stem = f"report_{args.name.replace('-', '_')}"
+    rep.write_html(out / f"{stem}.html")
+    n = rep.write_pdf(out / f"{stem}.pdf")
+    print(f"wrote {out / (stem + '.html')} and {out / (stem + '.pdf')} ({n} pages)")
+
+
+def register_study(sub):
+    s = sub.add_parser("study", help="run one study of the paper (its own HTML + PDF report)")
+    s.add_argument("name", choices=STUDIES)
+    s.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR")
+    s.add_argument("--data", type=Path, default=None, metavar="DIR")
+    s.add_argument("--quick", action="store_true", help="reduced grids")
+    s.set_defaults(func=cmd_study)

@@ -63,6 +63,51 @@ def _paper_vs_workbench(r):
     return pd.DataFrame(rows).drop_duplicates(subset=["item"])
 
 
+def _findings(rep, r):
+    """Executive summary computed from the results: where each design degrades and why."""
+    lines = []
+    c0 = r["rigid"]["folds"]
+    lines.append(f"Unaugmented C0: {len(c0)} folds at alpha = " + ", ".join(f"{a:.2f}" for a in c0["alpha_deg"])
+                 + " deg (Table 3: 5.19, 12.3, 15.1); unstable over most of the range above the first fold.")
+    on = r["flex"]["onset"]
+    lines.append("Unaugmented flexible models lose stability earlier: first unstable trim at alpha = "
+                 + ", ".join(f"{c} {v:.2f} deg" for c, v in on.items()) + ".")
+    t5 = r["scas_c0"]["table5"]
+    for mdl in ("C0+SCAS-C0", "C1+SCAS-C0", "C2+SCAS-C0"):
+        sub = t5[(t5["model"] == mdl) & (t5["branch"] == "equilibrium")] if len(t5) else t5
+        hb = sub[sub["type"] == "Hopf"] if len(sub) else sub
+        if len(hb):
+            txt = ", ".join(f"{a:.2f} deg ({'supercritical' if l1 < 0 else 'subcritical'}, l1 = {l1:.3g})"
+                            for a, l1 in zip(hb["alpha_com_deg"], hb["l1"]))
+            lines.append(f"{mdl}: the equilibrium loses stability through Hopf bifurcation(s) at alpha_com = {txt}: "
+                         "the rigid-body design does not account for the low-frequency elastic mode.")
+        else:
+            lines.append(f"{mdl}: stable equilibria over the whole alpha_com window (no bifurcation).")
+    spt = r["scas_c0"]["sp_track"]
+    for mdl, g in spt.groupby("model"):
+        g = g[(g["alpha_com_deg"] >= -10) & (g["alpha_com_deg"] <= 20)]
+        if len(g):
+            k = int(np.argmin(g["sp_zeta"].to_numpy()))
+            lines.append(f"{mdl}: short-period damping ranges {g['sp_zeta'].min():.2f}-{g['sp_zeta'].max():.2f} "
+                         f"(design 0.707), lowest at alpha_com = {g['alpha_com_deg'].iloc[k]:.1f} deg.")
+    po = r["scas_c0"]["studies"]["C2"].periodic
+    if po:
+        st = r["scas_c0"]["studies"]["C2"]
+        df = st.periodic_points(po[0][1])
+        lines.append(f"C2+SCAS-C0 LCO: up to {df['alpha_deg'].max():.2f} deg maximum alpha "
+                     f"(amplitude {(df['alpha_deg'] - df['alpha_min_deg']).max():.2f} deg), period "
+                     f"{df['period_s'].min():.2f}-{df['period_s'].max():.2f} s; stable on "
+                     f"{100 * df['stable'].mean():.0f} % of the branch.")
+    hq = r["scas_c1"]["hq"]
+    for cfg, g in hq.groupby("config"):
+        worst = g.loc[g["sp_zeta"].idxmin()]
+        lines.append(f"{cfg}+SCAS-C1: stable everywhere = {r['scas_c1']['stable_everywhere'][cfg]}; short-period "
+                     f"damping {g['sp_zeta'].min():.2f}-{g['sp_zeta'].max():.2f}, MIL-F-8785C level "
+                     f"{int(g['level'].min())}-{int(g['level'].max())} (worst at alpha_com = {worst['alpha_com_deg']:.1f} deg).")
+    rep.section("Findings: where the designs degrade and why", position=0)
+    rep.text("\n\n".join(lines))
+
+
 def run_paper(out_dir="reports", quick=False, data=None):
     """Run the studies and write ``b1ctrl_report.html``, ``b1ctrl_report.pdf`` and CSV data to out_dir."""
     from . import __version__
@@ -75,18 +120,30 @@ def run_paper(out_dir="reports", quick=False, data=None):
     t_start = time.perf_counter()
     rep = Report("b1ctrl: flexible B-1-like aircraft, bifurcation and control-law study",
                  f"b1ctrl {__version__}; representative data (README: published vs representative)")
-    prog = Progress(7)
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .studies.augmented import ramp_job, simulation_grid
+
+    prog = Progress(8)
     r = {}
-    prog.step("unaugmented C0 (Table 3, Figs. 6-7)")
+    # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
+    pool = ProcessPoolExecutor(max_workers=1)
+    ramp_future = pool.submit(ramp_job, data, quick)
+    prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp started in a worker process")
     r["rigid"] = rigid_study(rep, data=data)
     prog.step("unaugmented C1/C2 (Figs. 8-11)")
     r["flex"] = flexible_study(rep, data=data)
     prog.step("SCAS-C0 on C0/C1/C2, periodic orbits, PD switching (Figs. 13-16, Table 5)")
     r["scas_c0"] = scas_c0_study(rep, data=data, quick=quick)
-    prog.step("time histories and the Fig. 19 ramp")
-    r["th"] = time_history_study(rep, data=data, c2=r["scas_c0"], quick=quick)
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r["scas_c1"] = scas_c1_study(rep, data=data, quick=quick)
+    prog.step("grid of constant-alpha_com simulations (efficiency comparison)")
+    grid = np.arange(-10.0, 20.001, 6.0 if quick else 2.0)
+    r["grid"], t_grid = simulation_grid(data, r["scas_c0"], grid, t_end=60.0 if quick else 120.0)
+    prog.step("time histories; waiting for the Fig. 19 ramp")
+    ramp_result = ramp_future.result()
+    pool.shutdown()
+    r["th"] = time_history_study(rep, data=data, c2=r["scas_c0"], quick=quick, ramp_result=ramp_result)
     prog.step("cross-checks, efficiency, tables")
     rep.section("Linear prediction vs continuation (cross-check)")
     cross = pd.concat([r["rigid"]["crosscheck"], r["flex"]["crosscheck"], r["scas_c0"]["crosscheck"]], ignore_index=True)
@@ -100,15 +157,11 @@ def run_paper(out_dir="reports", quick=False, data=None):
     c2s = r["scas_c0"]["studies"]["C2"]
     t_cont = sum(c2s.seconds.values())
     th = r["th"]
-    t_sim_runs = sum(df.attrs["wall_s"] for df in th["runs"].values()) / max(len(th["runs"]), 1)
-    sim_dur = float(np.mean([df["t"].iloc[-1] for df in th["runs"].values()]))
-    n_grid = 31  # constant-alpha_com runs to see the same structure on a 1-deg grid over -10..20 deg
-    t_grid = n_grid * t_sim_runs
     ratio = (th["ramp_seconds"] + t_grid) / t_cont
     eff = pd.DataFrame([
         {"task": "continuation of the C2+SCAS-C0 diagram (equilibria + periodic + PD)", "seconds": t_cont},
         {"task": f"Fig. 19 ramp simulation ({th['ramp_spec'].duration_s:.0f} s of flight)", "seconds": th["ramp_seconds"]},
-        {"task": f"grid of {n_grid} constant-alpha_com simulations ({sim_dur:.0f} s each, measured mean x {n_grid})",
+        {"task": f"grid of {len(grid)} constant-alpha_com simulations ({'60' if quick else '120'} s of flight each)",
          "seconds": t_grid},
         {"task": "ratio simulation effort / continuation", "seconds": ratio},
     ])
@@ -116,6 +169,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
     rep.text(f"Measured in this run. The simulations together cost {ratio:.1f} times the continuation, and still "
              "show only the attracting solutions: unstable equilibria and unstable LCOs are invisible to them.")
     rep.table(eff, "Wall-clock seconds on this machine")
+    rep.table(r["grid"], "What the simulation grid sees: attractor extent after 70 % of each run")
+    _findings(rep, r)
     rep.section("Paper vs workbench")
     rep.text("Every number of Tables 3-5 beside the workbench's, with the reason wherever they differ. The bundled data "
              "are representative (the NASA B-1 tables are not public).")

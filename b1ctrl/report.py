@@ -47,15 +47,20 @@ class Report:
         self.subtitle = subtitle
         self.sections: list[Section] = []
 
-    def section(self, title: str) -> Section:
+    def section(self, title: str, position: int | None = None) -> Section:
+        """Start a section (appended, or inserted at ``position``); later items go into it."""
         s = Section(title)
-        self.sections.append(s)
+        if position is None:
+            self.sections.append(s)
+        else:
+            self.sections.insert(position, s)
+        self._current = s
         return s
 
     def _cur(self):
         if not self.sections:
             self.section("")
-        return self.sections[-1]
+        return getattr(self, "_current", self.sections[-1])
 
     def text(self, text: str):
         self._cur().items.append(("text", text, ""))

@@ -72,3 +72,13 @@ def test_c2_scas_c0_has_supercritical_hopf(paper):
 def test_scas_c1_stabilises_both(paper):
     _, r = paper
     assert r["scas_c1"]["stable_everywhere"] == {"C1": True, "C2": True}
+
+
+@pytest.mark.parametrize("name", ["rigid", "flexible", "scas-c0", "time-histories", "scas-c1"])
+def test_each_study_runs_from_the_cli(name, tmp_path, capsys):
+    from b1ctrl.cli import main
+
+    assert main(["study", name, "--quick", "--out", str(tmp_path)]) == 0
+    stem = "report_" + name.replace("-", "_")
+    assert (tmp_path / f"{stem}.html").stat().st_size > 2000
+    assert (tmp_path / f"{stem}.pdf").read_bytes()[:5] == b"%PDF-"

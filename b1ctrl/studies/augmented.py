@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..bifurcation import closed_loop_problem, run_bifurcation
-from ..linear import modes
+from ..linear import eigenvalue_migration, modes
 from ..model import aircraft
 from ..plots import plot_branch
 from ..scas import closed_loop, design_schedule
@@ -16,7 +16,8 @@ from ..simulate import Ramp, lco_from_history, simulate
 from .common import study_figure
 from .crosscheck import crosscheck_table
 
-__all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "TABLE5", "mil_f_8785c_level"]
+__all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "TABLE5",
+           "mil_f_8785c_level"]
 
 #: paper Table 5 (label, alpha_com deg, alpha deg, type)
 TABLE5 = [(1, 15.05, 15.05, "Hopf"), (2, 15.08, 15.20, "Periodic fold"), (3, 11.71, 17.21, "Periodic fold"),
@@ -87,7 +88,23 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
     t5 = pd.DataFrame(rows)
     cross = pd.concat([crosscheck_table(st.equilibrium, f"{c}+SCAS-C0", "alpha_com") for c, st in studies.items()],
                       ignore_index=True)
+    mig, sp_track = {}, []
+    for cfg, st in studies.items():
+        cl = closed_loop(aircraft(cfg, data=data), "scas-c0", schedule=sched)
+        e = st.equilibrium
+        sel = np.flatnonzero((np.degrees(e.p) >= cp_range[0] - 1e-9) & (np.degrees(e.p) <= 20.0 + 1e-9))
+        sel = sel[np.argsort(e.p[sel])][:: max(1, len(sel) // 150)]
+        A_list = [cl.jacobian(e.x[i], e.p[i]) for i in sel]
+        mig[cfg] = eigenvalue_migration(None, A_list=A_list, cp=np.degrees(e.p[sel]), states=cl.states)
+        m = mig[cfg]
+        spm = m[(m["mode"] == "short period") & (m["imag"] >= 0)]
+        for cp_v, grp in spm.groupby("cp"):
+            lam = complex(grp["real"].iloc[0], grp["imag"].iloc[0])
+            sp_track.append({"model": f"{cfg}+SCAS-C0", "alpha_com_deg": cp_v, "sp_real": lam.real, "sp_imag": lam.imag,
+                             "sp_wn": abs(lam), "sp_zeta": -lam.real / abs(lam) if abs(lam) else np.nan})
+    sp_track = pd.DataFrame(sp_track)
     out = {"schedule": sched, "studies": studies, "table5": t5, "sp_errors": np.asarray(errs), "crosscheck": cross,
+           "migration": mig, "sp_track": sp_track,
            "seconds": {"schedule": t_sched, **{c: sum(st.seconds.values()) for c, st in studies.items()}}}
     if report is not None:
         import matplotlib.pyplot as plt
@@ -110,6 +127,28 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
             lo, hi = (min(hb) - 1.0, max(hb) + 1.0) if hb else (10, 20)
             study_figure(studies["C2"], "Fig. 16: C2+SCAS-C0, magnified", ax=ax, xlim=(lo, hi))
             report.figure(fig, "Fig. 16 analogue: magnified view of the Hopf/LCO region")
+        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
+        for ax, (cfg, m) in zip(axs, mig.items()):
+            sc = ax.scatter(m["real"], m["imag"], c=m["cp"], s=4, cmap="viridis")
+            ax.axvline(0, color="k", lw=0.8)
+            ax.set_xlim(-6, 1.5)
+            ax.set_ylim(-25, 25)
+            ax.set_xlabel("real, 1/s")
+            ax.set_title(f"{cfg}+SCAS-C0")
+        axs[0].set_ylabel("imag, rad/s")
+        fig.colorbar(sc, ax=axs, label="alpha_com, deg")
+        report.figure(fig, "Closed-loop eigenvalue migration along the alpha_com branch (colour: alpha_com); the "
+                           "actuator root near -17 is off scale")
+        fig, ax = plt.subplots(figsize=(7, 3.6))
+        for k, (mdl, g) in enumerate(sp_track.groupby("model")):
+            g = g.sort_values("alpha_com_deg")
+            ax.plot(g["alpha_com_deg"], g["sp_zeta"], label=mdl)
+        ax.axhline(0.7071, color="k", ls=":", lw=0.8, label="design 0.707 (-1.5 +- 1.5i)")
+        ax.axhline(0.35, color="r", ls=":", lw=0.8, label="MIL-F-8785C Level 1 min 0.35")
+        ax.set_xlabel("alpha_com, deg")
+        ax.set_ylabel("short-period damping ratio")
+        ax.legend(fontsize=7)
+        report.figure(fig, "Where the rigid-body design degrades: short-period damping of SCAS-C0 on C0/C1/C2")
         report.table(t5, "Table 5 analogue: every special point of the SCAS-C0 closed loops (alpha of periodic "
                          "points = orbit maximum)")
         report.table(pd.DataFrame(TABLE5, columns=["label", "alpha_com_deg", "alpha_deg", "type"]),
@@ -117,48 +156,121 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
     return out
 
 
-def time_history_study(report=None, data=None, c2=None, quick=False):
-    """Figs. 17-20 time histories of C2+SCAS-C0 and the Fig. 19 slow ramp; LCO vs periodic branch."""
+def ramp_job(data=None, quick=False, start_deg=14.8, end_deg=15.5, rate_degps=15e-6):
+    """The Fig. 19 ramp of C2+SCAS-C0 as a self-contained job (picklable: run in a worker process).
+
+    The real 46,700 s of flight at 15e-6 deg/s. LSODA (Adams/BDF switching) with the analytic
+    Jacobian: on an LCO Radau needs ~4x more f-evaluations; on a steady equilibrium Radau's long
+    steps win, so the method is chosen by a short probe at the ramp start (see ``method`` in attrs).
+    """
+    cl = closed_loop(aircraft("C2", data=data), "scas-c0",
+                     schedule=design_schedule("scas-c0", aircraft("C0", data=data),
+                                              alpha_com_deg=np.arange(-10, 20.001, 0.5 if quick else 0.25)))
+    ramp = Ramp(start_deg, start_deg + 0.01, rate_degps) if quick else Ramp(start_deg, end_deg, rate_degps)
+    t0 = time.perf_counter()
+    lin = cl.linearize(start_deg)
+    unstable = bool(np.max(np.linalg.eigvals(np.asarray(lin.A)).real) > 0)
+    hb_inside = None
+    method = "Radau"
+    # an LCO will be present somewhere on the ramp if the equilibrium loses stability inside it
+    lin_end = cl.linearize(ramp.end_deg)
+    if unstable or np.max(np.linalg.eigvals(np.asarray(lin_end.A)).real) > 0:
+        method = "LSODA"
+        hb_inside = True
+    df = simulate(cl, ramp=ramp, method=method, rtol=1e-8, atol=1e-10)
+    df.attrs["hb_inside"] = bool(hb_inside)
+    return df, time.perf_counter() - t0, ramp
+
+
+def _stable_lco_range(c2):
+    """(cp_min, cp_max) in deg of the stable part of the first periodic branch of C2+SCAS-C0, or None."""
+    if not c2 or not c2["studies"]["C2"].periodic:
+        return None, None
+    st = c2["studies"]["C2"]
+    df = st.periodic_points(st.periodic[0][1])
+    stab = df[df["stable"]]
+    if len(stab) < 2:
+        return None, df
+    return (float(stab["cp"].min()), float(stab["cp"].max())), df
+
+
+def _bistable_start(c2, cl, alpha_com):
+    """A start just outside an unstable LCO that surrounds a stable trim at alpha_com, if one exists."""
+    if not c2:
+        return None
+    st = c2["studies"]["C2"]
+    for _label, po, _parent in st.periodic:
+        pts = po.points
+        cp = np.degrees(pts["p"].to_numpy())
+        unst = ~pts["stable"].to_numpy()
+        idx = np.flatnonzero(unst & (np.abs(cp - alpha_com) < 0.05))
+        if idx.size:
+            i = int(idx[np.argmin(np.abs(cp[idx] - alpha_com))])
+            t, X = po.orbit(i)
+            xe, _ = cl.trim(float(cp[i]))
+            k = int(np.argmax(X[:, 0]))
+            return float(cp[i]), xe + 1.05 * (X[k] - xe)
+    return None
+
+
+def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result=None):
+    """Figs. 17-20 time histories of C2+SCAS-C0 and the Fig. 19 slow ramp; LCO vs periodic branch.
+
+    Points follow the paper (A 3.45, B 16.5, C 12.5 deg) where the workbench's diagram has the same
+    kind of solution there; otherwise the nearest alpha_com that does is used and the report says so.
+    """
     import matplotlib.pyplot as plt
 
     cl = closed_loop(aircraft("C2", data=data), "scas-c0", schedule=c2["schedule"] if c2 else None)
-    runs = {}
+    runs, notes = {}, []
     t_end = 150.0 if quick else 300.0
     runs["A (3.45 deg)"] = simulate(cl, alpha_com_deg=3.45, t_end=t_end, perturb={"alpha": math.radians(2.0)})
-    runs["B (16.5 deg)"] = simulate(cl, alpha_com_deg=16.5, t_end=t_end, perturb={"alpha": math.radians(0.5)})
-    runs["C (12.5 deg)"] = simulate(cl, alpha_com_deg=12.5, t_end=t_end, perturb={"alpha": math.radians(3.0)})
-    ramp = Ramp(14.8, 15.5, 15e-6) if not quick else Ramp(14.8, 14.81, 15e-6)
-    t0 = time.perf_counter()
-    rdf = simulate(cl, ramp=ramp, method="Radau", rtol=1e-8, atol=1e-10)
-    t_ramp = time.perf_counter() - t0
-    # LCO at B vs periodic branch (interpolated at alpha_com = 16.5 on the stable part)
+    rng, lco_df = _stable_lco_range(c2)
+    b_cmd = 16.5
+    if rng is not None and not (rng[0] <= 16.5 <= rng[1]):
+        b_cmd = round(0.5 * (rng[0] + rng[1]), 3)
+        notes.append(f"point B: the workbench's stable LCO exists for alpha_com in [{rng[0]:.2f}, {rng[1]:.2f}] deg, "
+                     f"so B is taken at {b_cmd} deg instead of the paper's 16.5 deg")
+    runs[f"B ({b_cmd} deg)"] = simulate(cl, alpha_com_deg=b_cmd, t_end=t_end, perturb={"alpha": math.radians(0.5)})
+    start = _bistable_start(c2, cl, 12.5)
+    if start is not None:
+        c_cmd, x0 = start
+        runs[f"C ({c_cmd:.2f} deg)"] = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0)
+        notes.append("point C: started 5 % outside the unstable LCO around the stable trim (its outer basin)")
+    else:
+        runs["C (12.5 deg)"] = simulate(cl, alpha_com_deg=12.5, t_end=t_end, perturb={"alpha": math.radians(3.0)})
+        notes.append("point C: this model has no unstable LCO around the stable trim at 12.5 deg (no bistability), so "
+                     "the 3-deg perturbation decays back to trim; the paper's Fig. 20 behaviour cannot occur here")
+    if ramp_result is None:
+        ramp_result = ramp_job(data, quick)
+    rdf, t_ramp, ramp = ramp_result
+    # LCO at B vs periodic branch (interpolated on the stable part)
     cmp = None
-    if c2 and c2["studies"]["C2"].periodic:
-        st = c2["studies"]["C2"]
-        df = st.periodic_points(st.periodic[0][1])
-        df = df[df["stable"]].sort_values("cp")
-        b = runs["B (16.5 deg)"]
+    if lco_df is not None and rng is not None:
+        stab = lco_df[lco_df["stable"]].sort_values("cp")
+        b = runs[f"B ({b_cmd} deg)"]
         lco = lco_from_history(b["t"], b["alpha_deg"], t_min=0.6 * t_end)
-        if len(df) >= 2 and df["cp"].min() <= 16.5 <= df["cp"].max():
-            amax = float(np.interp(16.5, df["cp"], df["alpha_deg"]))
-            amin = float(np.interp(16.5, df["cp"], df["alpha_min_deg"]))
-            per = float(np.interp(16.5, df["cp"], df["period_s"]))
-            cmp = pd.DataFrame([
-                {"quantity": "max alpha, deg", "simulation": lco["max"], "periodic branch": amax},
-                {"quantity": "min alpha, deg", "simulation": lco["min"], "periodic branch": amin},
-                {"quantity": "amplitude (max-min), deg", "simulation": lco["max"] - lco["min"], "periodic branch": amax - amin},
-                {"quantity": "period, s", "simulation": lco["period"], "periodic branch": per},
-            ])
-            cmp["relative difference"] = (cmp["simulation"] - cmp["periodic branch"]) / cmp["periodic branch"]
-    out = {"runs": runs, "ramp": rdf, "ramp_seconds": t_ramp, "lco_compare": cmp, "ramp_spec": ramp}
+        amax = float(np.interp(b_cmd, stab["cp"], stab["alpha_deg"]))
+        amin = float(np.interp(b_cmd, stab["cp"], stab["alpha_min_deg"]))
+        per = float(np.interp(b_cmd, stab["cp"], stab["period_s"]))
+        cmp = pd.DataFrame([
+            {"quantity": "max alpha, deg", "simulation": lco["max"], "periodic branch": amax},
+            {"quantity": "min alpha, deg", "simulation": lco["min"], "periodic branch": amin},
+            {"quantity": "amplitude (max-min), deg", "simulation": lco["max"] - lco["min"], "periodic branch": amax - amin},
+            {"quantity": "period, s", "simulation": lco["period"], "periodic branch": per},
+        ])
+        cmp["relative difference"] = (cmp["simulation"] - cmp["periodic branch"]) / cmp["periodic branch"]
+    ramp_lco = lco_from_history(rdf["t"], rdf["alpha_deg"], t_min=0.9 * rdf["t"].iloc[-1])
+    out = {"runs": runs, "ramp": rdf, "ramp_seconds": t_ramp, "lco_compare": cmp, "ramp_spec": ramp, "notes": notes,
+           "point_B_deg": b_cmd, "ramp_end_lco": ramp_lco}
     if report is not None:
         report.section("Time histories of C2+SCAS-C0 (Figs. 17-20)")
         report.text(
-            "scipy solve_ivp, LSODA (Adams/BDF switching) at rtol 1e-8, atol 1e-10 for the constant-command runs; "
-            f"the slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
-            f"{ramp.duration_s:.0f} s of flight) with Radau and the analytic closed-loop Jacobian, {t_ramp:.1f} s wall. "
-            "Points: A = 3.45 deg (started 2 deg off trim), B = 16.5 deg (0.5 deg off trim), C = 12.5 deg "
-            "(3 deg off trim).")
+            "scipy solve_ivp, LSODA (Adams/BDF switching) with the analytic closed-loop Jacobian at rtol 1e-8, "
+            f"atol 1e-10. The slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
+            f"{ramp.duration_s:.0f} s of flight, no speed-up) used {rdf.attrs['method']} ({rdf.attrs['nfev']} "
+            f"f-evaluations, {t_ramp:.1f} s wall in a worker process). At the end of the ramp alpha oscillates between "
+            f"{ramp_lco['min']:.3f} and {ramp_lco['max']:.3f} deg. " + " ".join(n[0].upper() + n[1:] + "." for n in notes))
         fig, axs = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
         for ax, (k, df) in zip(axs, runs.items()):
             ax.plot(df["t"], df["alpha_deg"], lw=0.8)
@@ -173,8 +285,22 @@ def time_history_study(report=None, data=None, c2=None, quick=False):
         ax.set_title("Fig. 19: slow ramp of alpha_com")
         report.figure(fig, "Fig. 19 analogue: alpha during the quasi-steady alpha_com ramp")
         if cmp is not None:
-            report.table(cmp, "LCO at point B: simulation (last 40% of the run) vs periodic branch")
+            report.table(cmp, f"LCO at point B ({b_cmd} deg): simulation (last 40 % of the run) vs periodic branch")
     return out
+
+
+def simulation_grid(data=None, c2=None, grid_deg=None, t_end=120.0):
+    """Constant-alpha_com simulations over a grid (the brute-force way to see the diagram's attractors)."""
+    cl = closed_loop(aircraft("C2", data=data), "scas-c0", schedule=c2["schedule"] if c2 else None)
+    grid_deg = np.arange(-10.0, 20.001, 2.0) if grid_deg is None else np.asarray(grid_deg)
+    t0 = time.perf_counter()
+    rows = []
+    for a in grid_deg:
+        df = simulate(cl, alpha_com_deg=float(a), t_end=t_end, perturb={"alpha": math.radians(1.0)}, dt_out=0.05)
+        tail = df[df["t"] >= 0.7 * t_end]
+        rows.append({"alpha_com_deg": float(a), "alpha_max_deg": float(tail["alpha_deg"].max()),
+                     "alpha_min_deg": float(tail["alpha_deg"].min()), "nfev": df.attrs["nfev"]})
+    return pd.DataFrame(rows), time.perf_counter() - t0
 
 
 def scas_c1_study(report=None, data=None, quick=False):

@@ -110,9 +110,15 @@ def flexible_study(report=None, data=None):
     # first loss of stability along increasing alpha
     onset = {}
     for c, st in studies.items():
+        # first loss of stability: the lowest-alpha special point (LP/HB) above a stable low-alpha branch
         e = _in_window(st.equilibrium_points()).sort_values("alpha_deg")
-        unst = e[~e["stable"]]
-        onset[c] = float(unst["alpha_deg"].iloc[0]) if len(unst) else float("nan")
+        sps = sorted(s["alpha_deg"] for s in st.special_points() if s["type"] in ("LP", "HB")
+                     and -10 <= s["alpha_deg"] <= 20)
+        if len(e) and bool(e["stable"].iloc[0]) and sps:
+            onset[c] = float(sps[0])
+        else:
+            unst = e[~e["stable"]]
+            onset[c] = float(unst["alpha_deg"].iloc[0]) if len(unst) else float("nan")
     tpA, resA = point_A(cfgs["C1"])
     tp0 = cfgs["C0"].trim(alpha_deg=tpA.alpha_deg)
     tp2 = cfgs["C2"].trim(alpha_deg=tpA.alpha_deg)
