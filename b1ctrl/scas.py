@@ -15,14 +15,26 @@ and the integrator mode at ``-1.0`` (:data:`INTEGRATOR_EIG`; the paper does not 
 than the short period, a decade away from the actuator). The fourth (actuator) eigenvalue is
 unconstrained, as in the paper, and reported.
 
-**SCAS-C1** (Sec. V.B) — tail and control vanes (``50/(s+50)``), feedback of
-``y = [alpha, q, eta_1..4, eta_1..4_dot, integrator]`` (the paper's "full-state feedback including
-the generalized displacements"; the rates eta_dot are needed too, since with only the
-displacements 2 inputs x 7 signals cannot place the 8 elastic eigenvalues plus the rigid ones).
+**SCAS-C1** (Sec. V.B) — tail and control vanes (``50/(s+50)``) with a scheduled trim
+feed-forward and a washout ``s/(s+VANE_WASHOUT)`` in the vane command::
+
+    u_cmd = u_trim(alpha_com) - K(alpha_com) (y - y_trim(alpha_com))
+    delta_cv_cmd_to_actuator = u_cmd[cv] - z,   z_dot = w_w (u_cmd[cv] - z)     (washout)
+
+with ``y = [alpha, q, eta_1..4, eta_1..4_dot, z, integrator]`` (the paper's "full-state feedback
+including the generalized displacements"; the rates eta_dot are needed too, since with only the
+displacements 2 inputs x 7 signals cannot place the elastic eigenvalues plus the rigid ones).
+``u_trim``, ``y_trim`` are the C1 open-loop trim at ``alpha = alpha_com`` with ``delta_cv = 0``
+(the tail trims, integrator and washout references 0): on C1 that trim *is* the closed-loop
+equilibrium. The washout has zero DC gain, so ``delta_cv = 0`` at every equilibrium on every
+configuration (flown on C2 the integrator and the tail take up the residual trim error). Without
+both, one integrator and two effectors let the gains choose the trim split, and the vanes carried
++165..-339 deg of trim. The feed-forward terms depend on ``alpha_com`` only, so the Jacobian is
+still ``A - B K C``.
 The actuator states are **not** fed back (they are not sensed in an idealized SCAS either), so the
-two actuator eigenvalues are unconstrained. Eleven eigenvalues are assigned by output feedback:
-Table 4 (short period, four elastic pairs) plus the integrator at ``-1.0``. The two-input freedom
-shapes the eigenvectors (Sec. V.B):
+two actuator eigenvalues are unconstrained. Twelve eigenvalues are assigned by output feedback:
+Table 4 (short period, four elastic pairs), the washout mode at ``-VANE_WASHOUT`` and the integrator
+at ``-1.0``. The two-input freedom shapes the eigenvectors (Sec. V.B):
 
 * elastic modes: zero pitch-rate component (``zero_outputs`` on ``q``), met exactly;
 * short period: desired vector ``alpha = 1, eta = eta_dot = 0`` (minimal elastic content), in the
@@ -31,20 +43,20 @@ shapes the eigenvectors (Sec. V.B):
 
 Closed-loop state order (any configuration)::
 
-    [alpha, q, eta_1..N, eta_1..N_dot, delta_sht, (delta_cv), integrator]
+    [alpha, q, eta_1..N, eta_1..N_dot, delta_sht, (delta_cv, delta_cv_washout), integrator]
 
-— the aircraft states first (:attr:`b1ctrl.model.Aircraft.states`), then the actuator states of
-the law, then the integrator ``xi = int (alpha_com - alpha) dt`` (rad s). SCAS-C0 holds
+— the aircraft states first (:attr:`b1ctrl.model.Aircraft.states`), then the actuator and
+washout states of the law, then the integrator ``xi = int (alpha_com - alpha) dt`` (rad s). SCAS-C0 holds
 ``delta_cv = 0`` (no vane actuator state). Flying a law on another configuration than its design
 one simply leaves the aircraft states that are not among its signals unfed (SCAS-C0 on C1/C2:
 the eta states are not fed back).
 
 Design trim. Integral action makes ``alpha = alpha_com`` at every closed-loop equilibrium. The
 design linearization is taken at the closed-loop equilibrium itself: for SCAS-C0 that is the
-open-loop trim at ``alpha = alpha_com`` (``delta_sht`` trimmed, the integrator supplying it); for
-SCAS-C1 the vane deflection at equilibrium follows from the gains, so design point and gain are
-found together by a fixed-point iteration (trim -> EA -> closed-loop trim, converged to 1e-13).
-Hence the closed-loop Jacobian at the breakpoints has exactly the assigned eigenvalues.
+open-loop trim at ``alpha = alpha_com`` (``delta_sht`` trimmed, the integrator supplying it, as in
+Fig. 12: no feed-forward); for SCAS-C1 it is the open-loop trim with ``delta_cv = 0``, which the
+feed-forward makes the equilibrium for any K. Hence the closed-loop Jacobian at the breakpoints
+has exactly the assigned eigenvalues.
 
 Gains are scheduled on ``alpha_com`` only (see :mod:`b1ctrl.schedule` for why), either from a
 :class:`~b1ctrl.schedule.GainSchedule` (look-up tables, interpolated) or computed on the fly at
@@ -65,7 +77,7 @@ from .errors import InputError, ScheduleError, TrimError
 from .schedule import GainSchedule
 
 __all__ = [
-    "ControlLaw", "LAWS", "INTEGRATOR_EIG", "SP_TARGET", "FLEX_TARGETS", "get_law",
+    "ControlLaw", "LAWS", "INTEGRATOR_EIG", "VANE_WASHOUT", "SP_TARGET", "FLEX_TARGETS", "get_law",
     "DesignPoint", "design_point", "design_schedule", "default_grid",
     "ClosedLoop", "ClosedLoopTrim", "OnTheFlyGains", "closed_loop", "closed_loop_cli_linearize",
 ]
@@ -78,6 +90,10 @@ FLEX_TARGETS = (complex(-0.52, 12.4), complex(-2.67, 17.8), complex(-0.44, 21.2)
 #: (|Re| 1.5) so that alpha_com tracking is dominated by a first-order lag of ~1 s, and a decade
 #: below the actuators (20 and 50 rad/s) so that the unconstrained actuator roots stay clear.
 INTEGRATOR_EIG = -1.0
+#: Corner frequency of the SCAS-C1 vane-command washout s/(s+w), rad/s; its closed-loop mode is
+#: placed at -w. Below the short period (2.1 rad/s) and the elastic modes (12-22 rad/s), which the
+#: vanes act on, and below the integrator (1 rad/s) so that steady trim is left to the tail.
+VANE_WASHOUT = 0.5
 #: Default alpha_com grid of the schedules, deg (Sec. V.C: target range -10..20 deg).
 DEFAULT_RANGE_DEG = (-10.0, 20.0)
 DEFAULT_STEP_DEG = 0.25
@@ -96,12 +112,21 @@ class ControlLaw:
         First-order unit-DC-gain actuators ``w/(s+w)``, commanded by ``<state>_cmd``.
     elastic_feedback : bool
         Whether eta and eta_dot are fed back.
+    washouts : tuple of (actuator index, w rad/s)
+        Command channels with a washout ``s/(s+w)`` (state ``<actuator>_washout``, fed back and its
+        mode placed at ``-w``): the channel's surface deflection is zero at every equilibrium.
+    trim_feedforward : bool
+        Whether the law schedules a trim feed-forward, ``u_cmd = u_trim - K (y - y_trim)`` with the
+        design-configuration open-loop trim (``delta_cv = 0``) at ``alpha = alpha_com`` (SCAS-C1),
+        or the integrator supplies the trim, ``u_cmd = -K y`` (SCAS-C0, Fig. 12).
     """
 
     name: str
     design_config: str
     actuators: tuple
     elastic_feedback: bool
+    trim_feedforward: bool = False
+    washouts: tuple = ()
 
     @property
     def commands(self) -> list:
@@ -113,6 +138,7 @@ class ControlLaw:
         s = ["alpha", "q"]
         if self.elastic_feedback:
             s += [f"eta{i + 1}" for i in range(n_modes)] + [f"eta{i + 1}_dot" for i in range(n_modes)]
+        s += [f"{self.actuators[j][0]}_washout" for j, _ in self.washouts]
         return s + ["integrator"]
 
     def targets(self, n_modes: int, integrator_eig: float = INTEGRATOR_EIG):
@@ -126,6 +152,9 @@ class ControlLaw:
             for i, t in enumerate(FLEX_TARGETS):
                 lam += [t, t.conjugate()]
                 lab += [f"elastic {i + 1}"] * 2
+        for j, w in self.washouts:
+            lam.append(complex(-w, 0.0))
+            lab.append(f"{self.actuators[j][0]} washout")
         lam.append(complex(integrator_eig, 0.0))
         lab.append("integrator")
         return np.array(lam), lab
@@ -133,7 +162,8 @@ class ControlLaw:
 
 LAWS = {
     "scas-c0": ControlLaw("scas-c0", "C0", (("delta_sht", 0, 20.0),), False),
-    "scas-c1": ControlLaw("scas-c1", "C1", (("delta_sht", 0, 20.0), ("delta_cv", 1, 50.0)), True),
+    "scas-c1": ControlLaw("scas-c1", "C1", (("delta_sht", 0, 20.0), ("delta_cv", 1, 50.0)), True, True,
+                          ((1, VANE_WASHOUT),)),
 }
 
 
@@ -159,11 +189,24 @@ def _finite(name, v):
 
 # ---------------------------------------------------------------------------------------------
 class _ConstantGains:
-    """Gain provider with a fixed K (design iterations, tests)."""
+    """Gain provider with a fixed K and fixed trim feed-forward (design iterations, tests)."""
 
-    def __init__(self, K, commands, signals):
+    def __init__(self, K, commands, signals, u_trim=None, y_trim=None):
         self.K = np.asarray(K, dtype=float)
         self.commands, self.signals = list(commands), list(signals)
+        self.u_trim = np.zeros(len(self.commands)) if u_trim is None else np.asarray(u_trim, dtype=float)
+        self.y_trim = np.zeros(len(self.signals)) if y_trim is None else np.asarray(y_trim, dtype=float)
+
+    def feedforward(self, alpha_com_deg):
+        a = np.asarray(alpha_com_deg, dtype=float)
+        if a.ndim == 0:
+            return self.u_trim, self.y_trim
+        return (np.broadcast_to(self.u_trim, a.shape + self.u_trim.shape),
+                np.broadcast_to(self.y_trim, a.shape + self.y_trim.shape))
+
+    def dfeedforward(self, alpha_com_deg):
+        u, y = self.feedforward(alpha_com_deg)
+        return np.zeros_like(u), np.zeros_like(y)
 
     def gains(self, alpha_com_deg):
         a = np.asarray(alpha_com_deg, dtype=float)
@@ -204,12 +247,21 @@ class ClosedLoop:
         self.provider = provider
         npl = ac.n
         self.n_plant = npl
-        self.states = list(ac.states) + [a[0] for a in self.law.actuators] + ["integrator"]
+        na = len(self.law.actuators)
+        self.states = (list(ac.states) + [a[0] for a in self.law.actuators]
+                       + [f"{self.law.actuators[j][0]}_washout" for j, _ in self.law.washouts] + ["integrator"])
         self.n = len(self.states)
         self.i_int = self.n - 1
-        self.act_idx = np.arange(npl, npl + len(self.law.actuators))
+        self.act_idx = np.arange(npl, npl + na)
         self.act_in = np.array([a[1] for a in self.law.actuators])
         self.act_w = np.array([a[2] for a in self.law.actuators], dtype=float)
+        # washout filters s/(s+w_w) in command channels: command = u_cmd - z, z_dot = w_w (u_cmd - z)
+        self.wo_idx = np.arange(npl + na, npl + na + len(self.law.washouts), dtype=int)
+        self.wo_ch = np.array([j for j, _ in self.law.washouts], dtype=int)
+        self.wo_w = np.array([w for _, w in self.law.washouts], dtype=float)
+        self._B = np.zeros((self.n, na))
+        self._B[self.act_idx, np.arange(na)] = self.act_w
+        self._B[self.wo_idx, self.wo_ch] = self.wo_w
         if list(provider.commands) != self.law.commands:
             raise ScheduleError(f"gain schedule commands {provider.commands} do not match law {self.law.name} "
                                 f"({self.law.commands})")
@@ -238,12 +290,32 @@ class ClosedLoop:
         """Gains at p (rad): (m, s) for scalar p, else (k, m, s)."""
         return self.provider.gains(np.degrees(p))
 
+    def _ff(self, p, derivative=False):
+        """Trim feed-forward at p (rad) as columns: u_trim (m, 1|k), y_trim (s, 1|k).
+
+        With ``derivative`` the slopes per **rad**. Providers without a feed-forward give zeros.
+        """
+        p = np.asarray(p, dtype=float)
+        m, s = len(self.act_idx), len(self.sig_idx)
+        fn = getattr(self.provider, "dfeedforward" if derivative else "feedforward", None)
+        if fn is None:
+            shape = (1,) if p.ndim == 0 else p.shape
+            return np.zeros((m,) + shape), np.zeros((s,) + shape)
+        u, y = fn(np.degrees(p))
+        u, y = np.asarray(u, dtype=float), np.asarray(y, dtype=float)
+        if derivative:
+            u, y = u * (180.0 / math.pi), y * (180.0 / math.pi)
+        if p.ndim == 0:
+            return u[:, None], y[:, None]
+        return u.T, y.T
+
     def command(self, x, alpha_com_rad):
-        """Actuator commands ``u_cmd = -K(alpha_com) y`` (rad), shape (m,) or (m, k)."""
+        """Actuator commands ``u_cmd = u_trim - K (y - y_trim)`` at ``alpha_com`` (rad), shape (m,) or (m, k)."""
         X, _, single = self._split(x)
         K = self._K(alpha_com_rad)
-        Y = X[self.sig_idx]
-        uc = -(K @ Y) if np.ndim(K) == 2 else -np.einsum("kms,sk->mk", K, Y)
+        ut, yt = self._ff(alpha_com_rad)
+        E = X[self.sig_idx] - yt
+        uc = ut - (K @ E if np.ndim(K) == 2 else np.einsum("kms,sk->mk", K, E))
         return uc[:, 0] if single else uc
 
     def rhs(self, x, alpha_com_rad):
@@ -266,6 +338,10 @@ class ClosedLoop:
         F[:self.n_plant] = self.aircraft.rhs(X[:self.n_plant], U)
         uc = self.command(X, p)
         F[self.act_idx] = self.act_w[:, None] * (uc - X[self.act_idx])
+        if self.wo_idx.size:
+            Z = X[self.wo_idx]
+            F[self.act_idx[self.wo_ch]] -= self.act_w[self.wo_ch, None] * Z
+            F[self.wo_idx] = self.wo_w[:, None] * (uc[self.wo_ch] - Z)
         F[self.i_int] = p - X[0]
         return F[:, 0] if single else F
 
@@ -282,8 +358,7 @@ class ClosedLoop:
         K = np.asarray(self._K(alpha_com_rad))
         if K.ndim == 2:
             K = np.broadcast_to(K, (k,) + K.shape)
-        for j, (ia, w) in enumerate(zip(self.act_idx, self.act_w)):
-            J[:, ia, self.sig_idx] -= w * K[:, j, :]
+        J[:, :, self.sig_idx] -= np.einsum("nm,kms->kns", self._B, K)
         return J[0] if single else J
 
     def open_loop_jacobian(self, X, U):
@@ -296,14 +371,15 @@ class ClosedLoop:
         for ia, ii, w in zip(self.act_idx, self.act_in, self.act_w):
             J[:, :npl, ia] = Bp[:, :, ii]
             J[:, ia, ia] = -w
+        for iz, j, w in zip(self.wo_idx, self.wo_ch, self.wo_w):
+            J[:, self.act_idx[j], iz] = -self.act_w[j]
+            J[:, iz, iz] = -w
         J[:, self.i_int, 0] = -1.0
         return J
 
     def input_matrix(self):
-        """``d f / d u_cmd`` of the augmented system (n, m): the actuator bandwidths."""
-        B = np.zeros((self.n, len(self.act_idx)))
-        B[self.act_idx, np.arange(len(self.act_idx))] = self.act_w
-        return B
+        """``d f / d u_cmd`` of the augmented system (n, m): actuator (and washout) bandwidths."""
+        return self._B.copy()
 
     def output_matrix(self):
         """Selection of the fed-back signals, ``y = C x`` (s, n)."""
@@ -312,7 +388,9 @@ class ClosedLoop:
         return C
 
     def dfdp(self, x, alpha_com_rad):
-        """``d f / d alpha_com`` (alpha_com in rad), including the schedule slope ``dK/dalpha_com``.
+        """``d f / d alpha_com`` (alpha_com in rad), including the schedule slopes.
+
+        ``d u_cmd / d alpha_com = du_trim - dK (y - y_trim) + K dy_trim``.
 
         Returns
         -------
@@ -321,10 +399,17 @@ class ClosedLoop:
         X, _, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
         dK = np.asarray(self.provider.dgains(np.degrees(p))) * (180.0 / math.pi)  # per rad
-        Y = X[self.sig_idx]
+        K = np.asarray(self._K(p))
+        ut, yt = self._ff(p)
+        dut, dyt = self._ff(p, derivative=True)
+        E = X[self.sig_idx] - yt
+
+        def mul(M, V):
+            return M @ V if M.ndim == 2 else np.einsum("kms,sk->mk", M, V)
+
         G = np.zeros_like(X)
-        duc = -(dK @ Y) if dK.ndim == 2 else -np.einsum("kms,sk->mk", dK, Y)
-        G[self.act_idx] = self.act_w[:, None] * duc
+        duc = dut - mul(dK, E) + mul(K, dyt)
+        G[:] = self._B @ duc
         G[self.i_int] = 1.0
         return G[:, 0] if single else G
 
@@ -337,11 +422,16 @@ class ClosedLoop:
         x[:self.n_plant] = tp.x
         x[self.act_idx] = tp.u[self.act_in]
         K = np.asarray(self.provider.gains(a))
-        kint = K[:, -1]
+        ut, yt = (v[:, 0] for v in self._ff(math.radians(a)))
+        kint = K[:, -1].copy()
+        kint[self.wo_ch] = 0.0          # a washed-out channel has no steady command to match
         if np.any(kint != 0):
-            # u_cmd = -K y must reproduce the actuator states: least squares in xi
-            rest = -(K[:, :-1] @ x[self.sig_idx[:-1]])
-            x[self.i_int] = float(np.dot(-kint, x[self.act_idx] - rest) / np.dot(kint, kint))
+            # u_cmd = u_trim - K (y - y_trim) must reproduce the actuator states: least squares in xi
+            rest = ut - K[:, :-1] @ (x[self.sig_idx[:-1]] - yt[:-1]) + K[:, -1] * yt[-1]
+            x[self.i_int] = float(np.dot(kint, rest - x[self.act_idx]) / np.dot(kint, kint))
+        if self.wo_idx.size:
+            uc = self.command(x, math.radians(a))
+            x[self.wo_idx] = uc[self.wo_ch] - x[self.act_idx[self.wo_ch]]
         return x
 
     def trim(self, alpha_com_deg, x0=None, tol: float = 1e-12, max_iter: int = 30) -> ClosedLoopTrim:
@@ -437,8 +527,10 @@ class DesignPoint:
     targets : ndarray of complex
     labels : list of str
     iterations : int
-        Fixed-point iterations (design trim <-> gain).
+        Fixed-point iterations (design trim <-> gain); 1 for a trim feed-forward law.
     states, commands, signals : list of str
+    u_trim, y_trim : ndarray, shapes (m,), (s,)
+        Trim feed-forward of ``u_cmd = u_trim - K (y - y_trim)`` (zeros for SCAS-C0).
     """
 
     alpha_com_deg: float
@@ -451,6 +543,8 @@ class DesignPoint:
     states: list
     commands: list
     signals: list
+    u_trim: np.ndarray | None = None
+    y_trim: np.ndarray | None = None
 
 
 def _ea_specs(law: ControlLaw, states: list, k: int):
@@ -471,7 +565,7 @@ def _ea_specs(law: ControlLaw, states: list, k: int):
         return v, w
 
     vectors[0], weights[0] = spec("alpha")          # short period (partner derived)
-    for i in range(2, k - 1, 2):                     # elastic pairs: no pitch rate
+    for i in range(2, 2 + 2 * len(FLEX_TARGETS), 2):  # elastic pairs: no pitch rate
         zero[i] = [states.index("q")]
     vectors[k - 1], weights[k - 1] = spec("integrator")
     return {"vectors": vectors, "weights": weights, "zero_outputs": zero}
@@ -481,9 +575,16 @@ def design_point(ac, law, alpha_com_deg, *, integrator_eig: float = INTEGRATOR_E
                  max_iter: int = 40, x0=None) -> DesignPoint:
     """Eigenstructure-assignment gain at one ``alpha_com`` on the design configuration ``ac``.
 
-    The plant is linearized at the closed-loop equilibrium (``alpha = alpha_com``), gains are
-    assigned with :func:`b1ctrl.ea.assign` (output feedback ``u_cmd = -K C x``), and for SCAS-C1 the
-    equilibrium (vane deflection) and the gain are iterated to a fixed point.
+    The plant is linearized at the closed-loop equilibrium (``alpha = alpha_com``) and gains are
+    assigned with :func:`b1ctrl.ea.assign` (output feedback ``u_cmd = -K C x``).
+
+    * Trim feed-forward law (SCAS-C1): the design point is the open-loop trim at
+      ``alpha = alpha_com`` with ``delta_cv = 0`` (``delta_sht`` trims), integrator 0; it is also the
+      feed-forward ``u_trim`` (actuator trim) and ``y_trim`` (trim signals, integrator 0), so it is
+      the closed-loop equilibrium whatever K is, and one assignment suffices.
+    * Integrator-trimmed law (SCAS-C0): the integrator value at equilibrium depends on K; trim and
+      gain are iterated to a fixed point (one step in practice: alpha and delta_sht are fixed by the
+      aircraft, only the integrator coordinate moves).
 
     Parameters
     ----------
@@ -514,11 +615,26 @@ def design_point(ac, law, alpha_com_deg, *, integrator_eig: float = INTEGRATOR_E
     prov = _ConstantGains(np.zeros((len(law.commands), len(signals))), law.commands, signals)
     cl = ClosedLoop(ac, law, prov)
     p = math.radians(a)
-    x = cl.initial_guess(a) if x0 is None else np.array(x0, dtype=float)
-    x[0] = p
     B = cl.input_matrix()
     C = cl.output_matrix()
     specs = _ea_specs(law, cl.states, lam.size)
+    if law.trim_feedforward:
+        tp = ac.trim(alpha_deg=a)                       # delta_cv = 0: the tail trims the aircraft
+        x = np.zeros(cl.n)
+        x[:cl.n_plant] = tp.x
+        x[cl.act_idx] = tp.u[cl.act_in]
+        x[cl.i_int] = 0.0                               # integrator reference 0
+        ut, yt = x[cl.act_idx].copy(), x[cl.sig_idx].copy()
+        X, U, _ = cl._split(x)
+        res = ea.assign(cl.open_loop_jacobian(X, U)[0], B, lam, C=C, **specs)
+        prov.K, prov.u_trim, prov.y_trim = res.K, ut, yt
+        r = float(np.max(np.abs(cl.rhs(x, p))))
+        if not r <= 1e-9:
+            raise TrimError(f"{law.name} design at alpha_com = {a:g} deg: the open-loop trim is not a closed-loop "
+                            f"equilibrium (residual {r:.1e})")
+        return DesignPoint(a, x, res.K, res, lam, labels, 1, list(cl.states), law.commands, signals, ut, yt)
+    x = cl.initial_guess(a) if x0 is None else np.array(x0, dtype=float)
+    x[0] = p
     for it in range(1, max_iter + 1):
         X, U, _ = cl._split(x)
         A = cl.open_loop_jacobian(X, U)[0]
@@ -533,7 +649,8 @@ def design_point(ac, law, alpha_com_deg, *, integrator_eig: float = INTEGRATOR_E
             # recompute K at the converged point: it is the gain the equilibrium belongs to
             X, U, _ = cl._split(x)
             res = ea.assign(cl.open_loop_jacobian(X, U)[0], B, lam, C=C, **specs)
-            return DesignPoint(a, x, res.K, res, lam, labels, it, list(cl.states), law.commands, signals)
+            return DesignPoint(a, x, res.K, res, lam, labels, it, list(cl.states), law.commands, signals,
+                               np.zeros(len(law.commands)), np.zeros(len(signals)))
     raise TrimError(f"{law.name} design at alpha_com = {a:g} deg: design trim and gain did not converge "
                     f"in {max_iter} fixed-point iterations (last step {step:.1e})")
 
@@ -603,6 +720,8 @@ def design_schedule(law, ac=None, alpha_com_deg=None, *, integrator_eig: float =
         max_eig_rel_err=np.array([float(np.max(r.eigenvalue_errors)) for r in res]),
         vec_res=np.stack([np.maximum(r.residuals, r.zero_output_residuals) for r in res]),
         interpolation=interpolation,
+        u_trim=np.stack([pt.u_trim for pt in pts]), y_trim=np.stack([pt.y_trim for pt in pts]),
+        trim_feedforward=law.trim_feedforward,
         meta={"integrator_eig": float(integrator_eig), "build_seconds": round(build_s, 3),
               "actuators": {a[0]: f"{a[2]:g}/(s+{a[2]:g})" for a in law.actuators},
               "data_dir": str(ac.data_dir)})
@@ -611,7 +730,8 @@ def design_schedule(law, ac=None, alpha_com_deg=None, *, integrator_eig: float =
 class OnTheFlyGains:
     """Gains designed at every requested alpha_com (the paper's quasi-continuous scheme).
 
-    ``dgains`` by central differences of the point designs (step ``h_deg``). Designs are cached.
+    ``dgains`` and ``dfeedforward`` by central differences of the point designs (step ``h_deg``).
+    Designs are cached. The trim feed-forward (SCAS-C1) is the exact design trim at every alpha_com.
 
     Parameters
     ----------
@@ -651,6 +771,20 @@ class OnTheFlyGains:
     def dgains(self, alpha_com_deg):
         a = np.asarray(alpha_com_deg, dtype=float)
         return (self.gains(a + self.h) - self.gains(a - self.h)) / (2.0 * self.h)
+
+    def feedforward(self, alpha_com_deg):
+        a = np.asarray(alpha_com_deg, dtype=float)
+        if a.ndim == 0:
+            d = self.design(float(a))
+            return d.u_trim, d.y_trim
+        ds = [self.design(float(v)) for v in a.ravel()]
+        return (np.stack([d.u_trim for d in ds]).reshape(a.shape + (len(self.commands),)),
+                np.stack([d.y_trim for d in ds]).reshape(a.shape + (len(self.signals),)))
+
+    def dfeedforward(self, alpha_com_deg):
+        a = np.asarray(alpha_com_deg, dtype=float)
+        (up, yp), (um, ym) = self.feedforward(a + self.h), self.feedforward(a - self.h)
+        return (up - um) / (2.0 * self.h), (yp - ym) / (2.0 * self.h)
 
 
 _SCHEDULE_CACHE: dict = {}

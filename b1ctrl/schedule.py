@@ -18,7 +18,8 @@ design model ``A - B K C`` and the assigned eigenvalues are exact at the breakpo
 
 Interpolation
 -------------
-Each gain entry is interpolated against ``alpha_com`` (deg) by
+Each gain entry (and each trim feed-forward entry ``u_trim``, ``y_trim``, by the same method) is
+interpolated against ``alpha_com`` (deg) by
 
 * ``"cubic"`` (default): C2 cubic spline (not-a-knot end conditions), so the closed-loop vector
   field is C2 in the continuation parameter and ``dK/dalpha_com`` is continuous;
@@ -29,21 +30,28 @@ Each gain entry is interpolated against ``alpha_com`` (deg) by
 Outside the breakpoint range the gains are **clipped** (held at the end values; the derivative
 is then zero). The default grid (0.25 deg, cubic) keeps every assigned closed-loop eigenvalue
 within 1 % of its target at all interval midpoints: measured 0.39 % worst for C0+SCAS-C0 and
-C1+SCAS-C1 on the bundled data (0.5 deg gives 0.70 %; pchip 1.3-1.6 % and linear 2.4 % at 0.25 deg,
+0.53 % for C1+SCAS-C1 on the bundled data (SCAS-C0: 0.5 deg gives 0.70 %; pchip 1.3-1.6 % and linear 2.4 % at 0.25 deg,
 because the aerodynamic tables have sharp features at alpha = 15-18 deg), see
 ``tests/test_scas.py``.
 
-CSV format (schema ``b1ctrl-gain-schedule/1``)
+CSV format (schema ``b1ctrl-gain-schedule/2``)
 ----------------------------------------------
 Lines starting with ``#`` form the header; one of them is ``# meta: {json}`` with the keys
 ``schema``, ``law``, ``design_config``, ``package_version``, ``sign_convention``, ``interpolation``,
 ``extrapolation``, ``commands``, ``signals``, ``targets`` (list of ``[re, im]``), ``target_labels``,
-``actuators`` and ``units``. Then a plain CSV table, one row per breakpoint, columns:
+``trim_feedforward``, ``actuators`` and ``units``. Schema 1 files (before the trim feed-forward
+columns) are refused with a message asking to regenerate them. Then a plain CSV table, one row per breakpoint, columns:
 
 * ``alpha_com_deg`` — strictly increasing;
-* ``trim:<state>`` — the closed-loop equilibrium at the breakpoint (SI: rad, rad/s, eta,
-  integrator in rad s);
-* ``K[<command>,<signal>]`` — gain entries of ``u_cmd = -K y`` (SI units, see ``units``);
+* ``trim:<state>`` — the closed-loop equilibrium at the breakpoint on the design configuration
+  (SI: rad, rad/s, eta, integrator in rad s);
+* ``u_trim[<command>]``, ``y_trim[<signal>]`` — the scheduled trim feed-forward of
+  ``u_cmd = u_trim - K (y - y_trim)`` (SI). For SCAS-C1 this is the design-configuration open-loop
+  trim at ``alpha = alpha_com`` with ``delta_cv = 0`` (``y_trim[integrator] = 0``); for SCAS-C0 the
+  columns are all zero (no feed-forward: the integrator supplies the trim, as in Fig. 12);
+  meta key ``trim_feedforward`` says which;
+* ``K[<command>,<signal>]`` — gain entries of ``u_cmd = u_trim - K (y - y_trim)`` (SI units, see
+  ``units``);
 * ``eig<i>_re``, ``eig<i>_im`` — achieved assigned eigenvalues, ordered like ``targets``;
 * ``act<j>_re``, ``act<j>_im`` — the unassigned (actuator) closed-loop eigenvalues;
 * ``sp_zeta``, ``sp_wn_radps`` — short-period damping ratio and natural frequency;
@@ -65,18 +73,30 @@ import numpy as np
 from .datafiles import write_atomic
 from .errors import ScheduleError
 
-__all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS"]
+__all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS", "gain_column", "u_trim_column", "y_trim_column"]
 
-SCHEMA = "b1ctrl-gain-schedule/1"
+SCHEMA = "b1ctrl-gain-schedule/2"
+#: Older schemas and why they are no longer read.
+_OLD_SCHEMAS = {"b1ctrl-gain-schedule/1": "it predates the trim feed-forward columns u_trim[...], y_trim[...]"}
 INTERPOLATIONS = ("cubic", "pchip", "linear")
-SIGN_CONVENTION = ("u_cmd = -K y, y = [signals]; u_cmd drives first-order unit-DC-gain actuators "
-                   "w/(s+w); the integrator state is int(alpha_com - alpha) dt, so the paper's "
-                   "integral gain is K_i = -K[cmd,integrator]")
+SIGN_CONVENTION = ("u_cmd = u_trim(alpha_com) - K (y - y_trim(alpha_com)), y = [signals]; u_cmd drives "
+                   "first-order unit-DC-gain actuators w/(s+w); the integrator state is "
+                   "int(alpha_com - alpha) dt, so the paper's integral gain is K_i = -K[cmd,integrator]")
 
 
 def gain_column(cmd: str, sig: str) -> str:
     """CSV column name of one gain entry."""
     return f"K[{cmd},{sig}]"
+
+
+def u_trim_column(cmd: str) -> str:
+    """CSV column name of one command feed-forward entry."""
+    return f"u_trim[{cmd}]"
+
+
+def y_trim_column(sig: str) -> str:
+    """CSV column name of one signal reference entry."""
+    return f"y_trim[{sig}]"
 
 
 def _signal_unit(sig: str) -> str:
@@ -110,7 +130,7 @@ class GainSchedule:
     signals : list of str
         Fed-back signals (columns of K), closed-loop state names.
     K : ndarray, shape (N, m, p)
-        Gains at the breakpoints (SI units), ``u_cmd = -K y``.
+        Gains at the breakpoints (SI units), ``u_cmd = u_trim - K (y - y_trim)``.
     trim_states : list of str
         Names of the design-trim state columns.
     trim : ndarray, shape (N, n)
@@ -128,6 +148,12 @@ class GainSchedule:
     interpolation : {"cubic", "pchip", "linear"}
     meta : dict
         Extra header information (package version, actuators, design options).
+    u_trim : ndarray, shape (N, m), optional
+        Command feed-forward at the breakpoints (rad); default zeros (no feed-forward).
+    y_trim : ndarray, shape (N, p), optional
+        Signal references at the breakpoints (SI); default zeros.
+    trim_feedforward : bool
+        Whether the law uses a trim feed-forward (SCAS-C1) or the integrator trims (SCAS-C0).
     """
 
     law: str
@@ -148,10 +174,17 @@ class GainSchedule:
     vec_res: np.ndarray
     interpolation: str = "cubic"
     meta: dict = field(default_factory=dict)
+    u_trim: np.ndarray | None = None
+    y_trim: np.ndarray | None = None
+    trim_feedforward: bool = False
 
     def __post_init__(self):
         self.alpha_com_deg = np.asarray(self.alpha_com_deg, dtype=float)
         self.K = np.asarray(self.K, dtype=float)
+        N, m, p = self.alpha_com_deg.size, len(self.commands), len(self.signals)
+        self.u_trim = np.zeros((N, m)) if self.u_trim is None else np.asarray(self.u_trim, dtype=float)
+        self.y_trim = np.zeros((N, p)) if self.y_trim is None else np.asarray(self.y_trim, dtype=float)
+        self.trim_feedforward = bool(self.trim_feedforward)
         if self.interpolation not in INTERPOLATIONS:
             raise ScheduleError(f"unknown interpolation {self.interpolation!r}; choose one of "
                                 f"{', '.join(INTERPOLATIONS)}")
@@ -163,6 +196,9 @@ class GainSchedule:
         if self.K.shape != (a.size, len(self.commands), len(self.signals)):
             raise ScheduleError(f"gain array has shape {self.K.shape}, expected "
                                 f"{(a.size, len(self.commands), len(self.signals))}")
+        if self.u_trim.shape != (N, m) or self.y_trim.shape != (N, p):
+            raise ScheduleError(f"trim feed-forward arrays have shapes {self.u_trim.shape} and {self.y_trim.shape}, "
+                                f"expected {(N, m)} and {(N, p)}")
         self._build_interpolant()
 
     # ---- interpolation -------------------------------------------------------------------
@@ -170,14 +206,22 @@ class GainSchedule:
         from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
 
         a = self.alpha_com_deg
-        if self.interpolation == "linear" or a.size < 3:
-            f = make_interp_spline(a, self.K, k=1, axis=0)
-        elif self.interpolation == "pchip":
-            f = PchipInterpolator(a, self.K, axis=0)
-        else:
-            f = CubicSpline(a, self.K, axis=0, bc_type="not-a-knot")
+
+        def build(v):
+            if self.interpolation == "linear" or a.size < 3:
+                return make_interp_spline(a, v, k=1, axis=0)
+            if self.interpolation == "pchip":
+                return PchipInterpolator(a, v, axis=0)
+            return CubicSpline(a, v, axis=0, bc_type="not-a-knot")
+
+        f = build(self.K)
         self._f = f
         self._df = f.derivative(1)
+        m = len(self.commands)
+        self._m = m
+        g = build(np.concatenate([self.u_trim, self.y_trim], axis=1))   # same method as the gains
+        self._g = g
+        self._dg = g.derivative(1)
 
     @property
     def range_deg(self) -> tuple:
@@ -215,6 +259,29 @@ class GainSchedule:
             d[out] = 0.0
         return d
 
+    def feedforward(self, alpha_com_deg):
+        """Interpolated trim feed-forward ``(u_trim, y_trim)`` at ``alpha_com`` (deg), clipped like the gains.
+
+        Returns
+        -------
+        (ndarray, ndarray)
+            Shapes (m,), (p,) for a scalar input, else (k, m), (k, p).
+        """
+        a = np.asarray(alpha_com_deg, dtype=float)
+        lo, hi = self.range_deg
+        v = self._g(np.clip(a, lo, hi))
+        return v[..., :self._m], v[..., self._m:]
+
+    def dfeedforward(self, alpha_com_deg):
+        """Derivatives ``(du_trim, dy_trim)/dalpha_com`` per **deg** (zero outside the breakpoints)."""
+        a = np.asarray(alpha_com_deg, dtype=float)
+        lo, hi = self.range_deg
+        d = np.array(self._dg(np.clip(a, lo, hi)))
+        out = (a < lo) | (a > hi)
+        if np.any(out):
+            d[out] = 0.0
+        return d[..., :self._m], d[..., self._m:]
+
     def gain_table(self):
         """Breakpoint gains as a dict ``column name -> ndarray (N,)``."""
         return {gain_column(c, s): self.K[:, i, j]
@@ -235,6 +302,10 @@ class GainSchedule:
             "gain_norm_max": float(np.max(self.gain_norm)),
             "max_unassigned_real": float(np.max(self.unassigned.real)) if self.unassigned.size else None,
             "gain_ranges": {k: [float(v.min()), float(v.max())] for k, v in gt.items()},
+            "trim_feedforward": self.trim_feedforward,
+            "trim_ranges_deg": {s: [math.degrees(float(self.trim[:, j].min())),
+                                    math.degrees(float(self.trim[:, j].max()))]
+                                for j, s in enumerate(self.trim_states) if s in ("delta_sht", "delta_cv")},
         }
 
     # ---- CSV ------------------------------------------------------------------------------
@@ -242,6 +313,9 @@ class GainSchedule:
         from . import __version__
 
         units = {gain_column(c, s): _signal_unit(s) for c in self.commands for s in self.signals}
+        units.update({u_trim_column(c): "rad" for c in self.commands})
+        units.update({y_trim_column(s): {"alpha": "rad", "q": "rad/s", "integrator": "rad s"}.get(
+            s, "eta/s" if s.endswith("_dot") else "eta") for s in self.signals})
         units.update({"alpha_com_deg": "deg", "trim:alpha": "rad", "trim:q": "rad/s",
                       "trim:delta_sht": "rad", "trim:delta_cv": "rad", "trim:integrator": "rad s",
                       "eigenvalues": "1/s", "sp_wn_radps": "rad/s"})
@@ -258,6 +332,7 @@ class GainSchedule:
             "commands": list(self.commands),
             "signals": list(self.signals),
             "trim_states": list(self.trim_states),
+            "trim_feedforward": self.trim_feedforward,
             "targets": [[float(t.real), float(t.imag)] for t in self.targets],
             "target_labels": list(self.target_labels),
             "units": units,
@@ -269,6 +344,10 @@ class GainSchedule:
         cols = {"alpha_com_deg": self.alpha_com_deg}
         for j, s in enumerate(self.trim_states):
             cols[f"trim:{s}"] = self.trim[:, j]
+        for i, c in enumerate(self.commands):
+            cols[u_trim_column(c)] = self.u_trim[:, i]
+        for j, s in enumerate(self.signals):
+            cols[y_trim_column(s)] = self.y_trim[:, j]
         cols.update(self.gain_table())
         for i in range(self.targets.size):
             cols[f"eig{i}_re"] = self.eig[:, i].real
@@ -354,9 +433,14 @@ class GainSchedule:
         if not isinstance(meta, dict):
             raise ScheduleError(f"{path}: no '# meta: {{...}}' header line; not a b1ctrl gain schedule "
                                 f"(write one with 'b1ctrl schedule')")
+        if meta.get("schema") in _OLD_SCHEMAS:
+            raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is no longer supported "
+                                f"({_OLD_SCHEMAS[meta.get('schema')]}); regenerate the file with "
+                                f"'b1ctrl schedule --law {meta.get('law', '...')} --out {path}' (schema {SCHEMA!r})")
         if meta.get("schema") != SCHEMA:
             raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is not supported (expected {SCHEMA!r})")
-        for key in ("law", "design_config", "commands", "signals", "trim_states", "targets", "target_labels"):
+        for key in ("law", "design_config", "commands", "signals", "trim_states", "targets", "target_labels",
+                    "trim_feedforward"):
             if key not in meta:
                 raise ScheduleError(f"{path}: header meta lacks the key '{key}'")
         if law is not None and meta["law"] != law:
@@ -380,6 +464,7 @@ class GainSchedule:
             raise ScheduleError(f"{path}: meta 'targets' must be a list of [re, im] pairs") from None
         k = targets.size
         required = (["alpha_com_deg"] + [f"trim:{s}" for s in tstates]
+                    + [u_trim_column(c) for c in commands] + [y_trim_column(s) for s in signals]
                     + [gain_column(c, s) for c in commands for s in signals]
                     + [f"eig{i}_{p}" for i in range(k) for p in ("re", "im")])
         missing = [c for c in required if c not in names]
@@ -425,7 +510,7 @@ class GainSchedule:
         extra = {key: v for key, v in meta.items()
                  if key not in ("schema", "law", "design_config", "commands", "signals", "trim_states",
                                 "targets", "target_labels", "interpolation", "units", "sign_convention",
-                                "extrapolation", "schedule_variable")}
+                                "extrapolation", "schedule_variable", "trim_feedforward")}
         extra["source"] = str(path)
         return cls(law=meta["law"], design_config=meta["design_config"], alpha_com_deg=a,
                    commands=commands, signals=signals, K=K, trim_states=tstates,
@@ -433,4 +518,7 @@ class GainSchedule:
                    targets=targets, target_labels=list(meta["target_labels"]), eig=eig,
                    unassigned=unassigned, cond_V=opt("cond_V"), gain_norm=opt("gain_norm"),
                    max_eig_rel_err=opt("max_eig_rel_err"), vec_res=opt("vec_res", k),
-                   interpolation=interp, meta=extra)
+                   interpolation=interp, meta=extra,
+                   u_trim=np.stack([col[u_trim_column(c)] for c in commands], axis=1),
+                   y_trim=np.stack([col[y_trim_column(s)] for s in signals], axis=1),
+                   trim_feedforward=bool(meta["trim_feedforward"]))

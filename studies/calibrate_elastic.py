@@ -45,12 +45,19 @@ from b1ctrl import strip  # noqa: E402
 from b1ctrl.datafiles import default_data_dir, load_data, write_atomic  # noqa: E402
 from b1ctrl.model import Aircraft  # noqa: E402
 from b1ctrl.trim import trim_folds, trim_sweep  # noqa: E402
+from b1ctrl.scas import closed_loop, design_schedule  # noqa: E402
 
 DESC = default_data_dir() / "b1_description.json"
 TABLE4 = np.array([-0.52 + 12.4j, -2.67 + 17.8j, -0.44 + 21.2j, -0.30 + 22.0j])  # C1 flexible modes
 ALPHA_CRUISE = 1.15  # deg, Fig. 11 / Table 4 linearization point
 C2_FOLD1 = 4.5  # deg, "unstable above 4.5 deg" (Sec. IV.B)
 GRID = np.arange(-10.0, 20.0 + 1e-9, 0.05)
+HOPF_C2_SCAS_C0 = 15.05  # deg alpha_com, Table 5 label 1 (supercritical Hopf of C2 + SCAS-C0)
+CL_GRID = np.arange(-10.0, 20.0 + 1e-9, 0.25)  # alpha_com grid of the closed-loop stability scan, deg
+# closed-loop objective (see closed_loop_residuals): margins in 1/s on the largest eigenvalue real part
+HOPF_BELOW_MARGIN = 0.03  # C2 + SCAS-C0 stable (Re <= -margin) for alpha_com <= HOPF - 0.25 deg
+HOPF_ABOVE_MARGIN = 0.03  # and unstable (Re >= +margin) for alpha_com in [HOPF + 0.25, HOPF + 1.5] deg
+C1_SCAS_C0_MARGIN = 0.05  # C1 + SCAS-C0 stable over the whole range (Sec. V.C)
 FUS_BOUNDS = (-1.5, 1.5)  # knot values relative to the datum displacement
 WING_BOUNDS = (-4.0, 4.0)  # bending coefficients, datum units at the tip
 
@@ -140,6 +147,43 @@ def cruise_modes(ac, alpha_deg=ALPHA_CRUISE):
     return up[0], up[1:]
 
 
+_SCHED = None
+
+
+def scas_c0_schedule():
+    """SCAS-C0 gain schedule (designed on the rigid C0, independent of the elastic data)."""
+    global _SCHED
+    if _SCHED is None:
+        _SCHED = design_schedule("scas-c0", b1ctrl.aircraft("C0"))
+    return _SCHED
+
+
+def closed_loop_scan(ac, grid=CL_GRID):
+    """Largest eigenvalue real part of ac + SCAS-C0 along the closed-loop trims alpha = alpha_com.
+
+    With the integrator, the closed-loop equilibrium at alpha_com is the open-loop trim at
+    alpha = alpha_com (plant states, actuator at the trim delta_sht); the integrator value does not
+    enter the Jacobian (the loop is linear in it), so a vectorized open-loop trim sweep gives the
+    closed-loop linearizations exactly.
+    """
+    cl = closed_loop(ac, "scas-c0", schedule=scas_c0_schedule())
+    sw = trim_sweep(ac, grid)
+    X = np.zeros((cl.n, grid.size))
+    X[:cl.n_plant] = sw.x.T
+    X[cl.act_idx] = sw.u.T[cl.act_in]
+    J = cl.jacobian(X, np.radians(grid))
+    return np.linalg.eigvals(J).real.max(axis=1)
+
+
+def first_crossing(grid, re):
+    """First alpha_com where the largest real part turns positive (linear interpolation), or None."""
+    k = np.nonzero((re[:-1] < 0) & (re[1:] >= 0))[0]
+    if k.size == 0:
+        return None
+    k = k[0]
+    return float(grid[k] + (grid[k + 1] - grid[k]) * re[k] / (re[k] - re[k + 1]))
+
+
 def slopes(ac):
     sw = trim_sweep(ac, GRID)
     return sw.ddelta_dalpha
@@ -164,6 +208,8 @@ def measure(desc, coef=None):
         "slope_C2_at_fold1_target": float(np.interp(C2_FOLD1, GRID, s2)),
         "slope_C1_at_5": float(np.interp(5.0, GRID, s1)),
         "slopes": (s0, s1, s2),
+        "cl_re_C2": closed_loop_scan(acs["C2"]),
+        "cl_re_C1": closed_loop_scan(acs["C1"]),
     }
 
 
@@ -190,6 +236,7 @@ def residuals(p, desc0, verbose=False):
     r.append(m["slope_C1_at_5"] / 0.1)  # C1 fold 1 near (slightly below) the rigid 5.19 deg
     w0, w2 = abs(m["sp"]["C0"]), abs(m["sp"]["C2"])
     r.append(max(0.0, w2 / w0 - 0.8) / 0.02)  # notable short-period period increase for C2
+    r += closed_loop_residuals(m)
     gm = strip.generalized_masses(desc)
     M, Iyy = gm["mass_kg"], gm["Iyy_kgm2"]
     for mi, a, b in zip([md["generalized_mass_kgm2"] for md in desc["modes"]], gm["mean_axis_residuals"]["sum_m_phi_kgm"],
@@ -204,7 +251,25 @@ def residuals(p, desc0, verbose=False):
     return r
 
 
-_NRES = 8 + 8 + 8 + 4 * 5
+def closed_loop_residuals(m):
+    """C2 + SCAS-C0 Hopf near Table 5's 15.05 deg; C1 + SCAS-C0 stable everywhere.
+
+    On the largest closed-loop eigenvalue real part Re(alpha_com) (1/s, trims on CL_GRID):
+    Re(15.05 deg) -> 0 (scale 0.01); hinge max Re <= -HOPF_BELOW_MARGIN below 14.8 deg (scale 0.01);
+    hinge min Re >= +HOPF_ABOVE_MARGIN on 15.3..16.55 deg (scale 0.01), so the first crossing sits at
+    15.05 and the equilibrium stays unstable just above it; hinge max Re <= -C1_SCAS_C0_MARGIN for C1
+    (scale 0.01). Supercriticality (l1 < 0) and the LCO branch are checked after the fit (--check).
+    """
+    g, re2, re1 = CL_GRID, m["cl_re_C2"], m["cl_re_C1"]
+    below = g <= HOPF_C2_SCAS_C0 - 0.25 + 1e-9
+    above = (g >= HOPF_C2_SCAS_C0 + 0.25 - 1e-9) & (g <= HOPF_C2_SCAS_C0 + 1.5 + 1e-9)
+    return [float(np.interp(HOPF_C2_SCAS_C0, g, re2)) / 0.01,
+            max(0.0, float(re2[below].max()) + HOPF_BELOW_MARGIN) / 0.01,
+            max(0.0, HOPF_ABOVE_MARGIN - float(re2[above].min())) / 0.01,
+            max(0.0, float(re1.max()) + C1_SCAS_C0_MARGIN) / 0.01]
+
+
+_NRES = 8 + 8 + 4 + 8 + 4 * 5
 
 
 def report(m):
@@ -222,6 +287,10 @@ def report(m):
     lines.append("C1 flexible eigenvalues: " + ", ".join(f"{z.real:.3f}+-{z.imag:.3f}i" for z in f))
     lines.append("C2 flexible eigenvalues: " + ", ".join(f"{z.real:.3f}+-{z.imag:.3f}i" for z in m["flex_C2"]))
     lines.append("distance to Table 4: " + ", ".join(f"{v:.3f}" for v in d) + f" (max {d.max():.3f})")
+    hb = first_crossing(CL_GRID, m["cl_re_C2"])
+    lines.append(f"C2+SCAS-C0 first loss of stability (linear scan): alpha_com = "
+                 + ("none" if hb is None else f"{hb:.3f} deg") + f" (Table 5: {HOPF_C2_SCAS_C0} deg); "
+                 f"max Re C1+SCAS-C0 = {m['cl_re_C1'].max():.3f}")
     lines.append(f"C1 min trim slope in the 11.5..16 deg pocket: {m['min_slope_pocket_C1']:.3f}; "
                  f"C2 min slope above 5.5 deg: {m['min_slope_above_C2']:.3f}")
     return "\n".join(lines)

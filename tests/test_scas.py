@@ -72,7 +72,7 @@ def test_breakpoints_exact(which, request):
         assert np.all(ev.real < 0)                                      # actuator roots stable too
     assert worst < 1e-8
     assert np.max(sch.max_eig_rel_err) < 1e-8
-    # the unassigned eigenvalues are the actuators (one per actuator), real and fast
+    # the unassigned eigenvalues are the actuators (one per actuator), fast
     assert sch.unassigned.shape[1] == len(scas.get_law(sch.law).actuators)
     assert np.all(sch.unassigned.real < -5.0)
 
@@ -100,8 +100,9 @@ def test_sp_c0_values(c0):
 def test_c1_eigenvectors(c1):
     ac, sch = c1
     cl = scas.closed_loop(ac, "scas-c1", sch)
-    assert len(cl.states) == 13
-    assert cl.states[:2] == ["alpha", "q"] and cl.states[-3:] == ["delta_sht", "delta_cv", "integrator"]
+    assert len(cl.states) == 14
+    assert cl.states[:2] == ["alpha", "q"]
+    assert cl.states[-4:] == ["delta_sht", "delta_cv", "delta_cv_washout", "integrator"]
     iq = cl.states.index("q")
     for a in (-10.0, 0.0, 5.0, 12.5, 20.0):
         d = scas.design_point(ac, "scas-c1", a)
@@ -111,14 +112,14 @@ def test_c1_eigenvectors(c1):
         assert np.max(r.zero_output_residuals) < 1e-8
         Acl = cl.jacobian(d.x, math.radians(a))
         w, V = np.linalg.eig(Acl)
-        for t in sch.targets[2:-1]:
+        for t in sch.targets[2:10]:
             i = int(np.argmin(np.abs(w - t)))
             v = V[:, i] / np.linalg.norm(V[:, i])
             assert abs(v[iq]) < 1e-8
         # short period / integrator: least squares, residual reported (finite, and in the schedule)
         assert np.all(np.isfinite(r.residuals))
     assert np.all(np.isfinite(sch.vec_res))
-    assert np.max(sch.vec_res[:, 2:-1]) < 1e-8
+    assert np.max(sch.vec_res[:, 2:10]) < 1e-8
 
 
 def test_c1_table4(c1):
@@ -126,7 +127,7 @@ def test_c1_table4(c1):
     t = sch.targets
     for lam in (complex(-0.52, 12.4), complex(-2.67, 17.8), complex(-0.44, 21.2), complex(-0.30, 22.0)):
         assert np.min(np.abs(t - lam)) == 0 and np.min(np.abs(t - lam.conjugate())) == 0
-    assert t.size == 11
+    assert t.size == 12 and t[10] == -scas.VANE_WASHOUT and t[11] == scas.INTEGRATOR_EIG
 
 
 def test_synthetic_c1_design(synthetic_dir):
@@ -144,10 +145,85 @@ def test_closed_loop_on_other_configurations(cfg, law, c0, c1):
     ac = b1ctrl.aircraft(cfg)
     cl = scas.closed_loop(ac, law, sch)
     n_act = len(scas.get_law(law).actuators)
-    assert len(cl.states) == ac.n + n_act + 1
+    assert len(cl.states) == ac.n + n_act + len(scas.get_law(law).washouts) + 1
     for a in (-5.0, 3.45, 12.5):
         x, res = cl.trim(a)
         assert res < 1e-9 and x[0] == pytest.approx(math.radians(a), abs=1e-12)
+
+
+def _surfaces_deg(cl, x):
+    return (math.degrees(x[cl.states.index("delta_sht")]), math.degrees(x[cl.states.index("delta_cv")]))
+
+
+def test_scas_c1_trims_at_design_trim_on_c1(c1):
+    """Trim feed-forward + vane washout: on C1 the equilibrium is the open-loop trim with delta_cv = 0."""
+    ac, sch = c1
+    assert sch.trim_feedforward and np.all(sch.y_trim[:, -1] == 0) and np.all(sch.u_trim[:, 1] == 0)
+    cl = scas.closed_loop(ac, "scas-c1", sch)
+    iw, ii = cl.states.index("delta_cv_washout"), cl.states.index("integrator")
+    mids = 0.5 * (sch.alpha_com_deg[1:] + sch.alpha_com_deg[:-1])
+    for a in np.concatenate([sch.alpha_com_deg[::4], mids[::8]]):
+        x, res = cl.trim(a)
+        tp = ac.trim(alpha_deg=float(a))
+        sht, cv = _surfaces_deg(cl, x)
+        assert x[0] == pytest.approx(math.radians(a), abs=1e-12)
+        assert abs(cv) < 1e-9
+        assert sht == pytest.approx(tp.delta_sht_deg, abs=1e-9)
+        np.testing.assert_allclose(x[:ac.n], tp.x, atol=1e-9)
+        if a in sch.alpha_com_deg:   # exactly the design point: filter and integrator at rest
+            assert abs(x[iw]) < 1e-9 and abs(x[ii]) < 1e-9
+    # the old law put the trim on the vanes (+165 .. -339 deg); now the tail carries it
+    lo, hi = sch.summary()["trim_ranges_deg"]["delta_cv"]
+    assert abs(lo) < 1e-9 and abs(hi) < 1e-9
+
+
+def test_scas_c1_on_the_fly_design_trim(c1):
+    ac, _ = c1
+    cl = scas.closed_loop(ac, "scas-c1", "on-the-fly")
+    x, res = cl.trim(5.13)
+    tp = ac.trim(alpha_deg=5.13)
+    sht, cv = _surfaces_deg(cl, x)
+    assert abs(cv) < 1e-9 and sht == pytest.approx(tp.delta_sht_deg, abs=1e-9)
+    assert abs(x[cl.states.index("integrator")]) < 1e-9
+
+
+@pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")
+def test_scas_c1_vane_trim_on_c2(c1):
+    """Flown off-design on C2 the integrator takes the residual error; the washout keeps the vanes at 0."""
+    ac2 = b1ctrl.aircraft("C2")
+    cl = scas.closed_loop(ac2, "scas-c1", c1[1])
+    cvs = []
+    for a in np.arange(-10.0, 20.001, 0.5):
+        x, res = cl.trim(a)
+        assert res < 1e-9 and x[0] == pytest.approx(math.radians(a), abs=1e-12)
+        sht, cv = _surfaces_deg(cl, x)
+        cvs.append(abs(cv))
+        assert sht == pytest.approx(ac2.trim(alpha_deg=float(a)).delta_sht_deg, abs=1e-8)
+        assert np.max(np.linalg.eigvals(cl.jacobian(x, math.radians(a))).real) < 0
+    assert max(cvs) < 10.0
+    assert max(cvs) < 1e-9          # measured: 0 to rounding (DC gain of the washout is zero)
+
+
+def test_scas_c0_has_no_feedforward(c0):
+    _, sch = c0
+    assert not sch.trim_feedforward and not scas.get_law("scas-c0").washouts
+    assert np.all(sch.u_trim == 0) and np.all(sch.y_trim == 0)
+    assert np.all(sch.trim[:, -1] != 0)          # the integrator supplies the trim (Fig. 12)
+
+
+def test_dfdp_includes_feedforward_slope(c1):
+    ac, sch = c1
+    cl = scas.closed_loop(b1ctrl.aircraft("C2"), "scas-c1", sch)
+    for a in (-7.3, 4.1, 16.6):
+        p = math.radians(a)
+        x = cl.trim(a).x
+        g = cl.dfdp(x, p)
+        h = 1e-6
+        gfd = (cl.rhs(x, p + h) - cl.rhs(x, p - h)) / (2 * h)
+        assert np.max(np.abs(g - gfd)) <= 1e-6 * np.max(np.abs(g))
+    # the feed-forward part alone: zero the gains' slope, the difference must be the trim slope
+    du, dy = sch.dfeedforward(4.1)
+    assert np.max(np.abs(du[0])) > 0 and np.max(np.abs(dy)) > 0
 
 
 def test_jacobian_and_dfdp_match_finite_differences(c1):
@@ -219,6 +295,11 @@ def test_csv_round_trip(which, request, tmp_path):
     np.testing.assert_array_equal(back.targets, sch.targets)
     a = np.linspace(-12, 22, 57)
     np.testing.assert_array_equal(back.gains(a), sch.gains(a))
+    np.testing.assert_array_equal(back.u_trim, sch.u_trim)
+    np.testing.assert_array_equal(back.y_trim, sch.y_trim)
+    assert back.trim_feedforward == sch.trim_feedforward
+    for u, v in zip(back.feedforward(a), sch.feedforward(a)):
+        np.testing.assert_array_equal(u, v)
     assert not list(tmp_path.glob(".*.tmp"))                                  # atomic: no leftovers
 
 
@@ -282,6 +363,10 @@ def test_reader_errors(c0, tmp_path):
     cases = [
         (L[:im] + L[im + 1:], "no '# meta"),
         (edit_meta(schema="b1ctrl-gain-schedule/99"), "schema"),
+        (edit_meta(schema="b1ctrl-gain-schedule/1"), "schema 'b1ctrl-gain-schedule/1' is no longer supported.*"
+                                                     "regenerate"),
+        (edit_meta(trim_feedforward=None), "lacks the key 'trim_feedforward'"),
+        (drop_column("u_trim[delta_sht_cmd]"), r"required column 'u_trim\[delta_sht_cmd\]' is missing"),
         (edit_meta(signals=None), "lacks the key 'signals'"),
         (edit_meta(interpolation="akima"), "interpolation"),
         ([ln if i != im else "# meta: {not json" for i, ln in enumerate(L)], "not valid JSON"),
@@ -337,8 +422,8 @@ def test_cli_schedule_then_linearize_c1(tmp_path, capsys):
                  "--json"]) == 0
     ev, d = _eigs_from_json(capsys.readouterr().out)
     t = np.array([-1.5 + 1.5j, -0.52 + 12.4j, -2.67 + 17.8j, -0.44 + 21.2j, -0.30 + 22.0j])
-    t = np.concatenate([t, t.conj(), [-1.0]])
-    assert np.max(match(ev, t)) < 1e-8 and len(d["states"]) == 13
+    t = np.concatenate([t, t.conj(), [-scas.VANE_WASHOUT, -1.0]])
+    assert np.max(match(ev, t)) < 1e-8 and len(d["states"]) == 14
 
 
 @pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")

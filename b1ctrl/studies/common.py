@@ -20,5 +20,14 @@ def branches_for_plot(study, y_key="alpha_deg"):
 
 def study_figure(study, title="", y_key="alpha_deg", ylabel="alpha, deg", xlim=None, ylim=None, ax=None):
     br, sp = branches_for_plot(study, y_key)
+    if xlim is not None and ylim is None:
+        # zoom the y axis on what is inside the x window
+        ys = np.concatenate([np.asarray(b["points"][y_key], float)[(np.asarray(b["points"]["cp"]) >= xlim[0])
+                                                                   & (np.asarray(b["points"]["cp"]) <= xlim[1])]
+                             for b in br] + [np.array([np.nan])])
+        if np.isfinite(ys).any():
+            lo, hi = np.nanmin(ys), np.nanmax(ys)
+            pad = 0.1 * max(hi - lo, 0.5)
+            ylim = (lo - pad, hi + pad)
     return bifurcation_figure(br, sp, ylabel=ylabel, xlabel=f"{study.problem.cp_name}, deg", title=title,
                               y_key=y_key, xlim=xlim, ylim=ylim, ax=ax)
