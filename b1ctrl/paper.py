@@ -98,6 +98,13 @@ def _findings(rep, r):
                      f"(amplitude {(df['alpha_deg'] - df['alpha_min_deg']).max():.2f} deg), period "
                      f"{df['period_s'].min():.2f}-{df['period_s'].max():.2f} s; stable on "
                      f"{100 * df['stable'].mean():.0f} % of the branch.")
+    m = r.get("margin")
+    if m is not None and np.isfinite(m["margin_k"]):
+        gh = m["gh"]
+        lines.append(f"Flexibility margin of SCAS-C0: Hopf points inside alpha_com -10..20 deg exist only for stiffness "
+                     f"factors k <= {m['margin_k']:.3f} on the C1 frequencies (C2 is k = 0.5)"
+                     + (f"; the Hopf turns subcritical below k = {gh['stiffness'].max():.3f} (GH point)" if len(gh) else "")
+                     + ".")
     hq = r["scas_c1"]["hq"]
     for cfg, g in hq.groupby("config"):
         worst = g.loc[g["sp_zeta"].idxmin()]
@@ -122,9 +129,9 @@ def run_paper(out_dir="reports", quick=False, data=None):
                  f"b1ctrl {__version__}; representative data (README: published vs representative)")
     from concurrent.futures import ProcessPoolExecutor
 
-    from .studies.augmented import ramp_job, simulation_grid
+    from .studies.augmented import flexibility_margin_study, ramp_job, simulation_grid
 
-    prog = Progress(8)
+    prog = Progress(9)
     r = {}
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     pool = ProcessPoolExecutor(max_workers=1)
@@ -135,6 +142,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
     r["flex"] = flexible_study(rep, data=data)
     prog.step("SCAS-C0 on C0/C1/C2, periodic orbits, PD switching (Figs. 13-16, Table 5)")
     r["scas_c0"] = scas_c0_study(rep, data=data, quick=quick)
+    prog.step("flexibility margin: two-parameter Hopf curve in (alpha_com, stiffness)")
+    r["margin"] = flexibility_margin_study(rep, data=data, c2=r["scas_c0"])
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r["scas_c1"] = scas_c1_study(rep, data=data, quick=quick)
     prog.step("grid of constant-alpha_com simulations (efficiency comparison)")

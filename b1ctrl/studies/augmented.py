@@ -361,3 +361,77 @@ def scas_c1_study(report=None, data=None, quick=False):
         report.figure(fig, "Fig. 22 analogue and short-period damping along alpha_com")
         report.table(hq, "Handling-qualities check along alpha_com (Table 4 target: -1.5 +- 1.5i, zeta 0.70)")
     return out
+
+
+def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)):
+    """Two-parameter continuation of the SCAS-C0 Hopf point in (alpha_com, stiffness factor).
+
+    The flown model is C1 with its modal frequencies scaled by k (k = 1: C1; k ~ 0.5: C2). The curve
+    of Hopf points tells, for each stiffness, where the rigid-body law loses stability, and its
+    maximum k is the flexibility margin: above it SCAS-C0 has no Hopf point in the range. Generalised
+    Hopf (GH) points mark where the Hopf changes from supercritical to subcritical (l1 = 0).
+    """
+    from .. import continuation as cn
+
+    sched = c2["schedule"] if c2 else design_schedule("scas-c0", aircraft("C0", data=data))
+    ac = aircraft("C1", stiffness=0.5, data=data)
+    w1 = np.asarray(ac.data.meta["modes"]["frequency_radps"]["C1"], dtype=float)
+    cl = closed_loop(ac, "scas-c0", schedule=sched)
+    t0 = time.perf_counter()
+    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label="C1x0.5+SCAS-C0"))
+    hb = st.equilibrium.special[st.equilibrium.special["type"] == "HB"]
+    out = {"curve": None, "margin_k": np.nan, "gh": pd.DataFrame(), "seconds": 0.0}
+    if not len(hb):
+        return out
+
+    def f2(x, p1, p2):
+        ac.omega = p2 * w1  # the stiffness factor scales every in-vacuo frequency (Table 2 family)
+        return cl.rhs(x, p1)
+
+    def jac2(x, p1, p2):
+        ac.omega = p2 * w1
+        return cl.jacobian(x, p1)
+
+    hc = cn.hopf_curve(f2, hb.iloc[0], 0.5, p1_range=(math.radians(-10.0), math.radians(30.0)), p2_range=k_range,
+                       jac=jac2, vectorized=True, ds_max=0.05, state_names=cl.states)
+    ac.omega = 0.5 * w1
+    pts = hc.points.copy()
+    pts["alpha_com_deg"] = np.degrees(pts["p1"])
+    pts["stiffness"] = pts["p2"]
+    gh = hc.special[hc.special["type"] == "GH"].copy() if len(hc.special) else pd.DataFrame()
+    if len(gh):
+        gh["alpha_com_deg"] = np.degrees(gh["p1"])
+        gh["stiffness"] = gh["p2"]
+    inside = pts[(pts["alpha_com_deg"] >= -10) & (pts["alpha_com_deg"] <= 20)]
+    margin = float(inside["stiffness"].max()) if len(inside) else np.nan
+    out.update(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status))
+    if report is not None:
+        import matplotlib.pyplot as plt
+
+        report.section("Flexibility margin of SCAS-C0: Hopf curve in (alpha_com, stiffness)")
+        report.text(
+            "Two-parameter continuation (b1ctrl.continuation.hopf_curve) of the C2-like Hopf point of SCAS-C0 as the "
+            "stiffness factor k on the C1 modal frequencies varies (k = 1 is C1, k = 0.5 is C2 to within 0.2 %). "
+            f"Inside alpha_com = -10..20 deg the Hopf points exist only for k <= {margin:.4f}: that is the flexibility "
+            "margin of the rigid-body design; C1 (k = 1) is well above it and C2 (k = 0.5) just below. "
+            + (f"Generalised-Hopf points (l1 = 0) at k = {', '.join(f'{v:.3f}' for v in gh['stiffness'])}: for "
+               "more flexible structures the Hopf turns subcritical, which is when LCOs fold back and coexist with "
+               "stable trims (the structure of the paper's Table 5 appears near such a point)."
+               if len(gh) else "No generalised-Hopf point on the curve: the Hopf stays supercritical.")
+            + f" Computed in {out['seconds']:.1f} s.")
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        sup = pts["l1"] < 0
+        ax.plot(pts["alpha_com_deg"][sup], pts["stiffness"][sup], "b.", ms=3, label="Hopf, supercritical (l1 < 0)")
+        ax.plot(pts["alpha_com_deg"][~sup], pts["stiffness"][~sup], "r.", ms=3, label="Hopf, subcritical (l1 > 0)")
+        if len(gh):
+            ax.plot(gh["alpha_com_deg"], gh["stiffness"], "ks", label="GH (l1 = 0)")
+        ax.axhline(0.5, color="gray", ls=":", lw=0.8)
+        ax.text(ax.get_xlim()[0], 0.505, " C2", fontsize=8)
+        ax.axhline(margin, color="g", ls="--", lw=0.8, label=f"margin k = {margin:.3f}")
+        ax.set_xlabel("alpha_com, deg")
+        ax.set_ylabel("stiffness factor k on C1 frequencies")
+        ax.legend(fontsize=7)
+        report.figure(fig, "Flexibility margin: Hopf points of the SCAS-C0 closed loop vs structural stiffness")
+        if len(gh):
+            report.table(gh[["type", "alpha_com_deg", "stiffness"]], "Generalised Hopf points on the curve")
+    return out
