@@ -39,9 +39,15 @@ def cmd_bifurcate(args):
         if args.cp != "alpha_com":
             raise InputError("with --law the continuation parameter is alpha_com (--cp alpha_com)")
         ac, cl = _closed_loop(args)
-        prob = closed_loop_problem(cl, cp_range_deg=(args.cp_min, args.cp_max), label=f"{ac.config}+{args.law.upper()}")
+        cp_max = 25.0 if args.cp_max is None else args.cp_max
+        if not args.cp_min < cp_max:
+            raise InputError(f"--cp-min ({args.cp_min}) must be below --cp-max ({cp_max})")
+        prob = closed_loop_problem(cl, cp_range_deg=(args.cp_min, cp_max), label=f"{ac.config}+{args.law.upper()}")
+    if args.pd_depth < 0 or args.ntst < 4:
+        raise InputError("--pd-depth must be >= 0 and --ntst >= 4")
+    win = None if args.law is None else (args.cp_min, cp_max + 5.0)
     study = run_bifurcation(prob, periodic=args.periodic, pd_depth=args.pd_depth, ntst=args.ntst,
-                            progress=None if args.json else _say)
+                            progress=None if args.json else _say, po_p_window_deg=win)
     d = study.to_json()
     if args.plot:
         from .plots import save_figure
@@ -124,7 +130,8 @@ def register(sub, add_model_args, finite_float, positive_float):
     s.add_argument("--law", choices=["scas-c0", "scas-c1"], default=None)
     s.add_argument("--schedule", type=Path, default=None, metavar="CSV")
     s.add_argument("--cp-min", type=finite_float, default=-10.0, help="alpha_com window start, deg")
-    s.add_argument("--cp-max", type=finite_float, default=20.0, help="alpha_com window end, deg")
+    s.add_argument("--cp-max", type=finite_float, default=None,
+                   help="alpha_com window end, deg (default 25: past the data range, as the paper does)")
     s.add_argument("--periodic", action="store_true", help="periodic branches from every Hopf point")
     s.add_argument("--pd-depth", type=int, default=1, help="levels of period-doubling switching (default 1)")
     s.add_argument("--ntst", type=int, default=40, help="collocation mesh intervals")
