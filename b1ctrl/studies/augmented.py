@@ -149,6 +149,11 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
         ax.set_ylabel("short-period damping ratio")
         ax.legend(fontsize=7)
         report.figure(fig, "Where the rigid-body design degrades: short-period damping of SCAS-C0 on C0/C1/C2")
+        for cfg in ("C1", "C2"):
+            clm = closed_loop(aircraft(cfg, data=data), "scas-c0", schedule=sched)
+            for a in (5.0, 15.0):
+                mt = modes(clm.linearize(a)).drop(columns=["participation"])
+                report.table(mt, f"Modes of {cfg}+SCAS-C0 at alpha_com = {a:g} deg (design: short period -1.5 +- 1.5i)")
         report.table(t5, "Table 5 analogue: every special point of the SCAS-C0 closed loops (alpha of periodic "
                          "points = orbit maximum)")
         report.table(pd.DataFrame(TABLE5, columns=["label", "alpha_com_deg", "alpha_deg", "type"]),
