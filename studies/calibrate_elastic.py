@@ -56,8 +56,9 @@ HOPF_C2_SCAS_C0 = 15.05  # deg alpha_com, Table 5 label 1 (supercritical Hopf of
 CL_GRID = np.arange(-10.0, 20.0 + 1e-9, 0.25)  # alpha_com grid of the closed-loop stability scan, deg
 # closed-loop objective (see closed_loop_residuals): margins in 1/s on the largest eigenvalue real part
 HOPF_BELOW_MARGIN = 0.03  # C2 + SCAS-C0 stable (Re <= -margin) for alpha_com <= HOPF - 0.25 deg
-HOPF_ABOVE_MARGIN = 0.03  # and unstable (Re >= +margin) for alpha_com in [HOPF + 0.25, HOPF + 1.5] deg
+HOPF_SCALE = 0.02  # 1/s, scale of the Re_sp(15.05 deg) -> 0 residual
 C1_SCAS_C0_MARGIN = 0.05  # C1 + SCAS-C0 stable over the whole range (Sec. V.C)
+SP_BAND = (0.3, 4.0)  # rad/s: closed-loop short-period band (the C2 elastic modes sit above 6 rad/s)
 FUS_BOUNDS = (-1.5, 1.5)  # knot values relative to the datum displacement
 WING_BOUNDS = (-4.0, 4.0)  # bending coefficients, datum units at the tip
 
@@ -159,7 +160,7 @@ def scas_c0_schedule():
 
 
 def closed_loop_scan(ac, grid=CL_GRID):
-    """Largest eigenvalue real part of ac + SCAS-C0 along the closed-loop trims alpha = alpha_com.
+    """Largest eigenvalue real part (all modes, and short period only) of ac + SCAS-C0 along the closed-loop trims alpha = alpha_com.
 
     With the integrator, the closed-loop equilibrium at alpha_com is the open-loop trim at
     alpha = alpha_com (plant states, actuator at the trim delta_sht); the integrator value does not
@@ -171,8 +172,9 @@ def closed_loop_scan(ac, grid=CL_GRID):
     X = np.zeros((cl.n, grid.size))
     X[:cl.n_plant] = sw.x.T
     X[cl.act_idx] = sw.u.T[cl.act_in]
-    J = cl.jacobian(X, np.radians(grid))
-    return np.linalg.eigvals(J).real.max(axis=1)
+    lam = np.linalg.eigvals(cl.jacobian(X, np.radians(grid)))
+    sp = np.where((np.abs(lam.imag) > SP_BAND[0]) & (np.abs(lam.imag) < SP_BAND[1]), lam.real, -np.inf)
+    return lam.real.max(axis=1), sp.max(axis=1)
 
 
 def first_crossing(grid, re):
@@ -197,6 +199,7 @@ def measure(desc, coef=None):
     flex = cruise_modes(acs["C1"])[1]
     flex2 = cruise_modes(acs["C2"])[1]
     pocket = (GRID >= 11.5) & (GRID <= 16.0)
+    cl2 = closed_loop_scan(acs["C2"])
     above = GRID >= 5.5
     return {
         "coef": coef, "acs": acs,
@@ -208,8 +211,8 @@ def measure(desc, coef=None):
         "slope_C2_at_fold1_target": float(np.interp(C2_FOLD1, GRID, s2)),
         "slope_C1_at_5": float(np.interp(5.0, GRID, s1)),
         "slopes": (s0, s1, s2),
-        "cl_re_C2": closed_loop_scan(acs["C2"]),
-        "cl_re_C1": closed_loop_scan(acs["C1"]),
+        "cl_re_C2": cl2[0], "cl_sp_C2": cl2[1],
+        "cl_re_C1": closed_loop_scan(acs["C1"])[0],
     }
 
 
@@ -226,6 +229,8 @@ def residuals(p, desc0, verbose=False):
     else:
         for lam, t in zip(f, TABLE4):
             r += [(lam.real - t.real) / 0.05, (lam.imag - t.imag) / 0.2]
+    # hinge: modes 1, 3, 4 within 0.75 of Table 4 (the acceptance threshold is 0.8)
+    r.append(max(0.0, float(np.abs(f[[0, 2, 3]] - TABLE4[[0, 2, 3]]).max()) - 0.75) / 0.01 if f.size == 4 else 20.0)
     f2 = m["flex_C2"]
     r.append(max(0.0, 0.1 + float(f2.real.max())) / 0.01 if f2.size == 4 else 20.0)  # C2 elastic modes stable
     r.append(max(0.0, 0.1 + float(f.real.max())) / 0.01 if f.size == 4 else 20.0)
@@ -254,22 +259,22 @@ def residuals(p, desc0, verbose=False):
 def closed_loop_residuals(m):
     """C2 + SCAS-C0 Hopf near Table 5's 15.05 deg; C1 + SCAS-C0 stable everywhere.
 
-    On the largest closed-loop eigenvalue real part Re(alpha_com) (1/s, trims on CL_GRID):
-    Re(15.05 deg) -> 0 (scale 0.01); hinge max Re <= -HOPF_BELOW_MARGIN below 14.8 deg (scale 0.01);
-    hinge min Re >= +HOPF_ABOVE_MARGIN on 15.3..16.55 deg (scale 0.01), so the first crossing sits at
-    15.05 and the equilibrium stays unstable just above it; hinge max Re <= -C1_SCAS_C0_MARGIN for C1
-    (scale 0.01). Supercriticality (l1 < 0) and the LCO branch are checked after the fit (--check).
+    On the closed-loop trims alpha = alpha_com (CL_GRID), with Re_sp the real part of the closed-loop
+    short period (the mode that crosses in Table 5) and Re_max the largest real part of all modes:
+    * Re_sp(15.05 deg) -> 0, scale HOPF_SCALE (pulls the Hopf to 15.05 deg);
+    * hinge max Re_max <= -HOPF_BELOW_MARGIN for alpha_com <= 14.8 deg, scale 0.005 (no earlier loss of
+      stability: this term wins over the previous one when they conflict, see docs/elastic_coupling.md);
+    * hinge max Re_max(C1) <= -C1_SCAS_C0_MARGIN, scale 0.01 (SCAS-C0 stabilises C1, Sec. V.C).
+    Supercriticality (l1 < 0) and the LCO branch are checked after the fit (continuation).
     """
-    g, re2, re1 = CL_GRID, m["cl_re_C2"], m["cl_re_C1"]
+    g, re2, sp2, re1 = CL_GRID, m["cl_re_C2"], m["cl_sp_C2"], m["cl_re_C1"]
     below = g <= HOPF_C2_SCAS_C0 - 0.25 + 1e-9
-    above = (g >= HOPF_C2_SCAS_C0 + 0.25 - 1e-9) & (g <= HOPF_C2_SCAS_C0 + 1.5 + 1e-9)
-    return [float(np.interp(HOPF_C2_SCAS_C0, g, re2)) / 0.01,
-            max(0.0, float(re2[below].max()) + HOPF_BELOW_MARGIN) / 0.01,
-            max(0.0, HOPF_ABOVE_MARGIN - float(re2[above].min())) / 0.01,
+    return [float(np.interp(HOPF_C2_SCAS_C0, g, sp2)) / HOPF_SCALE,
+            max(0.0, float(re2[below].max()) + HOPF_BELOW_MARGIN) / 0.005,
             max(0.0, float(re1.max()) + C1_SCAS_C0_MARGIN) / 0.01]
 
 
-_NRES = 8 + 8 + 4 + 8 + 4 * 5
+_NRES = 8 + 9 + 3 + 8 + 4 * 5
 
 
 def report(m):
@@ -287,10 +292,11 @@ def report(m):
     lines.append("C1 flexible eigenvalues: " + ", ".join(f"{z.real:.3f}+-{z.imag:.3f}i" for z in f))
     lines.append("C2 flexible eigenvalues: " + ", ".join(f"{z.real:.3f}+-{z.imag:.3f}i" for z in m["flex_C2"]))
     lines.append("distance to Table 4: " + ", ".join(f"{v:.3f}" for v in d) + f" (max {d.max():.3f})")
-    hb = first_crossing(CL_GRID, m["cl_re_C2"])
+    hb = first_crossing(CL_GRID, m["cl_sp_C2"])
     lines.append(f"C2+SCAS-C0 first loss of stability (linear scan): alpha_com = "
                  + ("none" if hb is None else f"{hb:.3f} deg") + f" (Table 5: {HOPF_C2_SCAS_C0} deg); "
-                 f"max Re C1+SCAS-C0 = {m['cl_re_C1'].max():.3f}")
+                 f"max Re C1+SCAS-C0 = {m['cl_re_C1'].max():.3f}; C2+SCAS-C0 max Re below 14.8 deg = "
+                 f"{m['cl_re_C2'][CL_GRID <= 14.8].max():.3f}")
     lines.append(f"C1 min trim slope in the 11.5..16 deg pocket: {m['min_slope_pocket_C1']:.3f}; "
                  f"C2 min slope above 5.5 deg: {m['min_slope_above_C2']:.3f}")
     return "\n".join(lines)
