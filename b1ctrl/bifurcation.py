@@ -131,10 +131,16 @@ def _cut_at_hopf(po, hb_p, tol_amp=4.0):
     grown = np.flatnonzero(amp > 10 * tol_amp * a0)
     if not grown.size:
         return po, None
-    back = np.flatnonzero((np.arange(len(amp)) > grown[0]) & (amp < tol_amp * a0))
-    if not back.size:
+    idx = np.arange(len(amp))
+    after = idx > grown[0]
+    back = np.flatnonzero(after & (amp < tol_amp * a0))
+    # or a local minimum far below the maximum (the branch passed through the Hopf point)
+    mins = np.flatnonzero(after[1:-1] & (amp[1:-1] < amp[:-2]) & (amp[1:-1] < amp[2:])
+                          & (amp[1:-1] < 0.1 * amp.max())) + 1
+    cands = np.concatenate([back, mins])
+    if not cands.size:
         return po, None
-    stop = int(back[0]) + 1
+    stop = int(cands.min()) + 1
     p_end = float(po.points["p"].iloc[stop - 1])
     msg = f"amplitude collapsed at p = {p_end:.8g}: the branch ends on a Hopf point"
     return _BranchView(po, stop, msg), p_end

@@ -63,6 +63,22 @@ def monodromy(P):
     return M
 
 
+def _balanced(P):
+    """``D^-1 P_j D`` with D from balancing the mean generator ``sum_j (P_j - I)``."""
+    from scipy.linalg import matrix_balance
+
+    G = P.sum(axis=0) - P.shape[0] * np.eye(P.shape[1])
+    if not np.all(np.isfinite(G)) or not np.any(G):
+        return P
+    try:
+        _, (scale, _perm) = matrix_balance(G, permute=False, separate=True)
+    except (ValueError, np.linalg.LinAlgError):
+        return P
+    if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+        return P
+    return P * scale[None, None, :] / scale[None, :, None]
+
+
 def _grouped_products(P, cond_max=1e6):
     """Products of consecutive ``P_j`` kept while their condition number < cond_max."""
     groups = []
@@ -93,6 +109,11 @@ def multipliers(P, cond_max=1e6):
     mu : complex ndarray (n,)
     """
     n = P.shape[1]
+    # Balance first: one diagonal similarity D^-1 P_j D for all intervals leaves the multipliers
+    # unchanged, but badly scaled states (e.g. generalized coordinates with 1e5 1/s^2 couplings)
+    # make every single transfer matrix look ill-conditioned and the grouping then degenerates to
+    # one group per interval (a lifted eigenproblem N times larger than needed).
+    P = _balanced(P)
     Q = _grouped_products(P, cond_max)
     G = len(Q)
     if G == 1:

@@ -771,7 +771,9 @@ def _loop(cont, br, A):
         # a branch that grew from a Hopf point and shrinks back to zero amplitude has reached a
         # (possibly other) Hopf point; continuing would retrace the same orbits backwards
         amps = [r[4] for r in br._rows]
-        if o["stop_at_hopf"] and len(amps) > 3 and max(amps) > 40 * amps[0] and amps[-1] < 4 * amps[0]:
+        # back at the Hopf level, or past it: a local amplitude minimum far below the maximum
+        back = amps[-1] < 4 * amps[0] or (amps[-1] > amps[-2] and amps[-2] < 0.1 * max(amps))
+        if o["stop_at_hopf"] and len(amps) > 3 and max(amps) > 40 * amps[0] and back:
             br._finish(Status.HOPF_REACHED, f"amplitude {amps[-1]:.3g} back to the Hopf level at "
                                             f"p={Bp.sol.p:.10g}: the branch ends on a Hopf point")
             return br
