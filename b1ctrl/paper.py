@@ -56,6 +56,15 @@ def _paper_vs_workbench(r):
         got = "; ".join(f"{v:.2f}" for v in match["alpha_com_deg"]) if len(match) else "not found"
         rows.append({"item": f"Table 5 #{lab} {typ}", "paper": f"alpha_com {acom} / alpha {a}", "workbench": got if k == 0 or typ != "Hopf" else got,
                      "reason if different": "" if len(match) else "structure differs with the representative data"})
+    so = r.get("softer")
+    if so is not None:
+        t = so["table"]
+        rows.append({"item": f"Table 5 #1-#3 on C1x{so['k']:g}+SCAS-C0 (near the GH point)",
+                     "paper": "Hopf 15.05; periodic folds 15.08, 11.71",
+                     "workbench": "Hopf " + ", ".join(f"{v:.2f}" for v in t[t["type"] == "Hopf"]["alpha_com_deg"])
+                     + "; folds " + ", ".join(f"{v:.2f}" for v in t[t["type"] == "Periodic fold"]["alpha_com_deg"]
+                                               .drop_duplicates().round(3)),
+                     "reason if different": "stiffness 10 % below C2: the shipped C2 is further from the GH point"})
     if len(hb):
         rows.append({"item": "C2+SCAS-C0 Hopf criticality", "paper": "supercritical",
                      "workbench": ", ".join("supercritical" if v < 0 else "subcritical" for v in hb["l1"]),
@@ -105,6 +114,14 @@ def _findings(rep, r):
                      f"factors k <= {m['margin_k']:.3f} on the C1 frequencies (C2 is k = 0.5)"
                      + (f"; the Hopf turns subcritical below k = {gh['stiffness'].max():.3f} (GH point)" if len(gh) else "")
                      + ".")
+    so = r.get("softer")
+    if so is not None:
+        t = so["table"]
+        fl = t[(t["type"] == "Periodic fold")]
+        lines.append(f"At stiffness k = {so['k']:g} (just on the supercritical side of the GH point k = {so['k_gh']:.3f}) "
+                     "SCAS-C0 shows the paper's Table 5 structure: Hopf at "
+                     + ", ".join(f"{v:.2f}" for v in t[t["type"] == "Hopf"]["alpha_com_deg"]) + " deg, periodic folds at "
+                     + ", ".join(f"{v:.2f}" for v in fl["alpha_com_deg"].drop_duplicates().round(3)) + " deg; " + so["note"] + ".")
     hq = r["scas_c1"]["hq"]
     for cfg, g in hq.groupby("config"):
         worst = g.loc[g["sp_zeta"].idxmin()]
@@ -129,9 +146,9 @@ def run_paper(out_dir="reports", quick=False, data=None):
                  f"b1ctrl {__version__}; representative data (README: published vs representative)")
     from concurrent.futures import ProcessPoolExecutor
 
-    from .studies.augmented import flexibility_margin_study, ramp_job, simulation_grid
+    from .studies.augmented import flexibility_margin_study, ramp_job, simulation_grid, softer_c2_study
 
-    prog = Progress(9)
+    prog = Progress(10)
     r = {}
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     pool = ProcessPoolExecutor(max_workers=1)
@@ -144,6 +161,9 @@ def run_paper(out_dir="reports", quick=False, data=None):
     r["scas_c0"] = scas_c0_study(rep, data=data, quick=quick)
     prog.step("flexibility margin: two-parameter Hopf curve in (alpha_com, stiffness)")
     r["margin"] = flexibility_margin_study(rep, data=data, c2=r["scas_c0"])
+    prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
+    r["softer"] = softer_c2_study(rep, data=data, c2=r["scas_c0"], margin=r["margin"],
+                                  t_end=150.0 if quick else 300.0)
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r["scas_c1"] = scas_c1_study(rep, data=data, quick=quick)
     prog.step("grid of constant-alpha_com simulations (efficiency comparison)")

@@ -16,7 +16,8 @@ from ..simulate import Ramp, lco_from_history, simulate
 from .common import study_figure
 from .crosscheck import crosscheck_table
 
-__all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "TABLE5",
+__all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
+           "flexibility_margin_study", "TABLE5",
            "mil_f_8785c_level"]
 
 #: paper Table 5 (label, alpha_com deg, alpha deg, type)
@@ -199,11 +200,11 @@ def _stable_lco_range(c2):
     return (float(stab["cp"].min()), float(stab["cp"].max())), df
 
 
-def _bistable_start(c2, cl, alpha_com):
+def _bistable_start(c2, cl, alpha_com, study=None):
     """A start just outside an unstable LCO that surrounds a stable trim at alpha_com, if one exists."""
-    if not c2:
+    if study is None and not c2:
         return None
-    st = c2["studies"]["C2"]
+    st = study if study is not None else c2["studies"]["C2"]
     for _label, po, _parent in st.periodic:
         pts = po.points
         cp = np.degrees(pts["p"].to_numpy())
@@ -265,7 +266,9 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
             {"quantity": "period, s", "simulation": lco["period"], "periodic branch": per},
         ])
         cmp["relative difference"] = (cmp["simulation"] - cmp["periodic branch"]) / cmp["periodic branch"]
-    ramp_lco = lco_from_history(rdf["t"], rdf["alpha_deg"], t_min=0.9 * rdf["t"].iloc[-1])
+    # oscillation about the slowly moving command (not the drift of alpha with alpha_com)
+    dev = rdf["alpha_deg"] - rdf["alpha_com_deg"]
+    ramp_lco = lco_from_history(rdf["t"], dev, t_min=0.9 * rdf["t"].iloc[-1])
     out = {"runs": runs, "ramp": rdf, "ramp_seconds": t_ramp, "lco_compare": cmp, "ramp_spec": ramp, "notes": notes,
            "point_B_deg": b_cmd, "ramp_end_lco": ramp_lco}
     if report is not None:
@@ -274,8 +277,10 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
             "scipy solve_ivp, LSODA (Adams/BDF switching) with the analytic closed-loop Jacobian at rtol 1e-8, "
             f"atol 1e-10. The slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
             f"{ramp.duration_s:.0f} s of flight, no speed-up) used {rdf.attrs['method']} ({rdf.attrs['nfev']} "
-            f"f-evaluations, {t_ramp:.1f} s wall in a worker process). At the end of the ramp alpha oscillates between "
-            f"{ramp_lco['min']:.3f} and {ramp_lco['max']:.3f} deg. " + " ".join(n[0].upper() + n[1:] + "." for n in notes))
+            f"f-evaluations, {t_ramp:.1f} s wall in a worker process). Over the last 10 % of the ramp alpha - alpha_com "
+            f"stays in [{ramp_lco['min']:.4f}, {ramp_lco['max']:.4f}] deg"
+            + (" (no LCO: the ramp ends before the workbench's Hopf point). " if ramp_lco["max"] - ramp_lco["min"] < 0.05
+               else f" (an LCO of period {ramp_lco['period']:.3g} s). ") + " ".join(n[0].upper() + n[1:] + "." for n in notes))
         fig, axs = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
         for ax, (k, df) in zip(axs, runs.items()):
             ax.plot(df["t"], df["alpha_deg"], lw=0.8)
@@ -439,4 +444,85 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         report.figure(fig, "Flexibility margin: Hopf points of the SCAS-C0 closed loop vs structural stiffness")
         if len(gh):
             report.table(gh[["type", "alpha_com_deg", "stiffness"]], "Generalised Hopf points on the curve")
+    return out
+
+
+def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
+    """SCAS-C0 on the stiffness family just on the supercritical side of its generalised-Hopf point.
+
+    The paper's Table 5 structure (supercritical Hopf, a periodic fold right after it, an unstable LCO
+    running back to lower alpha_com and a large stable LCO coexisting with stable trims) needs a
+    Hopf close to degeneracy (l1 ~ 0). The flexibility-margin study locates the generalised-Hopf
+    (GH) points of the model family; this study takes the GH point below C2's stiffness nearest (in
+    alpha_com) to the Hopf point where C2 loses stability and flies SCAS-C0 at k = k_GH + 0.01 (supercritical side), then runs the
+    Fig. 20 experiment: a start just outside the unstable LCO around the stable trim at 12.5 deg.
+    """
+    gh = margin["gh"] if margin is not None else pd.DataFrame()
+    if not len(gh):
+        return None
+    cand = gh[(gh["stiffness"] < 0.5) & (gh["alpha_com_deg"] >= 10) & (gh["alpha_com_deg"] <= 20)]
+    if not len(cand):
+        return None
+    # the GH point of the Hopf where C2 loses stability with increasing alpha_com (not of the one where
+    # it regains it): nearest in alpha_com to C2's first Hopf point above 10 deg
+    hb_c2 = None
+    if c2 is not None:
+        sp = [s["cp"] for s in c2["studies"]["C2"].special_points() if s["type"] == "HB" and s["cp"] >= 10]
+        hb_c2 = min(sp) if sp else None
+    if hb_c2 is not None:
+        k_gh = float(cand.loc[(cand["alpha_com_deg"] - hb_c2).abs().idxmin(), "stiffness"])
+    else:
+        k_gh = float(cand["stiffness"].max())
+    k = round(k_gh + 0.01, 3)
+    sched = c2["schedule"] if c2 else design_schedule("scas-c0", aircraft("C0", data=data))
+    ac = aircraft("C1", stiffness=k, data=data)
+    cl = closed_loop(ac, "scas-c0", schedule=sched)
+    t0 = time.perf_counter()
+    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label=f"{ac.config}+SCAS-C0"),
+                         periodic=True, pd_depth=1, po_p_window_deg=(-10.0, 30.0))
+    secs = time.perf_counter() - t0
+    rows = [{"type": TYPE_NAMES.get(s["type"], s["type"]), "alpha_com_deg": s["cp"], "alpha_deg": s["alpha_deg"],
+             "l1": s["l1"], "branch": s["branch"]} for s in st.special_points()]
+    tab = pd.DataFrame(rows)
+    # the Fig. 20 experiment: inside the bistable range, start just outside the unstable LCO
+    hist, c_note = None, "no unstable LCO around the stable trim at 12.5 deg"
+    start = _bistable_start(None, cl, 12.5, study=st)
+    if start is None:
+        for _label, po, _parent in st.periodic:
+            pts = po.points
+            unst = pts[~pts["stable"]]
+            if len(unst):
+                cp_u = np.degrees(unst["p"].to_numpy())
+                target = float(cp_u[np.argmin(np.abs(cp_u - 12.5))])
+                start = _bistable_start(None, cl, target, study=st)
+                break
+    if start is not None:
+        c_cmd, x0 = start
+        hist = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0)
+        xe, _ = cl.trim(c_cmd)
+        tail = hist[hist["t"] > 0.7 * t_end]
+        c_note = (f"started at alpha_com = {c_cmd:.2f} deg, 5 % outside the unstable LCO (alpha {math.degrees(x0[0]):.2f} "
+                  f"deg; stable trim at {math.degrees(xe[0]):.2f} deg): the response settles on an oscillation with "
+                  f"alpha in [{tail['alpha_deg'].min():.2f}, {tail['alpha_deg'].max():.2f}] deg")
+    out = {"k": k, "k_gh": k_gh, "study": st, "table": tab, "history": hist, "note": c_note, "seconds": secs}
+    if report is not None:
+        import matplotlib.pyplot as plt
+
+        report.section(f"The paper's Table 5 structure in the stiffness family: SCAS-C0 on C1x{k:g}")
+        report.text(
+            f"The flexibility-margin curve has a generalised-Hopf point at k = {k_gh:.4f}; on its supercritical side "
+            f"(k = {k:g}, i.e. modal frequencies {100 * (1 - k / 0.5):.0f} % below C2's) the rigid-body law shows the "
+            "structure of the paper's Table 5: compare the special points below with Table 5 (Hopf 15.05, periodic "
+            "folds 15.08 and 11.71 deg). With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
+            f"LCO closes on a second Hopf point instead. Fig. 20 experiment: {c_note}. Continuation: {secs:.1f} s.")
+        report.table(tab, f"Special points of C1x{k:g}+SCAS-C0 (alpha of periodic points = orbit maximum)")
+        fig, axs = plt.subplots(1, 2 if hist is not None else 1, figsize=(12, 4.3), squeeze=False)
+        study_figure(st, f"C1x{k:g}+SCAS-C0", ax=axs[0, 0], xlim=(8, 22))
+        if hist is not None:
+            axs[0, 1].plot(hist["t"], hist["alpha_deg"], lw=0.7)
+            axs[0, 1].set_xlabel("t, s")
+            axs[0, 1].set_ylabel("alpha, deg")
+            axs[0, 1].set_title("Fig. 20 analogue: start just outside the unstable LCO")
+        report.figure(fig, "Bistability: stable trims coexist with a large stable LCO between the periodic fold "
+                           "and the Hopf point")
     return out
