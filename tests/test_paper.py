@@ -82,3 +82,19 @@ def test_each_study_runs_from_the_cli(name, tmp_path, capsys):
     stem = "report_" + name.replace("-", "_")
     assert (tmp_path / f"{stem}.html").stat().st_size > 2000
     assert (tmp_path / f"{stem}.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_flexibility_margin_and_fold_back_structure(paper):
+    """The Hopf curve in (alpha_com, stiffness) has a GH point; just on its supercritical side the LCO
+    folds back to lower alpha_com than the Hopf (bistability, as in the paper's Table 5)."""
+    _, r = paper
+    m = r["margin"]
+    assert 0.5 < m["margin_k"] < 1.0  # C2 (k = 0.5) below the margin, C1 (k = 1) above
+    so = r["softer"]
+    assert so is not None and so["k"] < 0.5
+    t = so["table"]
+    hb = t[(t["type"] == "Hopf") & (t["branch"] == "equilibrium")]
+    folds = t[t["type"] == "Periodic fold"]
+    hb_main = hb[(hb["alpha_com_deg"] > 12) & (hb["alpha_com_deg"] < 20)]
+    assert len(hb_main) and (hb_main["l1"].iloc[0] < 0)
+    assert (folds["alpha_com_deg"] < hb_main["alpha_com_deg"].iloc[0] - 1.0).any()
