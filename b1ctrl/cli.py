@@ -132,18 +132,21 @@ def _ss_json(sys_):
     }
 
 
-def cmd_linearize(args):
+def _linear_model(args, what):
+    """Open-loop linearization at a trim, or the closed loop with ``--law`` at ``--alpha-com``."""
     if getattr(args, "law", None):
         from .scas import closed_loop_cli_linearize
 
-        sys_, info = closed_loop_cli_linearize(args)
-    else:
-        if args.alpha is None and args.delta_sht is None:
-            raise _usage("linearize needs --alpha or --delta-sht (or --law with --alpha-com)")
-        ac = _model(args)
-        tp = _trim(ac, args)
-        sys_ = ac.linearize(tp)
-        info = tp.as_dict()
+        return closed_loop_cli_linearize(args)
+    if args.alpha is None and args.delta_sht is None:
+        raise _usage(f"{what} needs --alpha or --delta-sht (or --law with --alpha-com)")
+    ac = _model(args)
+    tp = _trim(ac, args)
+    return ac.linearize(tp), tp.as_dict()
+
+
+def cmd_linearize(args):
+    sys_, info = _linear_model(args, "linearize")
     d = _ss_json(sys_)
     d["trim"] = info
     with np.printoptions(precision=5, suppress=False, linewidth=160):
@@ -163,17 +166,7 @@ def _usage(msg):
 def cmd_modes(args):
     from .linear import modes
 
-    if getattr(args, "law", None):
-        from .scas import closed_loop_cli_linearize
-
-        sys_, info = closed_loop_cli_linearize(args)
-    else:
-        if args.alpha is None and args.delta_sht is None:
-            raise _usage("modes needs --alpha or --delta-sht (or --law with --alpha-com)")
-        ac = _model(args)
-        tp = _trim(ac, args)
-        sys_ = ac.linearize(tp)
-        info = tp.as_dict()
+    sys_, info = _linear_model(args, "modes")
     tab = modes(sys_)
     recs = [{k: r[k] for k in ("name", "real", "imag", "wn", "zeta", "period")} for r in tab.to_dict("records")]
     for r in recs:
