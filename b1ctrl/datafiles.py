@@ -47,6 +47,7 @@ __all__ = [
     "write_atomic",
     "read_csv_table",
     "write_csv_table",
+    "read_json",
     "RIGID_COLUMNS",
     "SCHEMA",
 ]
@@ -245,14 +246,20 @@ def _number_list(v, where, n=None, positive=False):
     return arr
 
 
+def read_json(path, missing_hint=""):
+    """Parse a JSON file; :class:`DataError` names the file (and line/column of a syntax error)."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DataError(f"{path}: file not found{missing_hint}") from None
+    except json.JSONDecodeError as exc:
+        raise DataError(f"{path.name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+
+
 def _load_meta(ddir: Path) -> dict:
     jpath = ddir / "aircraft.json"
-    try:
-        meta = json.loads(jpath.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DataError(f"{jpath}: file not found (a data directory needs aircraft.json)") from None
-    except json.JSONDecodeError as exc:
-        raise DataError(f"{jpath.name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+    meta = read_json(jpath, " (a data directory needs aircraft.json)")
     if not isinstance(meta, dict):
         raise DataError(f"{jpath.name}: top level must be an object")
     if meta.get("schema") != SCHEMA:

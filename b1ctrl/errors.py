@@ -5,7 +5,7 @@ Every error a user can cause (bad data file, bad argument, non-converged trim) d
 traceback.
 """
 
-__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError"]
+__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError", "finite_number"]
 
 
 class B1ctrlError(Exception):
@@ -26,3 +26,18 @@ class TrimError(B1ctrlError, RuntimeError):
 
 class ScheduleError(B1ctrlError, ValueError):
     """A gain schedule file is malformed or does not match the model it is used with."""
+
+
+def finite_number(name, v, *, allow_none=False):
+    """``float(v)``, or :class:`InputError` naming ``name`` if it is not a finite number."""
+    import math
+
+    if v is None and allow_none:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {v!r}") from None
+    if not math.isfinite(f):
+        raise InputError(f"{name} must be finite, got {v!r}")
+    return f

@@ -73,7 +73,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import ea
-from .errors import InputError, ScheduleError, TrimError
+from .errors import InputError, ScheduleError, TrimError, finite_number
 from .schedule import GainSchedule
 
 __all__ = [
@@ -178,13 +178,7 @@ def get_law(law) -> ControlLaw:
 
 
 def _finite(name, v):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(f):
-        raise InputError(f"{name} must be finite, got {v!r}")
-    return f
+    return finite_number(name, v)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -26,7 +26,6 @@ Two layers:
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -194,13 +193,10 @@ def strip_coefficients(strips: StripSet, c: float, S: float, incidence=None) -> 
 # ------------------------------------------------------------------------------------------
 def load_description(path) -> dict:
     """Read a strip-model aircraft description (JSON, schema ``b1ctrl-strip/1``)."""
+    from .datafiles import read_json
+
     path = Path(path)
-    try:
-        desc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise DataError(f"{path}: file not found") from None
-    except json.JSONDecodeError as exc:
-        raise DataError(f"{path.name}: invalid JSON at line {exc.lineno}: {exc.msg}") from None
+    desc = read_json(path)
     if desc.get("schema") != "b1ctrl-strip/1":
         raise DataError(f"{path.name}: key 'schema' must be 'b1ctrl-strip/1'")
     for key in ("reference", "surfaces", "structure", "modes"):

@@ -18,22 +18,14 @@ import math
 
 import numpy as np
 
-from .errors import InputError, TrimError
+from .errors import InputError, TrimError, finite_number
 from .model import Aircraft, TrimPoint
 
 __all__ = ["trim", "trim_all", "trim_sweep", "trim_folds", "TrimSweep"]
 
 
 def _finite(name, v):
-    if v is None:
-        return None
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(f):
-        raise InputError(f"{name} must be finite, got {v!r}")
-    return f
+    return finite_number(name, v, allow_none=True)
 
 
 def _rows_cols(ac: Aircraft, unknown_first: str):

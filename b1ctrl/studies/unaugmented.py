@@ -1,7 +1,6 @@
 """Sec. IV: unaugmented aircraft, continuation parameter delta_sht (Figs. 6-11, Table 3)."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd
