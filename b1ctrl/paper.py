@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from .report import Report
+from .studies.augmented import TABLE5
 
 __all__ = ["run_paper"]
 
@@ -51,10 +52,10 @@ def _paper_vs_workbench(r):
     c2 = r["scas_c0"]["table5"]
     c2 = c2[c2["model"] == "C2+SCAS-C0"]
     hb = c2[c2["type"] == "Hopf"]
-    for k, (lab, acom, a, typ) in enumerate(__import__("b1ctrl.studies.augmented", fromlist=["TABLE5"]).TABLE5):
+    for lab, acom, a, typ in TABLE5:
         match = c2[c2["type"] == typ]
         got = "; ".join(f"{v:.2f}" for v in match["alpha_com_deg"]) if len(match) else "not found"
-        rows.append({"item": f"Table 5 #{lab} {typ}", "paper": f"alpha_com {acom} / alpha {a}", "workbench": got if k == 0 or typ != "Hopf" else got,
+        rows.append({"item": f"Table 5 #{lab} {typ}", "paper": f"alpha_com {acom} / alpha {a}", "workbench": got,
                      "reason if different": "" if len(match) else "structure differs with the representative data"})
     so = r.get("softer")
     if so is not None:
