@@ -163,6 +163,24 @@ def _scan(curve, Z, T, Js, psis, name, residual_fn, n, prepare=None):
 
 
 # ------------------------------------------------------------------------------ fold curves
+def _start(f2, start, p2_0, p1_range, p2_range, jac, state_names, vectorized, ds, ds_min, ds_max,
+           directions, scale):
+    """Shared start of fold and Hopf curves: parse, check, build the system, check f and f_x there."""
+    x0, p1, row = _parse_start(start)
+    n = x0.size
+    p2_0 = float(p2_0)
+    sc = _check_common(p1, p2_0, p1_range, p2_range, ds, ds_min, ds_max, directions, scale, n)
+    names = list(state_names) if state_names is not None else [f"x{i}" for i in range(n)]
+    sys = FunctionSystem(f2, n, 2, jac=jac, vectorized=vectorized)
+    f0 = sys.F(x0, [p1, p2_0])
+    if not np.all(np.isfinite(f0)):
+        raise ContinuationError(f"f is not finite at the start point: {f0}")
+    A0 = sys.jac(x0, [p1, p2_0])[:, :n]
+    if not np.all(np.isfinite(A0)):
+        raise ContinuationError("the Jacobian is not finite at the start point")
+    return x0, p1, row, n, p2_0, sc, names, sys, A0
+
+
 def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, np.inf),
                jac=None, state_names=None, *, vectorized=False, ds=0.01, ds_min=1e-8,
                ds_max=0.5, max_points=2000, newton_tol=1e-10, max_newton=12,
@@ -191,18 +209,8 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     -------
     TwoParameterCurve
     """
-    x0, p1, _ = _parse_start(start)
-    n = x0.size
-    p2_0 = float(p2_0)
-    sc = _check_common(p1, p2_0, p1_range, p2_range, ds, ds_min, ds_max, directions, scale, n)
-    names = list(state_names) if state_names is not None else [f"x{i}" for i in range(n)]
-    sys = FunctionSystem(f2, n, 2, jac=jac, vectorized=vectorized)
-    f0 = sys.F(x0, [p1, p2_0])
-    if not np.all(np.isfinite(f0)):
-        raise ContinuationError(f"f is not finite at the start point: {f0}")
-    A0 = sys.jac(x0, [p1, p2_0])[:, :n]
-    if not np.all(np.isfinite(A0)):
-        raise ContinuationError("the Jacobian is not finite at the start point")
+    x0, p1, row, n, p2_0, sc, names, sys, A0 = _start(f2, start, p2_0, p1_range, p2_range, jac, state_names,
+                                                      vectorized, ds, ds_min, ds_max, directions, scale)
     bord = dict(zip("bc", fold_borders(A0)))
 
     def rj_fixed(y):  # (x, p1) at fixed p2: square start problem
@@ -317,16 +325,8 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     TwoParameterCurve
         ``points`` has ``omega`` (rad per time unit) and ``period = 2 pi / omega``.
     """
-    x0, p1, row = _parse_start(start)
-    n = x0.size
-    p2_0 = float(p2_0)
-    sc = _check_common(p1, p2_0, p1_range, p2_range, ds, ds_min, ds_max, directions, scale, n)
-    names = list(state_names) if state_names is not None else [f"x{i}" for i in range(n)]
-    sys = FunctionSystem(f2, n, 2, jac=jac, vectorized=vectorized)
-    f0 = sys.F(x0, [p1, p2_0])
-    if not np.all(np.isfinite(f0)):
-        raise ContinuationError(f"f is not finite at the start point: {f0}")
-    A0 = sys.jac(x0, [p1, p2_0])[:, :n]
+    x0, p1, row, n, p2_0, sc, names, sys, A0 = _start(f2, start, p2_0, p1_range, p2_range, jac, state_names,
+                                                      vectorized, ds, ds_min, ds_max, directions, scale)
     lam, Vec = np.linalg.eig(A0)
     itol = 1e-8 * max(1.0, np.linalg.norm(A0, np.inf))
     k = critical_pair(lam, itol)
