@@ -8,10 +8,11 @@ configurations C0 rigid, C1 baseline, C2 more flexible; paper Eqs. 1-6, Tables 1
 >>> round(ac.trim(alpha_deg=5.19).delta_sht_deg, 2)
 -8.75
 """
-from .errors import B1ctrlError, DataError, InputError, ScheduleError, TrimError
-from .model import Aircraft, TrimPoint, aircraft
+from b1ctrl.aircraft import Aircraft, TrimPoint, aircraft
+from b1ctrl.errors import B1ctrlError, DataError, InputError, ScheduleError, TrimError
+from b1ctrl.laws import ea
 
-__version__ = "0.1.0"
+from b1ctrl.version import __version__
 
 __all__ = [
     "aircraft",
@@ -22,5 +23,6 @@ __all__ = [
     "InputError",
     "TrimError",
     "ScheduleError",
+    "ea",
     "__version__",
 ]

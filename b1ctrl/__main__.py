@@ -1,6 +1,6 @@
 """``python -m b1ctrl`` entry point."""
 import sys
 
-from .cli import main
+from b1ctrl.cli import main
 
 sys.exit(main())

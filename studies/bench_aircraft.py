@@ -11,10 +11,10 @@ import time
 import numpy as np
 
 import b1ctrl
-from b1ctrl.bifurcation import closed_loop_problem, open_loop_problem, run_bifurcation
-from b1ctrl.scas import closed_loop, design_schedule
-from b1ctrl.simulate import simulate
-from b1ctrl.trim import trim_sweep
+from b1ctrl.aircraft.trim import trim_sweep
+from b1ctrl.analysis.bifurcation import closed_loop_problem, open_loop_problem, run_bifurcation
+from b1ctrl.analysis.simulation import simulate
+from b1ctrl.laws import closed_loop, design_schedule
 
 
 def best(fn, n=3):

@@ -42,8 +42,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import b1ctrl  # noqa: E402
-from b1ctrl.datafiles import default_data_dir, write_csv_table  # noqa: E402
-from b1ctrl.trim import trim_folds, trim_sweep  # noqa: E402
+from b1ctrl.aircraft.datafiles import default_data_dir, write_csv_table  # noqa: E402
+from b1ctrl.aircraft.trim import trim_folds, trim_sweep  # noqa: E402
 
 # --- targets (paper Table 3, Sec. IV.A, Fig. 7) -------------------------------------------------
 FOLDS = [(5.19, -8.75, 1.89), (12.3, -6.12, 3.25), (15.1, -6.75, 3.52)]  # alpha, delta_sht deg; q deg/s
@@ -69,7 +69,7 @@ CL_KNOTS = np.array([-10.0, 0.0, 5.19, 12.3, 15.1, 20.0])
 
 def _constants():
     """k_z = qbar S / (M V) and c / (2 V) from aircraft.json (the table is not needed)."""
-    from b1ctrl.atmosphere import isa
+    from b1ctrl.aircraft.atmosphere import isa
 
     meta = json.loads((default_data_dir() / "aircraft.json").read_text())
     fc, geo, mass = meta["flight_condition"], meta["geometry"], meta["mass"]

@@ -5,7 +5,7 @@ import shutil
 import numpy as np
 import pytest
 
-from b1ctrl.datafiles import default_data_dir, write_csv_table
+from b1ctrl.aircraft.datafiles import default_data_dir, write_csv_table
 
 
 def write_synthetic_elastic(ddir, seed=0, scale=1.0):

@@ -8,7 +8,6 @@ from closed-form analysis of the Lorenz system (Lorenz 1963; Sparrow 1982), of t
 import time
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from b1ctrl import continuation as cn

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import b1ctrl
-from b1ctrl.datafiles import load_data, read_csv_table, write_atomic
+from b1ctrl.aircraft.datafiles import load_data, read_csv_table, write_atomic
 
 
 def _edit_csv(path, fn):

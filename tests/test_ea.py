@@ -1,4 +1,4 @@
-"""Tests of b1ctrl.ea: eigenstructure assignment.
+"""Tests of b1ctrl.laws.ea: eigenstructure assignment.
 
 Cross-checks against control.place / scipy.signal.place_poles, Hypothesis property tests on
 random controllable systems, eigenvector shaping (exact, least squares, zero outputs), output
@@ -22,7 +22,8 @@ except ImportError:  # package not installed and b1ctrl/__init__.py may not exis
 
 control = pytest.importorskip("control")
 hyp = pytest.importorskip("hypothesis")
-from hypothesis import assume, given, settings, strategies as st  # noqa: E402
+from hypothesis import assume, given, settings  # noqa: E402
+from hypothesis import strategies as st
 
 EPS = np.finfo(float).eps
 

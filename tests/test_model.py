@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import b1ctrl
-from b1ctrl.trim import trim_all, trim_folds, trim_sweep
+from b1ctrl.aircraft.trim import trim_all, trim_folds, trim_sweep
 
 TABLE3 = [(5.19, -8.75, 1.89), (12.3, -6.12, 3.25), (15.1, -6.75, 3.52)]
 

@@ -10,11 +10,11 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import b1ctrl
-from b1ctrl import scas
+from b1ctrl import laws as scas
+from b1ctrl.aircraft.datafiles import default_data_dir
 from b1ctrl.cli import main
-from b1ctrl.datafiles import default_data_dir
 from b1ctrl.errors import InputError, ScheduleError
-from b1ctrl.schedule import GainSchedule
+from b1ctrl.laws.schedule import GainSchedule
 
 HAVE_ELASTIC = (default_data_dir() / "aero_elastic.csv").exists()
 

@@ -1,18 +1,16 @@
-"""Strip-theory generator (b1ctrl.strip) and the shipped elastic data (calibration targets).
+"""Strip-theory generator (b1ctrl.aircraft.strip) and the shipped elastic data (calibration targets).
 
 Tolerances are stated per test; paper figures are those of Sec. IV.B, Tables 2-4.
 """
-import json
-import math
 import shutil
 
 import numpy as np
 import pytest
 
 import b1ctrl
-from b1ctrl import strip
-from b1ctrl.datafiles import default_data_dir
-from b1ctrl.trim import trim_folds, trim_sweep
+from b1ctrl.aircraft import strip
+from b1ctrl.aircraft.datafiles import default_data_dir
+from b1ctrl.aircraft.trim import trim_folds, trim_sweep
 
 C, S = 4.66, 181.0
 TABLE4 = np.array([-0.52 + 12.4j, -2.67 + 17.8j, -0.44 + 21.2j, -0.30 + 22.0j])

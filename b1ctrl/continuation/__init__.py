@@ -17,6 +17,7 @@ from ._common import ContinuationError, Status
 from .equilibria import EquilibriumBranch, equilibria
 from .periodic import PeriodicBranch, periodic
 from .twopar import fold_curve, hopf_curve
+from .diagram import Diagram, diagram
 
 __all__ = [
     "equilibria",
@@ -25,6 +26,8 @@ __all__ = [
     "PeriodicBranch",
     "fold_curve",
     "hopf_curve",
+    "diagram",
+    "Diagram",
     "ContinuationError",
     "Status",
 ]

@@ -441,6 +441,8 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
     adapt_mesh : bool
         Re-equidistribute the mesh every ``adapt_every`` steps.
+    adapt_every : int
+        Steps between mesh re-distributions.
     state_names : list of str, optional
     newton_tol : float
         Relative tolerance on the Newton update.

@@ -200,6 +200,10 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         The curve stops on the boundary of this box (:attr:`Status.RANGE_LEFT`).
     jac : callable, optional
         ``jac(x, p1, p2) -> (n, n)``.
+    state_names : list of str, optional
+        Names of the states (columns of ``points``).
+    vectorized : bool
+        ``f2`` accepts ``X`` of shape ``(n, k)`` (finite-difference Jacobians in one call).
     ds, ds_min, ds_max, max_points, newton_tol, max_newton, directions, scale
         As in :func:`~b1ctrl.continuation.equilibria`; 'forward' is increasing ``p2``;
         ``scale`` has ``n + 2`` entries ``(x, p1, p2)``.
@@ -312,7 +316,7 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         and ``eigenvector``) or ``(x, p1)`` near a Hopf point at ``p2 = p2_0``.
     p2_0 : float
         Value of the second parameter at the start.
-    p1_range, p2_range, jac, state_names, ds, ds_min, ds_max, max_points, newton_tol,
+    p1_range, p2_range, jac, state_names, vectorized, ds, ds_min, ds_max, max_points, newton_tol,
     max_newton, directions, scale
         As in :func:`fold_curve`.
     lyapunov : bool

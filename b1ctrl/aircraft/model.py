@@ -1,0 +1,411 @@
+"""The longitudinal flexible-aircraft model of the paper, Eqs. (1)-(6).
+
+States (SI: rad, rad/s; eta dimensionless generalized coordinates)::
+
+    x = [alpha, q, eta_1 .. eta_N, eta_1_dot .. eta_N_dot]     (C0: [alpha, q])
+
+Inputs ``u = [delta_sht, delta_cv]`` (rad; positive trailing edge down, Fig. 4).
+
+Equations (short-period form with cos(beta) = 1)::
+
+    q_dot      = Q_M / I_yy + M_T / I_yy                                  (1), (5)
+    alpha_dot  = q + Q_Z / (M V_T)                                        (2), (4)
+    eta_i_ddot = -2 zeta_i w_i eta_i_dot - w_i^2 eta_i + Q_eta_i / m_i    (3), (6)
+
+with ``Q_Z = qbar S C_Z``, ``Q_M = qbar S c C_M`` and ``Q_eta_i = qbar S c C^eta_i``, the
+pitch-rate, eta_dot and alpha_dot terms entering through ``c / (2 V_T)`` (the ``rho V_T S c / 4``
+factors of Eqs. 4-6). ``Z`` is positive down the body z axis, so lift makes ``C_Z`` negative.
+
+Eq. (2) as printed has no gravity term: a trim (``alpha_dot = 0``) is therefore a steady pull-up
+with ``q = -Q_Z / (M V_T)``, which is why Table 3 lists q != 0 at the folds. The model keeps that.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from b1ctrl.aircraft.atmosphere import FT_TO_M, isa
+from b1ctrl.aircraft.datafiles import AircraftData, load_data
+from b1ctrl.aircraft.trim import TrimPoint
+from b1ctrl.aircraft.trim import trim as _trim
+from b1ctrl.errors import InputError
+
+__all__ = ["Aircraft", "TrimPoint", "aircraft", "CONFIGURATIONS"]
+
+CONFIGURATIONS = ("C0", "C1", "C2")
+
+# rigid column order inside the model
+_RCOLS = ["CZ0", "CZ_alpha", "CZ_delta_sht", "CZ_delta_cv", "CZ_q",
+          "CM0", "CM_alpha", "CM_delta_sht", "CM_delta_cv", "CM_q"]
+
+
+class _NaturalSplineTable:
+    """C2 natural cubic splines of all rigid columns, with linear extrapolation.
+
+    A natural spline has zero second derivative at both end breakpoints, so continuing it by the
+    end tangent line keeps the function C2 everywhere: continuation may leave the table range
+    (the paper extends branches past it) without a kink that would create spurious bifurcations.
+    """
+
+    def __init__(self, alpha_rad, values):
+        from scipy.interpolate import CubicSpline
+
+        self.a0 = float(alpha_rad[0])
+        self.a1 = float(alpha_rad[-1])
+        self.spline = CubicSpline(alpha_rad, values, axis=0, bc_type="natural")
+        self.d1 = self.spline.derivative(1)
+        self.v_lo, self.v_hi = self.spline(self.a0), self.spline(self.a1)
+        self.s_lo, self.s_hi = self.d1(self.a0), self.d1(self.a1)
+
+    def __call__(self, alpha):
+        """Values and alpha-derivatives, shapes (k, ncol)."""
+        a = np.atleast_1d(np.asarray(alpha, dtype=float))
+        ac = np.clip(a, self.a0, self.a1)
+        v = self.spline(ac)
+        d = self.d1(ac)
+        lo = a < self.a0
+        hi = a > self.a1
+        if lo.any():
+            v[lo] = self.v_lo + np.outer(a[lo] - self.a0, self.s_lo)
+            d[lo] = self.s_lo
+        if hi.any():
+            v[hi] = self.v_hi + np.outer(a[hi] - self.a1, self.s_hi)
+            d[hi] = self.s_hi
+        return v, d
+
+
+class Aircraft:
+    """Longitudinal (short period + symmetric elastic modes) model, paper Eqs. (1)-(6).
+
+    Build with :func:`aircraft`. All methods take and return SI units (rad, rad/s).
+
+    Parameters
+    ----------
+    data : AircraftData
+        Validated data directory content.
+    config : str
+        Label (``"C0"``, ``"C1"``, ``"C2"`` or ``"C1x<factor>"``).
+    frequencies_radps : array_like or None
+        In-vacuo modal frequencies (Table 2); None for the rigid model C0.
+    thrust_moment_Nm : float
+        Constant thrust pitching moment M_T of Eq. (5), N m (default 0).
+    extrapolate : bool
+        If False, evaluating the model outside the alpha table raises :class:`InputError`.
+    """
+
+    def __init__(self, data: AircraftData, config: str, frequencies_radps=None, thrust_moment_Nm: float = 0.0,
+                 extrapolate: bool = True):
+        self.data = data
+        self.config = config
+        self.extrapolate = bool(extrapolate)
+        meta = data.meta
+        fc, geo, mass = meta["flight_condition"], meta["geometry"], meta["mass"]
+        self.V = float(fc["V_T_mps"])
+        if fc.get("rho_kgpm3") is not None:
+            self.rho = float(fc["rho_kgpm3"])
+        else:
+            self.rho = isa(float(fc["altitude_m"]))["rho_kgpm3"]
+        self.c = float(geo["c_m"])
+        self.S = float(geo["S_m2"])
+        self.M = float(mass["M_kg"])
+        self.Iyy = float(mass["Iyy_kgm2"])
+        self.M_T = float(thrust_moment_Nm)
+        self.qbar = 0.5 * self.rho * self.V ** 2
+        self.kz = self.qbar * self.S / (self.M * self.V)  # 1/s
+        self.km = self.qbar * self.S * self.c / self.Iyy  # 1/s^2
+        self.chat = self.c / (2.0 * self.V)  # s
+        val = meta["validity"]
+        self.alpha_valid_rad = (math.radians(val["alpha_min_deg"]), math.radians(val["alpha_max_deg"]))
+        self.table = _NaturalSplineTable(data.alpha_rad, np.column_stack([data.rigid[k] for k in _RCOLS]))
+        self.flexible = frequencies_radps is not None
+        if self.flexible:
+            if data.elastic is None:
+                raise InputError(f"configuration {config} needs elastic coefficients, but {data.data_dir} has none")
+            nm = data.n_modes
+            self.n_modes = nm
+            self.omega = np.asarray(frequencies_radps, dtype=float)
+            if self.omega.shape != (nm,) or not np.all(np.isfinite(self.omega)) or np.any(self.omega <= 0):
+                raise InputError(f"modal frequencies must be {nm} positive numbers, got {frequencies_radps!r}")
+            modes = meta["modes"]
+            self.mgen = np.asarray(modes["generalized_mass_kgm2"], dtype=float)
+            self.zeta = np.asarray(modes["damping_ratio"], dtype=float)
+            el = data.elastic
+            self.Z_eta, self.Z_etad = el["Z"]["eta"], el["Z"]["eta_dot"]
+            self.M_eta, self.M_etad = el["M"]["eta"], el["M"]["eta_dot"]
+            G = el["G"]
+            self.g0, self.ga, self.gd, self.gcv, self.gq, self.gad = (G[:, k] for k in range(6))
+            self.G_eta = G[:, 6:6 + nm]
+            self.G_etad = G[:, 6 + nm:6 + 2 * nm]
+            self.s_eta = self.qbar * self.S * self.c / self.mgen  # 1/s^2 per unit coefficient
+            self.states = ["alpha", "q"] + [f"eta{i + 1}" for i in range(nm)] + [f"eta{i + 1}_dot" for i in range(nm)]
+        else:
+            self.n_modes = 0
+            self.omega = np.zeros(0)
+            self.states = ["alpha", "q"]
+        self.inputs = ["delta_sht", "delta_cv"]
+        self.n = len(self.states)
+
+    # ------------------------------------------------------------------------------------
+    @property
+    def data_dir(self):
+        """The data directory the model was loaded from (a copy of it is a valid ``--data``)."""
+        return self.data.data_dir
+
+    def __repr__(self) -> str:
+        return f"Aircraft({self.config!r}, n_states={self.n}, data_dir='{self.data_dir}')"
+
+    def in_validity(self, alpha_rad) -> np.ndarray:
+        """True where alpha (rad) lies inside the aerodynamic data validity range."""
+        a = np.asarray(alpha_rad)
+        return (a >= self.alpha_valid_rad[0] - 1e-12) & (a <= self.alpha_valid_rad[1] + 1e-12)
+
+    def _check_alpha(self, alpha):
+        if self.extrapolate:
+            return
+        a = np.asarray(alpha)
+        lo, hi = self.data.alpha_rad[0], self.data.alpha_rad[-1]
+        bad = (a < lo - 1e-12) | (a > hi + 1e-12)
+        if np.any(bad):
+            v = float(np.degrees(np.atleast_1d(a)[np.atleast_1d(bad)][0]))
+            raise InputError(
+                f"alpha = {v:.4g} deg is outside the aerodynamic tables ({math.degrees(lo):g}..{math.degrees(hi):g} deg) "
+                "and extrapolation is off (drop --no-extrapolate, or pass extrapolate=True)"
+            )
+
+    def _columns(self, x, u):
+        """Broadcast x (n,)|(n,k), u (2,)|(2,k) to 2-D columns; returns X, U, single."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        single = x.ndim == 1
+        X = x[:, None] if single else x
+        U = u[:, None] if u.ndim == 1 else u
+        return X, np.broadcast_to(U, (2, X.shape[1])), single
+
+    def _aero(self, X, U):
+        """Total C_Z and C_M of Eqs. (4)-(5) (rigid tables + elastic terms) and the table values."""
+        a, q = X[0], X[1]
+        self._check_alpha(a)
+        v, _ = self.table(a)
+        d, dcv = U[0], U[1]
+        CZ = v[:, 0] + v[:, 1] * a + v[:, 2] * d + v[:, 3] * dcv + self.chat * v[:, 4] * q
+        CM = v[:, 5] + v[:, 6] * a + v[:, 7] * d + v[:, 8] * dcv + self.chat * v[:, 9] * q
+        if self.flexible:
+            nm = self.n_modes
+            eta, etad = X[2:2 + nm], X[2 + nm:2 + 2 * nm]
+            CZ = CZ + self.Z_eta @ eta + self.chat * (self.Z_etad @ etad)
+            CM = CM + self.M_eta @ eta + self.chat * (self.M_etad @ etad)
+        return CZ, CM
+
+    def coefficients(self, x, u):
+        """Total ``C_Z`` and ``C_M`` at ``(x, u)`` (vectorized over the trailing axis of ``x``)."""
+        X, U, single = self._columns(x, u)
+        CZ, CM = self._aero(X, U)
+        out = {"CZ": CZ, "CM": CM}
+        if single:
+            out = {k: val[0] for k, val in out.items()}
+        return out
+
+    def rhs(self, x, u):
+        """State derivative, Eqs. (1)-(6).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,) or (n, k)
+            State (rad, rad/s, eta, 1/s); a 2-D array evaluates k points at once.
+        u : array_like, shape (2,) or (2, k)
+            ``[delta_sht, delta_cv]``, rad.
+
+        Returns
+        -------
+        ndarray, shape like ``x``
+        """
+        if np.shape(x)[0] != self.n:
+            raise InputError(f"state has {np.shape(x)[0]} entries, configuration {self.config} has {self.n} ({self.states})")
+        if np.shape(u)[0] != 2:
+            raise InputError(f"input has {np.shape(u)[0]} entries, expected 2 (delta_sht, delta_cv)")
+        X, U, single = self._columns(x, u)
+        a, q = X[0], X[1]
+        d, dcv = U[0], U[1]
+        CZ, CM = self._aero(X, U)
+        out = np.empty_like(X)
+        if self.flexible:
+            nm = self.n_modes
+            eta, etad = X[2:2 + nm], X[2 + nm:2 + 2 * nm]
+            adot = q + self.kz * CZ
+            Ceta = (self.g0[:, None] + self.ga[:, None] * a + self.gd[:, None] * d + self.gcv[:, None] * dcv
+                    + self.G_eta @ eta
+                    + self.chat * (self.gq[:, None] * q + self.gad[:, None] * adot + self.G_etad @ etad))
+            out[0] = adot
+            out[1] = self.km * CM + self.M_T / self.Iyy
+            out[2:2 + nm] = etad
+            out[2 + nm:] = (-2.0 * (self.zeta * self.omega)[:, None] * etad - (self.omega ** 2)[:, None] * eta
+                            + self.s_eta[:, None] * Ceta)
+        else:
+            out[0] = q + self.kz * CZ
+            out[1] = self.km * CM + self.M_T / self.Iyy
+        return out[:, 0] if single else out
+
+    def jacobian(self, x, u):
+        """Analytic Jacobians ``A = df/dx`` and ``B = df/du``.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,) or (n, k)
+        u : array_like, shape (2,) or (2, k)
+
+        Returns
+        -------
+        A : ndarray, shape (n, n) or (k, n, n)
+        B : ndarray, shape (n, 2) or (k, n, 2)
+        """
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        single = x.ndim == 1
+        X = x[:, None] if single else x
+        U = u[:, None] if u.ndim == 1 else u
+        k = X.shape[1]
+        U = np.broadcast_to(U, (2, k))
+        a, q = X[0], X[1]
+        self._check_alpha(a)
+        v, dv = self.table(a)
+        d, dcv = U[0], U[1]
+        ch = self.chat
+        dCZ_da = dv[:, 0] + dv[:, 1] * a + v[:, 1] + dv[:, 2] * d + dv[:, 3] * dcv + ch * dv[:, 4] * q
+        dCM_da = dv[:, 5] + dv[:, 6] * a + v[:, 6] + dv[:, 7] * d + dv[:, 8] * dcv + ch * dv[:, 9] * q
+        n = self.n
+        A = np.zeros((k, n, n))
+        B = np.zeros((k, n, 2))
+        # alpha_dot row
+        A[:, 0, 0] = self.kz * dCZ_da
+        A[:, 0, 1] = 1.0 + self.kz * ch * v[:, 4]
+        B[:, 0, 0] = self.kz * v[:, 2]
+        B[:, 0, 1] = self.kz * v[:, 3]
+        # q_dot row
+        A[:, 1, 0] = self.km * dCM_da
+        A[:, 1, 1] = self.km * ch * v[:, 9]
+        B[:, 1, 0] = self.km * v[:, 7]
+        B[:, 1, 1] = self.km * v[:, 8]
+        if self.flexible:
+            nm = self.n_modes
+            ie = slice(2, 2 + nm)
+            ied = slice(2 + nm, 2 + 2 * nm)
+            A[:, 0, ie] = self.kz * self.Z_eta
+            A[:, 0, ied] = self.kz * ch * self.Z_etad
+            A[:, 1, ie] = self.km * self.M_eta
+            A[:, 1, ied] = self.km * ch * self.M_etad
+            A[:, ie, ied] = np.eye(nm)
+            dadot_dx = A[:, 0, :]  # (k, n)
+            dadot_du = B[:, 0, :]
+            s = self.s_eta[:, None]
+            # d Ceta / dx: direct terms plus alpha_dot coupling
+            dC = np.zeros((k, nm, n))
+            dC[:, :, 0] = self.ga
+            dC[:, :, 1] = ch * self.gq
+            dC[:, :, ie] = self.G_eta
+            dC[:, :, ied] = ch * self.G_etad
+            dC += ch * self.gad[None, :, None] * dadot_dx[:, None, :]
+            A[:, ied, :] = s[None] * dC
+            A[:, ied, ie] += -np.diag(self.omega ** 2)
+            A[:, ied, ied] += -np.diag(2.0 * self.zeta * self.omega)
+            dCu = np.zeros((k, nm, 2))
+            dCu[:, :, 0] = self.gd
+            dCu[:, :, 1] = self.gcv
+            dCu += ch * self.gad[None, :, None] * dadot_du[:, None, :]
+            B[:, ied, :] = s[None] * dCu
+        if single:
+            return A[0], B[0]
+        return A, B
+
+    def trim(self, alpha_deg=None, delta_sht_deg=None, **options) -> TrimPoint:
+        """Trim at a given alpha (solve delta_sht, q, eta) or a given delta_sht (solve alpha, q, eta).
+
+        See :func:`b1ctrl.aircraft.trim.trim` for the options.
+        """
+        return _trim(self, alpha_deg=alpha_deg, delta_sht_deg=delta_sht_deg, **options)
+
+    def linearize(self, tp, *, outputs=None):
+        """Linearize at a trim point as a named ``control.StateSpace``.
+
+        Parameters
+        ----------
+        tp : TrimPoint or tuple (x, u)
+            Operating point (SI); a :class:`TrimPoint` of another configuration is refused.
+        outputs : None
+            Outputs are the states (C = I, D = 0), named like the states.
+
+        Returns
+        -------
+        control.StateSpace
+            States, inputs and outputs named; SI units (rad, rad/s). ``sys.A`` is the analytic
+            Jacobian of Eqs. (1)-(6).
+
+        Examples
+        --------
+        >>> import b1ctrl
+        >>> ac = b1ctrl.aircraft("C0")
+        >>> sys = ac.linearize(ac.trim(alpha_deg=1.15))
+        >>> sys.state_labels
+        ['alpha', 'q']
+        """
+        import control
+
+        x, u = (tp.x, tp.u) if hasattr(tp, "x") else (np.asarray(tp[0], float), np.asarray(tp[1], float))
+        A, B = self.jacobian(x, u)
+        n = A.shape[0]
+        return control.ss(A, B, np.eye(n), np.zeros((n, B.shape[1])), states=list(self.states),
+                          inputs=list(self.inputs), outputs=list(self.states), name=f"{self.config}")
+
+
+def aircraft(config: str = "C0", *, stiffness: float | None = None, data=None, thrust_moment_Nm: float = 0.0,
+             extrapolate: bool = True) -> Aircraft:
+    """Build the model of a configuration.
+
+    Parameters
+    ----------
+    config : {"C0", "C1", "C2"}
+        C0 rigid (alpha, q only), C1 baseline flexible, C2 more flexible (Table 2 frequencies).
+    stiffness : float, optional
+        Factor on the C1 (Table 2 baseline) modal frequencies; gives a flexible model labelled
+        ``C1x<factor>`` (``config`` must then be "C1" or the default).
+    data : path-like, optional
+        Data directory to load instead of the bundled one (format: :mod:`b1ctrl.aircraft.datafiles`).
+    thrust_moment_Nm : float
+        Thrust moment M_T of Eq. (5), N m.
+    extrapolate : bool
+        Allow linear extrapolation of the aerodynamic tables beyond their alpha range.
+
+    Examples
+    --------
+    >>> import b1ctrl
+    >>> ac = b1ctrl.aircraft("C0")
+    >>> ac.states
+    ['alpha', 'q']
+    >>> tp = ac.trim(alpha_deg=5.0)
+    >>> tp.residual < 1e-10
+    True
+    """
+    if not isinstance(config, str) or config.upper() not in CONFIGURATIONS:
+        raise InputError(f"unknown configuration {config!r}; choose one of C0, C1, C2")
+    config = config.upper()
+    for name, val in (("thrust_moment_Nm", thrust_moment_Nm), ("stiffness", stiffness)):
+        if val is not None and (not isinstance(val, (int, float)) or not math.isfinite(val)):
+            raise InputError(f"{name} must be a finite number, got {val!r}")
+    d = load_data(data, need_elastic=(config != "C0" or stiffness is not None))
+    if stiffness is not None:
+        if config == "C2":
+            raise InputError("stiffness scales the C1 (baseline) frequencies; use config 'C1' with stiffness")
+        if stiffness <= 0:
+            raise InputError(f"stiffness factor must be positive, got {stiffness!r}")
+        w = float(stiffness) * np.asarray(d.meta["modes"]["frequency_radps"]["C1"], dtype=float)
+        label = f"C1x{stiffness:g}"
+        return Aircraft(d, label, w, thrust_moment_Nm, extrapolate)
+    if config == "C0":
+        return Aircraft(d, "C0", None, thrust_moment_Nm, extrapolate)
+    freqs = d.meta["modes"]["frequency_radps"]
+    if config not in freqs:
+        raise InputError(f"{d.data_dir / 'aircraft.json'} has no modal frequencies for {config}")
+    return Aircraft(d, config, freqs[config], thrust_moment_Nm, extrapolate)
+
+
+_ = FT_TO_M  # re-exported for data tools

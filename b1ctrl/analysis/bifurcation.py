@@ -1,0 +1,257 @@
+"""Aircraft front end of the generic continuation engine (:mod:`b1ctrl.continuation`).
+
+Builds ``f(x, p)`` for the open loop (p = delta_sht, rad) or a closed loop (p = alpha_com, rad),
+runs equilibrium continuation with LP/HB/BP detection, optionally periodic branches from every
+Hopf point with period-doubling switching, and converts everything to the paper's units and to
+the JSON layout of ``b1ctrl bifurcate``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from b1ctrl import continuation as cn
+from b1ctrl.errors import InputError
+
+__all__ = ["BifurcationStudy", "open_loop_problem", "closed_loop_problem", "run_bifurcation"]
+
+
+@dataclass
+class Problem:
+    """A continuation problem in SI units: ``f(x, p)``, Jacobians, a start and a parameter window."""
+
+    f: object
+    jac: object
+    dfdp: object
+    x0: np.ndarray
+    p0: float
+    p_min: float
+    p_max: float
+    states: list
+    cp_name: str
+    label: str
+    f_vec: object = None
+    jac_vec: object = None
+    alpha_window_deg: tuple = (-10.0, 20.0)
+
+
+def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=(-10.0, 20.0), margin_deg=1.0):
+    """Unaugmented aircraft with delta_sht as continuation parameter (Sec. IV).
+
+    The parameter window covers every delta_sht met on the trim branch for alpha in the
+    window (found on a vectorized trim sweep) plus a margin; the branch starts at the lower
+    alpha end.
+
+    Parameters
+    ----------
+    ac : Aircraft
+        The model.
+    cp : {"delta_sht"}
+        Continuation parameter (the open loop has only delta_sht).
+    delta_cv_deg : float
+        Control-vane deflection, deg.
+    alpha_window_deg : (float, float)
+        Alpha window whose trims the delta_sht window must cover, deg.
+    margin_deg : float
+        Margin added to both ends of the delta_sht window, deg.
+    """
+    from b1ctrl.aircraft.trim import trim_sweep
+
+    if cp != "delta_sht":
+        raise InputError(f"open-loop continuation parameter must be delta_sht, got {cp!r} (alpha_com needs --law)")
+    cv = math.radians(delta_cv_deg)
+    sw = trim_sweep(ac, np.linspace(alpha_window_deg[0], alpha_window_deg[1], 301), delta_cv_deg=delta_cv_deg)
+
+    def f(x, p):
+        return ac.rhs(x, np.array([p, cv]))
+
+    def jac(x, p):
+        return ac.jacobian(x, np.array([p, cv]))[0]
+
+    def dfdp(x, p):
+        return ac.jacobian(x, np.array([p, cv]))[1][:, 0]
+
+    def f_vec(X, p):
+        k = X.shape[1]
+        return ac.rhs(X, np.vstack([np.full(k, p), np.full(k, cv)]))
+
+    def jac_vec(X, p):
+        k = X.shape[1]
+        return ac.jacobian(X, np.vstack([np.full(k, p), np.full(k, cv)]))[0]
+
+    lo, hi = sw.delta_sht_deg.min() - margin_deg, sw.delta_sht_deg.max() + margin_deg
+    return Problem(f, jac, dfdp, sw.x[0], float(sw.u[0, 0]), math.radians(lo), math.radians(hi), list(ac.states),
+                   "delta_sht", ac.config, f_vec, jac_vec, alpha_window_deg)
+
+
+def closed_loop_problem(cl, *, cp_range_deg=(-10.0, 20.0), start_deg=None, label=""):
+    """Closed loop (aircraft + control law) with alpha_com as continuation parameter (Sec. V).
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        Aircraft + control law (:func:`b1ctrl.laws.closed_loop`).
+    cp_range_deg : (float, float)
+        alpha_com window, deg.
+    start_deg : float, optional
+        alpha_com of the first trim, deg (default: the window's lower end).
+    label : str
+        Name of the model in tables and plots.
+    """
+    a0 = cp_range_deg[0] if start_deg is None else start_deg
+    x0, _res = _cl_trim(cl, a0)
+
+    def f_vec(X, p):
+        return cl.rhs(X, p)
+
+    def jac_vec(X, p):
+        return cl.jacobian(X, p)
+
+    return Problem(cl.rhs, cl.jacobian, getattr(cl, "dfdp", None), x0, math.radians(a0),
+                   math.radians(cp_range_deg[0]), math.radians(cp_range_deg[1]), list(cl.states), "alpha_com",
+                   label, f_vec, jac_vec, (-10.0, 20.0))
+
+
+def _cl_trim(cl, alpha_com_deg):
+    r = cl.trim(alpha_com_deg)
+    if isinstance(r, tuple):
+        return np.asarray(r[0], dtype=float), float(r[1])
+    x = getattr(r, "x", r)
+    return np.asarray(x, dtype=float), float(getattr(r, "residual", 0.0))
+
+
+@dataclass
+class BifurcationStudy:
+    """Result of :func:`run_bifurcation`: equilibrium branch, periodic branches, timings."""
+
+    problem: Problem
+    equilibrium: object
+    periodic: list = field(default_factory=list)  # list of (label, PeriodicBranch, parent label)
+    seconds: dict = field(default_factory=dict)
+
+    # ---- tables in user units ---------------------------------------------------------------
+    def equilibrium_points(self):
+        """DataFrame: cp (deg), alpha_deg, q_degps, stable, other states (SI), in_validity."""
+        pts = self.equilibrium.points
+        df = pts.copy()
+        df.insert(0, "cp", np.degrees(pts["p"].to_numpy()))
+        df["alpha_deg"] = np.degrees(pts["alpha"].to_numpy())
+        df["q_degps"] = np.degrees(pts["q"].to_numpy())
+        lo, hi = self.problem.alpha_window_deg
+        df["in_validity"] = (df["alpha_deg"] >= lo - 1e-9) & (df["alpha_deg"] <= hi + 1e-9)
+        return df
+
+    def special_points(self):
+        """List of dicts: type, cp (deg), alpha_deg, q_degps, period_s, l1, residual, branch."""
+        out = []
+        sp = self.equilibrium.special
+        for _, r in sp.iterrows():
+            x = np.asarray(r["x"], dtype=float)
+            out.append({
+                "type": r["type"], "cp": math.degrees(r["p"]), "alpha_deg": math.degrees(x[0]),
+                "q_degps": math.degrees(x[1]), "period_s": _num(r.get("period")), "l1": _num(r.get("l1")),
+                "residual": _num(r.get("residual")), "branch": "equilibrium",
+            })
+        for label, po, _parent in self.periodic:
+            amp = po.points["amplitude"].to_numpy() if "amplitude" in po.points else None
+            for _, r in po.special.iterrows():
+                i = int(r["index"]) if "index" in r and not _isnan(r["index"]) else None
+                if (amp is not None and i is not None and 0 < i < len(amp) and amp[i] < 4 * amp[0]
+                        and _parent == "equilibrium"):
+                    continue  # the branch turning through its end Hopf point, not a fold of orbits
+                amax = None
+                if i is not None and 0 <= i < len(po.points):
+                    amax = math.degrees(po.points["max_alpha"].iloc[i])
+                out.append({
+                    "type": r["type"], "cp": math.degrees(r["p"]), "alpha_deg": amax,
+                    "q_degps": (math.degrees(po.points["max_q"].iloc[i]) if i is not None else None),
+                    "period_s": _num(r.get("period")), "l1": None, "residual": _num(r.get("residual")),
+                    "branch": label,
+                })
+        return out
+
+    def periodic_points(self, po):
+        pts = po.points
+        df = pts.drop(columns=[c for c in ("multipliers",) if c in pts.columns]).copy()
+        df.insert(0, "cp", np.degrees(pts["p"].to_numpy()))
+        df["alpha_deg"] = np.degrees(pts["max_alpha"].to_numpy())
+        df["alpha_min_deg"] = np.degrees(pts["min_alpha"].to_numpy())
+        df["q_degps"] = np.degrees(pts["max_q"].to_numpy())
+        df["period_s"] = pts["period"].to_numpy()
+        return df
+
+    def to_json(self):
+        eqp = self.equilibrium_points()
+        branches = [{
+            "kind": "equilibrium", "label": self.problem.label, "status": str(self.equilibrium.status),
+            "message": self.equilibrium.message,
+            "points": [{"cp": float(r.cp), "alpha_deg": float(r.alpha_deg), "q_degps": float(r.q_degps),
+                        "stable": bool(r.stable), "in_validity": bool(r.in_validity)} for r in eqp.itertuples()],
+        }]
+        for label, po, parent in self.periodic:
+            df = self.periodic_points(po)
+            branches.append({
+                "kind": "periodic", "label": label, "parent": parent, "status": str(po.status), "message": po.message,
+                "points": [{"cp": float(r.cp), "alpha_deg": float(r.alpha_deg), "alpha_min_deg": float(r.alpha_min_deg),
+                            "q_degps": float(r.q_degps), "period_s": float(r.period_s), "stable": bool(r.stable)}
+                           for r in df.itertuples()],
+            })
+        return {"cp_name": self.problem.cp_name, "model": self.problem.label,
+                "special_points": self.special_points(), "branches": branches, "seconds": self.seconds}
+
+
+def _isnan(v):
+    try:
+        return v is None or (isinstance(v, float) and math.isnan(v))
+    except TypeError:
+        return False
+
+
+def _num(v):
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return None if math.isnan(f) else f
+
+
+def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=4, max_points_po=200,
+                    ds_max=None, period_max=200.0, po_p_window_deg=None, progress=None):
+    """Bifurcation diagram of an aircraft problem: equilibria, periodic branches from every HB, PD switching.
+
+    Parameters
+    ----------
+    prob : Problem
+        From :func:`open_loop_problem` or :func:`closed_loop_problem`.
+    periodic : bool
+        Continue periodic orbits from every Hopf point found.
+    pd_depth : int
+        Levels of period-doubling branch switching (0: none).
+    ntst, ncol : int
+        Collocation mesh intervals and points per interval of the periodic branches.
+    max_points_po : int
+        Maximum number of orbits per periodic branch.
+    ds_max : float, optional
+        Largest equilibrium step (rad of the parameter); default 2 % of the window.
+    period_max : float
+        Periodic branches stop beyond this period, s.
+    po_p_window_deg : (float, float), optional
+        Parameter window for periodic branches, deg (default: the equilibrium window).
+    progress : callable, optional
+        Called with one-line progress messages.
+
+    Returns
+    -------
+    BifurcationStudy
+    """
+    window = None if po_p_window_deg is None else tuple(map(math.radians, po_p_window_deg))
+    p_span = max(prob.p_max - prob.p_min, 0.1)
+    d = cn.diagram(prob.f, prob.x0, prob.p0, p_min=prob.p_min, p_max=prob.p_max, jac=prob.jac, dfdp=prob.dfdp,
+                   f_vec=prob.f_vec, jac_vec=prob.jac_vec, state_names=prob.states, ds=0.002 * p_span,
+                   ds_max=ds_max or 0.02 * p_span, periodic=periodic, pd_depth=pd_depth, ntst=ntst, ncol=ncol,
+                   max_points_po=max_points_po, period_max=period_max, po_p_window=window, progress=progress)
+    return BifurcationStudy(prob, d.equilibrium, d.periodic, d.seconds)

@@ -1,0 +1,544 @@
+"""Gain schedules of the SCAS control laws: interpolation in alpha_com, CSV file format.
+
+A :class:`GainSchedule` holds the eigenstructure-assignment gains of one control law
+(:mod:`b1ctrl.laws`) at breakpoints of the commanded angle of attack ``alpha_com`` (paper
+Sec. V.A: "the calculated gains were then stored in look-up tables to form a gain-scheduled
+controller"), together with the design trim and the achieved closed-loop eigenstructure at every
+breakpoint.
+
+Why the schedule variable is alpha_com and never a plant state
+--------------------------------------------------------------
+The gains are a function of the *reference* ``alpha_com`` only. If they were scheduled on a
+fast-varying plant state (alpha, say), the control law ``u = -K(alpha) y`` would linearize to
+``-K y - (dK/dalpha) y alpha``: a hidden feedback term ``dK/dalpha * y`` that the point design
+never saw, which moves the closed-loop eigenvalues away from the assigned ones wherever the gains
+vary quickly (exactly where the aircraft is most nonlinear, Fig. 21). With ``alpha_com`` as the
+schedule variable ``dK/dx = 0`` identically, so the Jacobian of the closed loop at a trim *is* the
+design model ``A - B K C`` and the assigned eigenvalues are exact at the breakpoints.
+
+Interpolation
+-------------
+Each gain entry (and each trim feed-forward entry ``u_trim``, ``y_trim``, by the same method) is
+interpolated against ``alpha_com`` (deg) by
+
+* ``"cubic"`` (default): C2 cubic spline (not-a-knot end conditions), so the closed-loop vector
+  field is C2 in the continuation parameter and ``dK/dalpha_com`` is continuous;
+* ``"pchip"``: monotone (shape-preserving) piecewise cubic Hermite, C1, never overshoots the
+  breakpoint values;
+* ``"linear"``: piecewise linear (C0; its derivative jumps at breakpoints).
+
+Outside the breakpoint range the gains are **clipped** (held at the end values; the derivative
+is then zero). The default grid (0.25 deg, cubic) keeps every assigned closed-loop eigenvalue
+within 1 % of its target at all interval midpoints: measured 0.39 % worst for C0+SCAS-C0 and
+0.53 % for C1+SCAS-C1 on the bundled data (SCAS-C0: 0.5 deg gives 0.70 %; pchip 1.3-1.6 % and linear 2.4 % at 0.25 deg,
+because the aerodynamic tables have sharp features at alpha = 15-18 deg), see
+``tests/test_scas.py``.
+
+CSV format (schema ``b1ctrl-gain-schedule/2``)
+----------------------------------------------
+Lines starting with ``#`` form the header; one of them is ``# meta: {json}`` with the keys
+``schema``, ``law``, ``design_config``, ``package_version``, ``sign_convention``, ``interpolation``,
+``extrapolation``, ``commands``, ``signals``, ``targets`` (list of ``[re, im]``), ``target_labels``,
+``trim_feedforward``, ``actuators`` and ``units``. Schema 1 files (before the trim feed-forward
+columns) are refused with a message asking to regenerate them. Then a plain CSV table, one row per breakpoint, columns:
+
+* ``alpha_com_deg`` — strictly increasing;
+* ``trim:<state>`` — the closed-loop equilibrium at the breakpoint on the design configuration
+  (SI: rad, rad/s, eta, integrator in rad s);
+* ``u_trim[<command>]``, ``y_trim[<signal>]`` — the scheduled trim feed-forward of
+  ``u_cmd = u_trim - K (y - y_trim)`` (SI). For SCAS-C1 this is the design-configuration open-loop
+  trim at ``alpha = alpha_com`` with ``delta_cv = 0`` (``y_trim[integrator] = 0``); for SCAS-C0 the
+  columns are all zero (no feed-forward: the integrator supplies the trim, as in Fig. 12);
+  meta key ``trim_feedforward`` says which;
+* ``K[<command>,<signal>]`` — gain entries of ``u_cmd = u_trim - K (y - y_trim)`` (SI units, see
+  ``units``);
+* ``eig<i>_re``, ``eig<i>_im`` — achieved assigned eigenvalues, ordered like ``targets``;
+* ``act<j>_re``, ``act<j>_im`` — the unassigned (actuator) closed-loop eigenvalues;
+* ``sp_zeta``, ``sp_wn_radps`` — short-period damping ratio and natural frequency;
+* ``cond_V`` — condition number of the assigned eigenvector matrix, ``gain_norm`` — ``||K||_2``;
+* ``max_eig_rel_err`` and ``vec_res<i>`` — eigenvalue error and eigenvector least-squares
+  residual of every assigned eigenvalue.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from b1ctrl.errors import ScheduleError
+from b1ctrl.fileio import write_atomic
+
+__all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS", "gain_column", "u_trim_column", "y_trim_column"]
+
+SCHEMA = "b1ctrl-gain-schedule/2"
+#: Older schemas and why they are no longer read.
+_OLD_SCHEMAS = {"b1ctrl-gain-schedule/1": "it predates the trim feed-forward columns u_trim[...], y_trim[...]"}
+INTERPOLATIONS = ("cubic", "pchip", "linear")
+SIGN_CONVENTION = ("u_cmd = u_trim(alpha_com) - K (y - y_trim(alpha_com)), y = [signals]; u_cmd drives "
+                   "first-order unit-DC-gain actuators w/(s+w); the integrator state is "
+                   "int(alpha_com - alpha) dt, so the paper's integral gain is K_i = -K[cmd,integrator]")
+
+
+def gain_column(cmd: str, sig: str) -> str:
+    """CSV column name of one gain entry.
+
+    Parameters
+    ----------
+    cmd : str
+        Command (actuator input) name, e.g. ``"delta_sht"``.
+    sig : str
+        Feedback signal name, e.g. ``"alpha"``.
+    """
+    return f"K[{cmd},{sig}]"
+
+
+def u_trim_column(cmd: str) -> str:
+    """CSV column name of one command feed-forward entry.
+
+    Parameters
+    ----------
+    cmd : str
+        Command (actuator input) name, e.g. ``"delta_sht"``.
+    """
+    return f"u_trim[{cmd}]"
+
+
+def y_trim_column(sig: str) -> str:
+    """CSV column name of one signal reference entry.
+
+    Parameters
+    ----------
+    sig : str
+        Feedback signal name, e.g. ``"alpha"``.
+    """
+    return f"y_trim[{sig}]"
+
+
+def _signal_unit(sig: str) -> str:
+    if sig == "alpha" or (sig.startswith("eta") and not sig.endswith("_dot")):
+        return "rad/rad" if sig == "alpha" else "rad per unit eta"
+    if sig == "q":
+        return "rad/(rad/s) = s"
+    if sig == "integrator":
+        return "rad/(rad s) = 1/s"
+    if sig.endswith("_dot"):
+        return "rad per unit eta/s = s"
+    return ""
+
+
+@dataclass
+class GainSchedule:
+    """Gains of a control law at ``alpha_com`` breakpoints, with interpolation.
+
+    Build with :func:`b1ctrl.laws.design_schedule` or read with :meth:`from_csv`.
+
+    Attributes
+    ----------
+    law : str
+        ``"scas-c0"`` or ``"scas-c1"``.
+    design_config : str
+        Configuration the gains were designed on (``"C0"``, ``"C1"``, ...).
+    alpha_com_deg : ndarray, shape (N,)
+        Breakpoints, deg, strictly increasing.
+    commands : list of str
+        Actuator commands (rows of K), e.g. ``["delta_sht_cmd", "delta_cv_cmd"]``.
+    signals : list of str
+        Fed-back signals (columns of K), closed-loop state names.
+    K : ndarray, shape (N, m, p)
+        Gains at the breakpoints (SI units), ``u_cmd = u_trim - K (y - y_trim)``.
+    trim_states : list of str
+        Names of the design-trim state columns.
+    trim : ndarray, shape (N, n)
+        Closed-loop equilibrium at every breakpoint (SI).
+    targets : ndarray of complex, shape (k,)
+        Requested eigenvalues (1/s).
+    target_labels : list of str
+    eig : ndarray of complex, shape (N, k)
+        Achieved assigned eigenvalues.
+    unassigned : ndarray of complex, shape (N, n - k)
+        The other closed-loop eigenvalues (actuators).
+    cond_V, gain_norm, max_eig_rel_err : ndarray, shape (N,)
+    vec_res : ndarray, shape (N, k)
+        Eigenvector least-squares residuals (0 where the specification is met exactly).
+    interpolation : {"cubic", "pchip", "linear"}
+    meta : dict
+        Extra header information (package version, actuators, design options).
+    u_trim : ndarray, shape (N, m), optional
+        Command feed-forward at the breakpoints (rad); default zeros (no feed-forward).
+    y_trim : ndarray, shape (N, p), optional
+        Signal references at the breakpoints (SI); default zeros.
+    trim_feedforward : bool
+        Whether the law uses a trim feed-forward (SCAS-C1) or the integrator trims (SCAS-C0).
+    """
+
+    law: str
+    design_config: str
+    alpha_com_deg: np.ndarray
+    commands: list
+    signals: list
+    K: np.ndarray
+    trim_states: list
+    trim: np.ndarray
+    targets: np.ndarray
+    target_labels: list
+    eig: np.ndarray
+    unassigned: np.ndarray
+    cond_V: np.ndarray
+    gain_norm: np.ndarray
+    max_eig_rel_err: np.ndarray
+    vec_res: np.ndarray
+    interpolation: str = "cubic"
+    meta: dict = field(default_factory=dict)
+    u_trim: np.ndarray | None = None
+    y_trim: np.ndarray | None = None
+    trim_feedforward: bool = False
+
+    def __post_init__(self):
+        self.alpha_com_deg = np.asarray(self.alpha_com_deg, dtype=float)
+        self.K = np.asarray(self.K, dtype=float)
+        N, m, p = self.alpha_com_deg.size, len(self.commands), len(self.signals)
+        self.u_trim = np.zeros((N, m)) if self.u_trim is None else np.asarray(self.u_trim, dtype=float)
+        self.y_trim = np.zeros((N, p)) if self.y_trim is None else np.asarray(self.y_trim, dtype=float)
+        self.trim_feedforward = bool(self.trim_feedforward)
+        if self.interpolation not in INTERPOLATIONS:
+            raise ScheduleError(f"unknown interpolation {self.interpolation!r}; choose one of "
+                                f"{', '.join(INTERPOLATIONS)}")
+        a = self.alpha_com_deg
+        if a.ndim != 1 or a.size < 2:
+            raise ScheduleError("a gain schedule needs at least 2 alpha_com breakpoints")
+        if not np.all(np.diff(a) > 0):
+            raise ScheduleError("alpha_com breakpoints must be strictly increasing")
+        if self.K.shape != (a.size, len(self.commands), len(self.signals)):
+            raise ScheduleError(f"gain array has shape {self.K.shape}, expected "
+                                f"{(a.size, len(self.commands), len(self.signals))}")
+        if self.u_trim.shape != (N, m) or self.y_trim.shape != (N, p):
+            raise ScheduleError(f"trim feed-forward arrays have shapes {self.u_trim.shape} and {self.y_trim.shape}, "
+                                f"expected {(N, m)} and {(N, p)}")
+        self._build_interpolant()
+
+    # ---- interpolation -------------------------------------------------------------------
+    def _build_interpolant(self):
+        from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
+
+        a = self.alpha_com_deg
+
+        def build(v):
+            if self.interpolation == "linear" or a.size < 3:
+                return make_interp_spline(a, v, k=1, axis=0)
+            if self.interpolation == "pchip":
+                return PchipInterpolator(a, v, axis=0)
+            return CubicSpline(a, v, axis=0, bc_type="not-a-knot")
+
+        f = build(self.K)
+        self._f = f
+        self._df = f.derivative(1)
+        m = len(self.commands)
+        self._m = m
+        g = build(np.concatenate([self.u_trim, self.y_trim], axis=1))   # same method as the gains
+        self._g = g
+        self._dg = g.derivative(1)
+
+    @property
+    def range_deg(self) -> tuple:
+        """``(alpha_com_min, alpha_com_max)`` of the breakpoints, deg."""
+        return float(self.alpha_com_deg[0]), float(self.alpha_com_deg[-1])
+
+    def gains(self, alpha_com_deg):
+        """Interpolated gain matrix at ``alpha_com`` (deg), clipped outside the breakpoints.
+
+        Parameters
+        ----------
+        alpha_com_deg : float or array_like, shape (k,)
+
+        Returns
+        -------
+        ndarray, shape (m, p) (scalar input) or (k, m, p)
+        """
+        a = np.asarray(alpha_com_deg, dtype=float)
+        lo, hi = self.range_deg
+        return self._f(np.clip(a, lo, hi))
+
+    def dgains(self, alpha_com_deg):
+        """Derivative ``dK/dalpha_com`` per **deg** (zero outside the breakpoints: clipping).
+
+        Returns
+        -------
+        ndarray, shape (m, p) or (k, m, p)
+        """
+        a = np.asarray(alpha_com_deg, dtype=float)
+        lo, hi = self.range_deg
+        d = self._df(np.clip(a, lo, hi))
+        out = (a < lo) | (a > hi)
+        if np.any(out):
+            d = np.array(d)
+            d[out] = 0.0
+        return d
+
+    def feedforward(self, alpha_com_deg):
+        """Interpolated trim feed-forward ``(u_trim, y_trim)`` at ``alpha_com`` (deg), clipped like the gains.
+
+        Returns
+        -------
+        (ndarray, ndarray)
+            Shapes (m,), (p,) for a scalar input, else (k, m), (k, p).
+        """
+        a = np.asarray(alpha_com_deg, dtype=float)
+        lo, hi = self.range_deg
+        v = self._g(np.clip(a, lo, hi))
+        return v[..., :self._m], v[..., self._m:]
+
+    def dfeedforward(self, alpha_com_deg):
+        """Derivatives ``(du_trim, dy_trim)/dalpha_com`` per **deg** (zero outside the breakpoints)."""
+        a = np.asarray(alpha_com_deg, dtype=float)
+        lo, hi = self.range_deg
+        d = np.array(self._dg(np.clip(a, lo, hi)))
+        out = (a < lo) | (a > hi)
+        if np.any(out):
+            d[out] = 0.0
+        return d[..., :self._m], d[..., self._m:]
+
+    def gain_table(self):
+        """Breakpoint gains as a dict ``column name -> ndarray (N,)``."""
+        return {gain_column(c, s): self.K[:, i, j]
+                for i, c in enumerate(self.commands) for j, s in enumerate(self.signals)}
+
+    def summary(self) -> dict:
+        """JSON-ready summary: grid, gain ranges, worst eigenvalue error, conditioning."""
+        gt = self.gain_table()
+        return {
+            "law": self.law,
+            "design_config": self.design_config,
+            "n_breakpoints": int(self.alpha_com_deg.size),
+            "alpha_com_deg": [float(self.alpha_com_deg[0]), float(self.alpha_com_deg[-1])],
+            "interpolation": self.interpolation,
+            "targets": [[float(t.real), float(t.imag)] for t in self.targets],
+            "max_eig_rel_err": float(np.max(self.max_eig_rel_err)),
+            "cond_V_max": float(np.max(self.cond_V)),
+            "gain_norm_max": float(np.max(self.gain_norm)),
+            "max_unassigned_real": float(np.max(self.unassigned.real)) if self.unassigned.size else None,
+            "gain_ranges": {k: [float(v.min()), float(v.max())] for k, v in gt.items()},
+            "trim_feedforward": self.trim_feedforward,
+            "trim_ranges_deg": {s: [math.degrees(float(self.trim[:, j].min())),
+                                    math.degrees(float(self.trim[:, j].max()))]
+                                for j, s in enumerate(self.trim_states) if s in ("delta_sht", "delta_cv")},
+        }
+
+    # ---- CSV ------------------------------------------------------------------------------
+    def _meta(self) -> dict:
+        from b1ctrl.version import __version__
+
+        units = {gain_column(c, s): _signal_unit(s) for c in self.commands for s in self.signals}
+        units.update({u_trim_column(c): "rad" for c in self.commands})
+        units.update({y_trim_column(s): {"alpha": "rad", "q": "rad/s", "integrator": "rad s"}.get(
+            s, "eta/s" if s.endswith("_dot") else "eta") for s in self.signals})
+        units.update({"alpha_com_deg": "deg", "trim:alpha": "rad", "trim:q": "rad/s",
+                      "trim:delta_sht": "rad", "trim:delta_cv": "rad", "trim:integrator": "rad s",
+                      "eigenvalues": "1/s", "sp_wn_radps": "rad/s"})
+        m = dict(self.meta)
+        m.update({
+            "schema": SCHEMA,
+            "law": self.law,
+            "design_config": self.design_config,
+            "package_version": __version__,
+            "sign_convention": SIGN_CONVENTION,
+            "interpolation": self.interpolation,
+            "extrapolation": "clipped: gains held at the end breakpoint values outside the grid",
+            "schedule_variable": "alpha_com (reference), never a plant state",
+            "commands": list(self.commands),
+            "signals": list(self.signals),
+            "trim_states": list(self.trim_states),
+            "trim_feedforward": self.trim_feedforward,
+            "targets": [[float(t.real), float(t.imag)] for t in self.targets],
+            "target_labels": list(self.target_labels),
+            "units": units,
+        })
+        return m
+
+    def columns(self) -> dict:
+        """The CSV table as an ordered dict ``column -> ndarray (N,)``."""
+        cols = {"alpha_com_deg": self.alpha_com_deg}
+        for j, s in enumerate(self.trim_states):
+            cols[f"trim:{s}"] = self.trim[:, j]
+        for i, c in enumerate(self.commands):
+            cols[u_trim_column(c)] = self.u_trim[:, i]
+        for j, s in enumerate(self.signals):
+            cols[y_trim_column(s)] = self.y_trim[:, j]
+        cols.update(self.gain_table())
+        for i in range(self.targets.size):
+            cols[f"eig{i}_re"] = self.eig[:, i].real
+            cols[f"eig{i}_im"] = self.eig[:, i].imag
+        for j in range(self.unassigned.shape[1]):
+            cols[f"act{j}_re"] = self.unassigned[:, j].real
+            cols[f"act{j}_im"] = self.unassigned[:, j].imag
+        sp = self.eig[:, 0]
+        wn = np.abs(sp)
+        cols["sp_zeta"] = -sp.real / np.where(wn > 0, wn, 1.0)
+        cols["sp_wn_radps"] = wn
+        cols["cond_V"] = self.cond_V
+        cols["gain_norm"] = self.gain_norm
+        cols["max_eig_rel_err"] = self.max_eig_rel_err
+        for i in range(self.targets.size):
+            cols[f"vec_res{i}"] = self.vec_res[:, i]
+        return cols
+
+    def to_csv(self, path) -> Path:
+        """Write the schedule atomically (temporary file + rename) in the documented format.
+
+        Parameters
+        ----------
+        path : path-like
+
+        Returns
+        -------
+        Path
+        """
+        buf = io.StringIO()
+        buf.write(f"# b1ctrl gain schedule ({self.law}, designed on {self.design_config})\n")
+        buf.write("# " + SIGN_CONVENTION + "\n")
+        buf.write("# meta: " + json.dumps(self._meta(), sort_keys=True) + "\n")
+        cols = self.columns()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(list(cols))
+        for r in range(self.alpha_com_deg.size):
+            w.writerow([repr(float(v[r])) for v in cols.values()])
+        return write_atomic(path, buf.getvalue())
+
+    @classmethod
+    def from_csv(cls, path, law: str | None = None, interpolation: str | None = None) -> "GainSchedule":
+        """Read and validate a schedule file.
+
+        Parameters
+        ----------
+        path : path-like
+        law : str, optional
+            Required law; a file of another law raises :class:`ScheduleError`.
+        interpolation : str, optional
+            Override the interpolation method recorded in the file.
+
+        Raises
+        ------
+        ScheduleError
+            Missing/unreadable file, missing or unknown schema, law mismatch, missing column,
+            non-numeric or non-finite cell, breakpoints not strictly increasing (the message
+            names the file, the column and the row).
+        """
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ScheduleError(f"{path}: schedule file not found; create it with "
+                                f"'b1ctrl schedule --law ... --out {path}'") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScheduleError(f"{path}: cannot read schedule ({exc})") from None
+        meta = None
+        body = []
+        for ln in text.splitlines():
+            s = ln.strip()
+            if not s:
+                continue
+            if s.startswith("#"):
+                c = s[1:].strip()
+                if c.startswith("meta:"):
+                    try:
+                        meta = json.loads(c[5:])
+                    except json.JSONDecodeError as exc:
+                        raise ScheduleError(f"{path}: '# meta:' header is not valid JSON ({exc.msg})") from None
+                continue
+            body.append(ln)
+        if not isinstance(meta, dict):
+            raise ScheduleError(f"{path}: no '# meta: {{...}}' header line; not a b1ctrl gain schedule "
+                                f"(write one with 'b1ctrl schedule')")
+        if meta.get("schema") in _OLD_SCHEMAS:
+            raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is no longer supported "
+                                f"({_OLD_SCHEMAS[meta.get('schema')]}); regenerate the file with "
+                                f"'b1ctrl schedule --law {meta.get('law', '...')} --out {path}' (schema {SCHEMA!r})")
+        if meta.get("schema") != SCHEMA:
+            raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is not supported (expected {SCHEMA!r})")
+        for key in ("law", "design_config", "commands", "signals", "trim_states", "targets", "target_labels",
+                    "trim_feedforward"):
+            if key not in meta:
+                raise ScheduleError(f"{path}: header meta lacks the key '{key}'")
+        if law is not None and meta["law"] != law:
+            raise ScheduleError(f"{path}: schedule is for law {meta['law']!r}, not {law!r}; pass a "
+                                f"{law} schedule or --law {meta['law']}")
+        interp = interpolation or meta.get("interpolation", "cubic")
+        if interp not in INTERPOLATIONS:
+            raise ScheduleError(f"{path}: interpolation {interp!r} unknown (use {', '.join(INTERPOLATIONS)})")
+        if not body:
+            raise ScheduleError(f"{path}: no column header row")
+        rows = list(csv.reader(body))
+        names = [c.strip() for c in rows[0]]
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise ScheduleError(f"{path}: duplicate column(s) {', '.join(dup)}")
+        commands, signals = list(meta["commands"]), list(meta["signals"])
+        tstates = list(meta["trim_states"])
+        try:
+            targets = np.array([complex(float(t[0]), float(t[1])) for t in meta["targets"]])
+        except (TypeError, ValueError, IndexError):
+            raise ScheduleError(f"{path}: meta 'targets' must be a list of [re, im] pairs") from None
+        k = targets.size
+        required = (["alpha_com_deg"] + [f"trim:{s}" for s in tstates]
+                    + [u_trim_column(c) for c in commands] + [y_trim_column(s) for s in signals]
+                    + [gain_column(c, s) for c in commands for s in signals]
+                    + [f"eig{i}_{p}" for i in range(k) for p in ("re", "im")])
+        missing = [c for c in required if c not in names]
+        if missing:
+            raise ScheduleError(f"{path}: required column '{missing[0]}' is missing"
+                                + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
+        data = {n: [] for n in names}
+        if len(rows) < 3:
+            raise ScheduleError(f"{path}: needs at least 2 breakpoint rows, found {len(rows) - 1}")
+        for r, row in enumerate(rows[1:], start=1):
+            if len(row) != len(names):
+                raise ScheduleError(f"{path}: row {r} has {len(row)} cells, header has {len(names)}")
+            for n, cell in zip(names, row):
+                try:
+                    v = float(cell)
+                except ValueError:
+                    raise ScheduleError(f"{path}: column '{n}', row {r}: {cell.strip()!r} is not a number") from None
+                if not math.isfinite(v):
+                    raise ScheduleError(f"{path}: column '{n}', row {r}: non-finite value {cell.strip()!r}")
+                data[n].append(v)
+        col = {n: np.asarray(v) for n, v in data.items()}
+        a = col["alpha_com_deg"]
+        bad = np.flatnonzero(np.diff(a) <= 0)
+        if bad.size:
+            r = int(bad[0]) + 2
+            raise ScheduleError(f"{path}: column 'alpha_com_deg', row {r}: breakpoints must be strictly "
+                                f"increasing ({a[r - 2]:g} then {a[r - 1]:g})")
+        N = a.size
+        K = np.stack([np.stack([col[gain_column(c, s)] for s in signals], axis=-1) for c in commands], axis=1)
+        eig = np.stack([col[f"eig{i}_re"] + 1j * col[f"eig{i}_im"] for i in range(k)], axis=1)
+        j = 0
+        un = []
+        while f"act{j}_re" in col and f"act{j}_im" in col:
+            un.append(col[f"act{j}_re"] + 1j * col[f"act{j}_im"])
+            j += 1
+        unassigned = np.stack(un, axis=1) if un else np.zeros((N, 0), complex)
+
+        def opt(name, shape_k=None):
+            if shape_k is None:
+                return col.get(name, np.full(N, np.nan))
+            return np.stack([col.get(f"{name}{i}", np.full(N, np.nan)) for i in range(shape_k)], axis=1)
+
+        extra = {key: v for key, v in meta.items()
+                 if key not in ("schema", "law", "design_config", "commands", "signals", "trim_states",
+                                "targets", "target_labels", "interpolation", "units", "sign_convention",
+                                "extrapolation", "schedule_variable", "trim_feedforward")}
+        extra["source"] = str(path)
+        return cls(law=meta["law"], design_config=meta["design_config"], alpha_com_deg=a,
+                   commands=commands, signals=signals, K=K, trim_states=tstates,
+                   trim=np.stack([col[f"trim:{s}"] for s in tstates], axis=1),
+                   targets=targets, target_labels=list(meta["target_labels"]), eig=eig,
+                   unassigned=unassigned, cond_V=opt("cond_V"), gain_norm=opt("gain_norm"),
+                   max_eig_rel_err=opt("max_eig_rel_err"), vec_res=opt("vec_res", k),
+                   interpolation=interp, meta=extra,
+                   u_trim=np.stack([col[u_trim_column(c)] for c in commands], axis=1),
+                   y_trim=np.stack([col[y_trim_column(s)] for s in signals], axis=1),
+                   trim_feedforward=bool(meta["trim_feedforward"]))

@@ -1,0 +1,23 @@
+"""README's Python snippets run as written (they are the first code a new user copies)."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S)
+
+
+def test_readme_has_python_snippets():
+    assert len(BLOCKS) >= 3
+
+
+@pytest.mark.parametrize("code", BLOCKS, ids=[f"block{i}" for i in range(len(BLOCKS))])
+def test_readme_snippet_runs(code, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    namespace: dict = {}
+    exec(compile(code, str(README), "exec"), namespace)
