@@ -59,7 +59,7 @@ def main(argv=None):
                                          po_p_window_deg=(-10, 30)), n=1)
     npo = sum(len(po.points) for _, po, _ in st.periodic)
     rows.append((f"C2+SCAS-C0 equilibria + periodic branches ({npo} orbits, ntst=40, ncol=4)", t, "s"))
-    t, df = best(lambda: simulate(cl, alpha_com_deg=16.5, t_end=300.0, perturb={"alpha": 0.01}), n=1)
+    t, df = best(lambda: simulate(cl, alpha_com_deg=16.5, t_end=300.0, perturb={"alpha": 0.01}).to_pandas(), n=1)
     rows.append((f"C2+SCAS-C0 simulation, 300 s at 16.5 deg ({df.attrs['nfev']} f-evals)", t, "s"))
     for name, v, unit in rows:
         print(f"{name:<75s} {v:10.3g} {unit}")

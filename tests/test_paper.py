@@ -35,7 +35,7 @@ def test_pdf_has_expected_pages(paper):
     out, r = paper
     data = (out / "b1ctrl_report.pdf").read_bytes()
     assert data[:5] == b"%PDF-"
-    assert len(re.findall(rb"/Type\s*/Page[^s]", data)) == r["pages"] >= 15
+    assert len(re.findall(rb"/Type\s*/Page[^s]", data)) == r.pages >= 15
 
 
 def test_linear_and_continuation_agree(paper):
@@ -43,7 +43,7 @@ def test_linear_and_continuation_agree(paper):
     branch points) is within 0.05 deg of the refined continuation value."""
     _, r = paper
     for key in ("rigid", "flex", "scas_c0"):
-        cr = r[key]["crosscheck"]
+        cr = getattr(r, key).crosscheck
         matched = cr[cr["type"].isin(["LP", "HB"])]
         assert len(matched) > 0
         assert np.all(np.abs(matched["difference_deg"].to_numpy()) < 0.05), matched
@@ -51,7 +51,7 @@ def test_linear_and_continuation_agree(paper):
 
 def test_lco_at_point_B_matches_periodic_branch(paper):
     _, r = paper
-    cmp = r["th"]["lco_compare"]
+    cmp = r.th.lco_compare
     assert cmp is not None
     amp = cmp[cmp["quantity"] == "amplitude (max-min), deg"].iloc[0]
     assert abs(amp["relative difference"]) < 0.02
@@ -61,17 +61,17 @@ def test_lco_at_point_B_matches_periodic_branch(paper):
 
 def test_c2_scas_c0_has_supercritical_hopf(paper):
     _, r = paper
-    t5 = r["scas_c0"]["table5"]
+    t5 = r.scas_c0.table5
     hb = t5[(t5["model"] == "C2+SCAS-C0") & (t5["type"] == "Hopf")]
     assert len(hb) >= 1 and (hb["l1"] < 0).all()
     # the rigid design keeps C0 stable over the whole range (Fig. 13)
-    assert r["scas_c0"]["studies"]["C0"].equilibrium_points().query("-10 <= cp <= 20")["stable"].all()
-    assert r["scas_c0"]["sp_errors"].max() < 1e-8
+    assert r.scas_c0.studies["C0"].equilibrium_points().query("-10 <= cp <= 20")["stable"].all()
+    assert r.scas_c0.sp_errors.max() < 1e-8
 
 
 def test_scas_c1_stabilises_both(paper):
     _, r = paper
-    assert r["scas_c1"]["stable_everywhere"] == {"C1": True, "C2": True}
+    assert r.scas_c1.stable_everywhere == {"C1": True, "C2": True}
 
 
 @pytest.mark.parametrize("name", ["rigid", "flexible", "scas-c0", "time-histories", "scas-c1"])
@@ -88,11 +88,11 @@ def test_flexibility_margin_and_fold_back_structure(paper):
     """The Hopf curve in (alpha_com, stiffness) has a GH point; just on its supercritical side the LCO
     folds back to lower alpha_com than the Hopf (bistability, as in the paper's Table 5)."""
     _, r = paper
-    m = r["margin"]
-    assert 0.5 < m["margin_k"] < 1.0  # C2 (k = 0.5) below the margin, C1 (k = 1) above
-    so = r["softer"]
-    assert so is not None and so["k"] < 0.5
-    t = so["table"]
+    m = r.margin
+    assert 0.5 < m.margin_k < 1.0  # C2 (k = 0.5) below the margin, C1 (k = 1) above
+    so = r.softer
+    assert so is not None and so.k < 0.5
+    t = so.table
     hb = t[(t["type"] == "Hopf") & (t["branch"] == "equilibrium")]
     folds = t[t["type"] == "Periodic fold"]
     hb_main = hb[(hb["alpha_com_deg"] > 12) & (hb["alpha_com_deg"] < 20)]

@@ -4,8 +4,9 @@ Ground layer of the aircraft side: imports only :mod:`b1ctrl.errors` and :mod:`b
 """
 from b1ctrl.aircraft.atmosphere import FT_TO_M, isa
 from b1ctrl.aircraft.datafiles import AircraftData, default_data_dir, load_data
+from b1ctrl.aircraft.fleet import Fleet, as_fleet
 from b1ctrl.aircraft.model import CONFIGURATIONS, Aircraft, aircraft
 from b1ctrl.aircraft.trim import TrimPoint, TrimSweep, trim, trim_all, trim_folds, trim_sweep
 
-__all__ = ["aircraft", "Aircraft", "CONFIGURATIONS", "TrimPoint", "TrimSweep", "trim", "trim_all", "trim_sweep",
+__all__ = ["aircraft", "Aircraft", "CONFIGURATIONS", "Fleet", "as_fleet", "TrimPoint", "TrimSweep", "trim", "trim_all", "trim_sweep",
            "trim_folds", "AircraftData", "load_data", "default_data_dir", "isa", "FT_TO_M"]

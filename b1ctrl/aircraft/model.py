@@ -116,7 +116,8 @@ class Aircraft:
         self.km = self.qbar * self.S * self.c / self.Iyy  # 1/s^2
         self.chat = self.c / (2.0 * self.V)  # s
         val = meta["validity"]
-        self.alpha_valid_rad = (math.radians(val["alpha_min_deg"]), math.radians(val["alpha_max_deg"]))
+        self._alpha_valid_deg = (float(val["alpha_min_deg"]), float(val["alpha_max_deg"]))
+        self.alpha_valid_rad = tuple(math.radians(v) for v in self._alpha_valid_deg)
         self.table = _NaturalSplineTable(data.alpha_rad, np.column_stack([data.rigid[k] for k in _RCOLS]))
         self.flexible = frequencies_radps is not None
         if self.flexible:
@@ -154,6 +155,21 @@ class Aircraft:
 
     def __repr__(self) -> str:
         return f"Aircraft({self.config!r}, n_states={self.n}, data_dir='{self.data_dir}')"
+
+    @property
+    def alpha_valid_deg(self) -> tuple:
+        """The aerodynamic data's alpha validity window ``(min, max)``, deg (``aircraft.json`` "validity")."""
+        return self._alpha_valid_deg
+
+    @property
+    def alpha_valid_min_deg(self) -> float:
+        """Lower end of the alpha validity window, deg."""
+        return self.alpha_valid_deg[0]
+
+    @property
+    def alpha_valid_max_deg(self) -> float:
+        """Upper end of the alpha validity window, deg."""
+        return self.alpha_valid_deg[1]
 
     def in_validity(self, alpha_rad) -> np.ndarray:
         """True where alpha (rad) lies inside the aerodynamic data validity range."""
@@ -368,8 +384,9 @@ def aircraft(config: str = "C0", *, stiffness: float | None = None, data=None, t
     stiffness : float, optional
         Factor on the C1 (Table 2 baseline) modal frequencies; gives a flexible model labelled
         ``C1x<factor>`` (``config`` must then be "C1" or the default).
-    data : path-like, optional
-        Data directory to load instead of the bundled one (format: :mod:`b1ctrl.aircraft.datafiles`).
+    data : path-like or AircraftData, optional
+        Data directory to load instead of the bundled one (format: :mod:`b1ctrl.aircraft.datafiles`),
+        or data already loaded by :func:`~b1ctrl.aircraft.load_data`.
     thrust_moment_Nm : float
         Thrust moment M_T of Eq. (5), N m.
     extrapolate : bool
@@ -391,7 +408,12 @@ def aircraft(config: str = "C0", *, stiffness: float | None = None, data=None, t
     for name, val in (("thrust_moment_Nm", thrust_moment_Nm), ("stiffness", stiffness)):
         if val is not None and (not isinstance(val, (int, float)) or not math.isfinite(val)):
             raise InputError(f"{name} must be a finite number, got {val!r}")
-    d = load_data(data, need_elastic=(config != "C0" or stiffness is not None))
+    if isinstance(data, AircraftData):  # already loaded and validated (a Fleet builds many models from one load)
+        d = data
+        if (config != "C0" or stiffness is not None) and d.elastic is None:
+            raise InputError(f"configuration {config} needs elastic coefficients, but {d.data_dir} has none")
+    else:
+        d = load_data(data, need_elastic=(config != "C0" or stiffness is not None))
     if stiffness is not None:
         if config == "C2":
             raise InputError("stiffness scales the C1 (baseline) frequencies; use config 'C1' with stiffness")

@@ -9,7 +9,7 @@ from b1ctrl.analysis.bifurcation import (
                                          run_bifurcation,
 )
 from b1ctrl.analysis.crosscheck import crosscheck_table, linear_crossings
-from b1ctrl.analysis.simulation import Ramp, lco_from_history, parse_perturb, simulate
+from b1ctrl.analysis.simulation import Ramp, SimulationResult, lco_from_history, parse_perturb, simulate
 
 __all__ = ["Problem", "BifurcationStudy", "open_loop_problem", "closed_loop_problem", "run_bifurcation",
-           "simulate", "Ramp", "parse_perturb", "lco_from_history", "crosscheck_table", "linear_crossings"]
+           "simulate", "SimulationResult", "Ramp", "parse_perturb", "lco_from_history", "crosscheck_table", "linear_crossings"]

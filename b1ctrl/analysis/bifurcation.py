@@ -34,10 +34,10 @@ class Problem:
     label: str
     f_vec: object = None
     jac_vec: object = None
-    alpha_window_deg: tuple = (-10.0, 20.0)
+    alpha_window_deg: tuple = (-10.0, 20.0)  # replaced by the model's validity window by the builders
 
 
-def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=(-10.0, 20.0), margin_deg=1.0):
+def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=None, margin_deg=1.0):
     """Unaugmented aircraft with delta_sht as continuation parameter (Sec. IV).
 
     The parameter window covers every delta_sht met on the trim branch for alpha in the
@@ -52,8 +52,9 @@ def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=
         Continuation parameter (the open loop has only delta_sht).
     delta_cv_deg : float
         Control-vane deflection, deg.
-    alpha_window_deg : (float, float)
-        Alpha window whose trims the delta_sht window must cover, deg.
+    alpha_window_deg : (float, float), optional
+        Alpha window whose trims the delta_sht window must cover, deg (default: the aircraft's
+        validity window, from its data files).
     margin_deg : float
         Margin added to both ends of the delta_sht window, deg.
     """
@@ -62,6 +63,7 @@ def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=
     if cp != "delta_sht":
         raise InputError(f"open-loop continuation parameter must be delta_sht, got {cp!r} (alpha_com needs --law)")
     cv = math.radians(delta_cv_deg)
+    alpha_window_deg = tuple(ac.alpha_valid_deg) if alpha_window_deg is None else tuple(alpha_window_deg)
     sw = trim_sweep(ac, np.linspace(alpha_window_deg[0], alpha_window_deg[1], 301), delta_cv_deg=delta_cv_deg)
 
     def f(x, p):
@@ -86,20 +88,22 @@ def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=
                    "delta_sht", ac.config, f_vec, jac_vec, alpha_window_deg)
 
 
-def closed_loop_problem(cl, *, cp_range_deg=(-10.0, 20.0), start_deg=None, label=""):
+def closed_loop_problem(cl, *, cp_range_deg=None, start_deg=None, label=""):
     """Closed loop (aircraft + control law) with alpha_com as continuation parameter (Sec. V).
 
     Parameters
     ----------
     cl : ClosedLoop
         Aircraft + control law (:func:`b1ctrl.laws.closed_loop`).
-    cp_range_deg : (float, float)
-        alpha_com window, deg.
+    cp_range_deg : (float, float), optional
+        alpha_com window, deg (default: the aircraft's alpha validity window, from its data files).
     start_deg : float, optional
         alpha_com of the first trim, deg (default: the window's lower end).
     label : str
         Name of the model in tables and plots.
     """
+    window = tuple(cl.aircraft.alpha_valid_deg)
+    cp_range_deg = window if cp_range_deg is None else cp_range_deg
     a0 = cp_range_deg[0] if start_deg is None else start_deg
     x0, _res = _cl_trim(cl, a0)
 
@@ -111,7 +115,7 @@ def closed_loop_problem(cl, *, cp_range_deg=(-10.0, 20.0), start_deg=None, label
 
     return Problem(cl.rhs, cl.jacobian, getattr(cl, "dfdp", None), x0, math.radians(a0),
                    math.radians(cp_range_deg[0]), math.radians(cp_range_deg[1]), list(cl.states), "alpha_com",
-                   label, f_vec, jac_vec, (-10.0, 20.0))
+                   label, f_vec, jac_vec, window)
 
 
 def _cl_trim(cl, alpha_com_deg):

@@ -19,7 +19,7 @@ from scipy.integrate import solve_ivp
 
 from b1ctrl.errors import InputError
 
-__all__ = ["simulate", "Ramp", "parse_perturb", "lco_from_history"]
+__all__ = ["simulate", "SimulationResult", "Ramp", "parse_perturb", "lco_from_history"]
 
 
 @dataclass
@@ -79,6 +79,72 @@ def parse_perturb(items, states):
     return out
 
 
+@dataclass
+class SimulationResult:
+    """A closed-loop time history and how the integration ended (in the manner of scipy's ``OdeResult``).
+
+    Attributes
+    ----------
+    t : ndarray (k,)
+        Output times, s.
+    x : ndarray (n, k)
+        States (SI, closed-loop order) at ``t``.
+    state_names : list of str
+        Names of the rows of ``x``.
+    alpha_com_deg : ndarray (k,)
+        Command at ``t``, deg.
+    status : int
+        :func:`scipy.integrate.solve_ivp` status (0 reached t_end, < 0 failed).
+    message : str
+        The solver's message.
+    nfev, njev, nlu : int
+        Right-hand-side and Jacobian evaluations, LU decompositions.
+    wall_s : float
+        Wall-clock time of the integration, s.
+    method : str
+        Integration method.
+    rtol, atol : float
+        Tolerances used.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    state_names: list
+    alpha_com_deg: np.ndarray
+    status: int
+    message: str
+    nfev: int
+    njev: int
+    nlu: int
+    wall_s: float
+    method: str
+    rtol: float
+    atol: float
+
+    @property
+    def success(self) -> bool:
+        """True when the integration reached its final time."""
+        return self.status >= 0
+
+    def to_pandas(self) -> pd.DataFrame:
+        """History in user units: ``t``, ``alpha_com_deg``, ``alpha_deg``, ``q_degps``, ``delta_sht_deg``,
+        then the other states (SI); ``attrs`` holds the solver statistics."""
+        idx = {s: i for i, s in enumerate(self.state_names)}
+        df = pd.DataFrame({"t": self.t, "alpha_com_deg": self.alpha_com_deg})
+        df["alpha_deg"] = np.degrees(self.x[idx["alpha"]])
+        df["q_degps"] = np.degrees(self.x[idx["q"]])
+        if "delta_sht" in idx:
+            df["delta_sht_deg"] = np.degrees(self.x[idx["delta_sht"]])
+        for s, i in idx.items():
+            if s not in ("alpha", "q", "delta_sht"):
+                df[s] = self.x[i]
+        df.attrs.update({"nfev": self.nfev, "status": self.status, "message": self.message, "wall_s": self.wall_s,
+                         "method": self.method, "rtol": self.rtol, "atol": self.atol})
+        if not self.success:
+            df.attrs["failed"] = True
+        return df
+
+
 def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0=None, perturb=None,
              method="LSODA", rtol=1e-8, atol=1e-10, max_step=np.inf, n_out=None, dt_out=None):
     """Simulate the closed loop ``cl`` (from :func:`b1ctrl.laws.closed_loop`).
@@ -104,9 +170,9 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
 
     Returns
     -------
-    pandas.DataFrame
-        ``t``, ``alpha_com_deg``, ``alpha_deg``, ``q_degps``, ``delta_sht_deg``, then the other
-        states (SI). ``attrs`` holds solver statistics (nfev, status, message, wall time).
+    SimulationResult
+        Time, states with their names, status and solver statistics; ``.to_pandas()`` gives the
+        history in user units.
     """
     import time
 
@@ -153,21 +219,11 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
     sol = solve_ivp(rhs, (0.0, t_end), x0, method=method, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step,
                     **kw)
     wall = time.perf_counter() - t0
-    X = sol.y
-    df = pd.DataFrame({"t": sol.t, "alpha_com_deg": np.array([float(cmd(t)) for t in sol.t]) if ramp else a0})
-    df["alpha_deg"] = np.degrees(X[0])
-    df["q_degps"] = np.degrees(X[1])
-    if "delta_sht" in cl.states:
-        df["delta_sht_deg"] = np.degrees(X[cl.states.index("delta_sht")])
-    for i, s in enumerate(cl.states):
-        if s in ("alpha", "q", "delta_sht"):
-            continue
-        df[s] = X[i]
-    df.attrs.update({"nfev": int(sol.nfev), "status": int(sol.status), "message": sol.message,
-                     "wall_s": wall, "method": method, "rtol": rtol, "atol": atol})
-    if sol.status < 0:
-        df.attrs["failed"] = True
-    return df
+    return SimulationResult(t=sol.t, x=sol.y, state_names=list(cl.states),
+                            alpha_com_deg=np.array([float(cmd(t)) for t in sol.t]) if ramp else np.full(sol.t.shape, a0),
+                            status=int(sol.status), message=str(sol.message), nfev=int(sol.nfev),
+                            njev=int(getattr(sol, "njev", 0) or 0), nlu=int(getattr(sol, "nlu", 0) or 0), wall_s=wall,
+                            method=method, rtol=rtol, atol=atol)
 
 
 def lco_from_history(t, y, t_min=None):

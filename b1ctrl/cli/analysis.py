@@ -86,7 +86,7 @@ def cmd_simulate(args):
         except ValueError:
             raise InputError(f"--x0 {args.x0!r}: expected comma-separated numbers (SI) for {', '.join(cl.states)}") from None
     df = simulate(cl, alpha_com_deg=None if ramp else args.alpha_com, ramp=ramp, t_end=args.t_end, x0=x0,
-                  perturb=parse_perturb(args.perturb, cl.states), method=args.method, rtol=args.rtol, atol=args.atol)
+                  perturb=parse_perturb(args.perturb, cl.states), method=args.method, rtol=args.rtol, atol=args.atol).to_pandas()
     if args.csv:
         write_atomic(args.csv, df.to_csv(index=False))
     tail = df["t"] >= 0.7 * df["t"].iloc[-1]
@@ -152,24 +152,24 @@ def cmd_study(args):
     rep = Report(f"b1ctrl study: {args.name}")
     if args.name == "rigid":
         res = unaugmented.rigid_study(rep, data=args.data)
-        write_atomic(out / "c0_folds.csv", res["folds"].to_csv(index=False))
+        write_atomic(out / "c0_folds.csv", res.folds.to_csv(index=False))
     elif args.name == "flexible":
         res = unaugmented.flexible_study(rep, data=args.data)
-        write_atomic(out / "flexible_special_points.csv", res["special"].to_csv(index=False))
+        write_atomic(out / "flexible_special_points.csv", res.special.to_csv(index=False))
     elif args.name == "scas-c0":
         res = augmented.scas_c0_study(rep, data=args.data, quick=args.quick)
-        write_atomic(out / "special_points.csv", res["table5"].to_csv(index=False))
-        res["schedule"].to_csv(out / "schedule_scas_c0.csv")
+        write_atomic(out / "special_points.csv", res.table5.to_csv(index=False))
+        res.schedule.to_csv(out / "schedule_scas_c0.csv")
     elif args.name == "time-histories":
         c2 = augmented.scas_c0_study(None, data=args.data, quick=args.quick)
         res = augmented.time_history_study(rep, data=args.data, c2=c2, quick=args.quick)
-        for k, df in res["runs"].items():
+        for k, df in res.runs.items():
             write_atomic(out / f"history_{k.split()[0]}.csv", df.to_csv(index=False))
-        write_atomic(out / "history_ramp.csv", res["ramp"].to_csv(index=False))
+        write_atomic(out / "history_ramp.csv", res.ramp.to_csv(index=False))
     else:
         res = augmented.scas_c1_study(rep, data=args.data, quick=args.quick)
-        write_atomic(out / "scas_c1_handling_qualities.csv", res["hq"].to_csv(index=False))
-        res["schedule"].to_csv(out / "schedule_scas_c1.csv")
+        write_atomic(out / "scas_c1_handling_qualities.csv", res.hq.to_csv(index=False))
+        res.schedule.to_csv(out / "schedule_scas_c1.csv")
     stem = f"report_{args.name.replace('-', '_')}"
     rep.write_html(out / f"{stem}.html")
     n = rep.write_pdf(out / f"{stem}.pdf")

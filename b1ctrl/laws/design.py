@@ -228,7 +228,8 @@ def design_schedule(law, ac=None, alpha_com_deg=None, *, integrator_eig: float =
     law = get_law(law)
     if ac is None:
         ac = aircraft(law.design_config, data=data)
-    grid = default_grid() if alpha_com_deg is None else np.asarray(alpha_com_deg, dtype=float)
+    grid = (default_grid(*ac.alpha_valid_deg) if alpha_com_deg is None
+            else np.asarray(alpha_com_deg, dtype=float))
     if grid.ndim != 1 or grid.size < 2 or not np.all(np.isfinite(grid)) or not np.all(np.diff(grid) > 0):
         raise InputError("alpha_com breakpoints must be at least 2 finite, strictly increasing values")
     t0 = time.perf_counter()

@@ -7,19 +7,31 @@ import time
 import numpy as np
 import pandas as pd
 
-from b1ctrl.aircraft.model import aircraft
+from b1ctrl.aircraft import as_fleet
 from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
 from b1ctrl.analysis.crosscheck import crosscheck_table
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
 from b1ctrl.laws import closed_loop, design_schedule
 from b1ctrl.linear import eigenvalue_migration, modes
 from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
+from b1ctrl.paper.results import (FlexibilityMarginResult, ScasC0StudyResult, ScasC1StudyResult, SofterC2Result,
+                                  TimeHistoryResult)
 from b1ctrl.report.figures import plot_branch, study_figure, styled
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
            "flexibility_margin_study", "TABLE5",
            "mil_f_8785c_level"]
 
+
+
+#: Closed-loop continuation runs this far past the upper end of the data's alpha window, deg: the paper
+#: follows the LCO branch outside the envelope to see whether it re-enters (Sec. V.C).
+BEYOND_ENVELOPE_DEG = 5.0
+
+
+def _closed_loop_window(fleet):
+    lo, hi = fleet.alpha_valid_deg
+    return (lo, hi + BEYOND_ENVELOPE_DEG)
 
 
 def mil_f_8785c_level(zeta, wn, n_alpha):
@@ -55,20 +67,22 @@ def _gain_figure(sched, title):
 
 
 @styled
-def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-10.0, 25.0), quick=False):
+def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=None, quick=False):
     """C0/C1/C2 + SCAS-C0 in alpha_com (Figs. 13-16, Table 5)."""
+    fleet = as_fleet(data)
+    cp_range = _closed_loop_window(fleet) if cp_range is None else tuple(cp_range)
     t0 = time.perf_counter()
-    sched = design_schedule("scas-c0", aircraft("C0", data=data),
-                            alpha_com_deg=np.arange(-10, 20.001, 0.5 if quick else 0.25))
+    sched = design_schedule("scas-c0", fleet["C0"],
+                            alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25))
     t_sched = time.perf_counter() - t0
     studies = {}
     for cfg in ("C0", "C1", "C2"):
-        cl = closed_loop(aircraft(cfg, data=data), "scas-c0", schedule=sched)
+        cl = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
         studies[cfg] = run_bifurcation(closed_loop_problem(cl, cp_range_deg=cp_range, label=f"{cfg}+SCAS-C0"),
                                        periodic=periodic and cfg == "C2", pd_depth=pd_depth,
                                        po_p_window_deg=(cp_range[0], cp_range[1] + 5))
     # placed eigenvalues of C0+SCAS-C0 at every breakpoint
-    cl0 = closed_loop(aircraft("C0", data=data), "scas-c0", schedule=sched)
+    cl0 = closed_loop(fleet["C0"], "scas-c0", schedule=sched)
     errs = []
     for a in sched.alpha_com_deg:
         lam = np.linalg.eigvals(np.asarray(cl0.linearize(float(a)).A))
@@ -85,9 +99,9 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
                       ignore_index=True)
     mig, sp_track = {}, []
     for cfg, st in studies.items():
-        cl = closed_loop(aircraft(cfg, data=data), "scas-c0", schedule=sched)
+        cl = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
         e = st.equilibrium
-        sel = np.flatnonzero((np.degrees(e.p) >= cp_range[0] - 1e-9) & (np.degrees(e.p) <= 20.0 + 1e-9))
+        sel = np.flatnonzero((np.degrees(e.p) >= cp_range[0] - 1e-9) & (np.degrees(e.p) <= fleet.alpha_valid_deg[1] + 1e-9))
         sel = sel[np.argsort(e.p[sel])][:: max(1, len(sel) // 150)]
         A_list = [cl.jacobian(e.x[i], e.p[i]) for i in sel]
         mig[cfg] = eigenvalue_migration(None, A_list=A_list, cp=np.degrees(e.p[sel]), states=cl.states)
@@ -98,9 +112,9 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
             sp_track.append({"model": f"{cfg}+SCAS-C0", "alpha_com_deg": cp_v, "sp_real": lam.real, "sp_imag": lam.imag,
                              "sp_wn": abs(lam), "sp_zeta": -lam.real / abs(lam) if abs(lam) else np.nan})
     sp_track = pd.DataFrame(sp_track)
-    out = {"schedule": sched, "studies": studies, "table5": t5, "sp_errors": np.asarray(errs), "crosscheck": cross,
-           "migration": mig, "sp_track": sp_track,
-           "seconds": {"schedule": t_sched, **{c: sum(st.seconds.values()) for c, st in studies.items()}}}
+    out = ScasC0StudyResult(schedule=sched, studies=studies, table5=t5, sp_errors=np.asarray(errs), crosscheck=cross,
+                            migration=mig, sp_track=sp_track,
+                            seconds={"schedule": t_sched, **{c: sum(st.seconds.values()) for c, st in studies.items()}})
     if report is not None:
         import matplotlib.pyplot as plt
 
@@ -145,7 +159,7 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=(-
         ax.legend(fontsize=7)
         report.figure(fig, "Where the rigid-body design degrades: short-period damping of SCAS-C0 on C0/C1/C2")
         for cfg in ("C1", "C2"):
-            clm = closed_loop(aircraft(cfg, data=data), "scas-c0", schedule=sched)
+            clm = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
             for a in (5.0, 15.0):
                 mt = modes(clm.linearize(a)).drop(columns=["participation"])
                 report.table(mt, f"Modes of {cfg}+SCAS-C0 at alpha_com = {a:g} deg (design: short period -1.5 +- 1.5i)")
@@ -163,9 +177,10 @@ def ramp_job(data=None, quick=False, start_deg=14.8, end_deg=15.5, rate_degps=15
     Jacobian: on an LCO Radau needs ~4x more f-evaluations; on a steady equilibrium Radau's long
     steps win, so the method is chosen by a short probe at the ramp start (see ``method`` in attrs).
     """
-    cl = closed_loop(aircraft("C2", data=data), "scas-c0",
-                     schedule=design_schedule("scas-c0", aircraft("C0", data=data),
-                                              alpha_com_deg=np.arange(-10, 20.001, 0.5 if quick else 0.25)))
+    fleet = as_fleet(data)
+    cl = closed_loop(fleet["C2"], "scas-c0",
+                     schedule=design_schedule("scas-c0", fleet["C0"],
+                                              alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25)))
     ramp = Ramp(start_deg, start_deg + 0.01, rate_degps) if quick else Ramp(start_deg, end_deg, rate_degps)
     t0 = time.perf_counter()
     lin = cl.linearize(start_deg)
@@ -177,16 +192,16 @@ def ramp_job(data=None, quick=False, start_deg=14.8, end_deg=15.5, rate_degps=15
     if unstable or np.max(np.linalg.eigvals(np.asarray(lin_end.A)).real) > 0:
         method = "LSODA"
         hb_inside = True
-    df = simulate(cl, ramp=ramp, method=method, rtol=1e-8, atol=1e-10)
+    df = simulate(cl, ramp=ramp, method=method, rtol=1e-8, atol=1e-10).to_pandas()
     df.attrs["hb_inside"] = bool(hb_inside)
     return df, time.perf_counter() - t0, ramp
 
 
 def _stable_lco_range(c2):
     """(cp_min, cp_max) in deg of the stable part of the first periodic branch of C2+SCAS-C0, or None."""
-    if not c2 or not c2["studies"]["C2"].periodic:
+    if not c2 or not c2.studies["C2"].periodic:
         return None, None
-    st = c2["studies"]["C2"]
+    st = c2.studies["C2"]
     df = st.periodic_points(st.periodic[0][1])
     stab = df[df["stable"]]
     if len(stab) < 2:
@@ -198,7 +213,7 @@ def _bistable_start(c2, cl, alpha_com, study=None):
     """A start just outside an unstable LCO that surrounds a stable trim at alpha_com, if one exists."""
     if study is None and not c2:
         return None
-    st = study if study is not None else c2["studies"]["C2"]
+    st = study if study is not None else c2.studies["C2"]
     for _label, po, _parent in st.periodic:
         pts = po.points
         cp = np.degrees(pts["p"].to_numpy())
@@ -220,26 +235,27 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
     Points follow the paper (A 3.45, B 16.5, C 12.5 deg) where the workbench's diagram has the same
     kind of solution there; otherwise the nearest alpha_com that does is used and the report says so.
     """
+    fleet = as_fleet(data)
     import matplotlib.pyplot as plt
 
-    cl = closed_loop(aircraft("C2", data=data), "scas-c0", schedule=c2["schedule"] if c2 else None)
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=c2.schedule if c2 else None)
     runs, notes = {}, []
     t_end = 150.0 if quick else 300.0
-    runs["A (3.45 deg)"] = simulate(cl, alpha_com_deg=3.45, t_end=t_end, perturb={"alpha": math.radians(2.0)})
+    runs["A (3.45 deg)"] = simulate(cl, alpha_com_deg=3.45, t_end=t_end, perturb={"alpha": math.radians(2.0)}).to_pandas()
     rng, lco_df = _stable_lco_range(c2)
     b_cmd = 16.5
     if rng is not None and not (rng[0] <= 16.5 <= rng[1]):
         b_cmd = round(0.5 * (rng[0] + rng[1]), 3)
         notes.append(f"point B: the workbench's stable LCO exists for alpha_com in [{rng[0]:.2f}, {rng[1]:.2f}] deg, "
                      f"so B is taken at {b_cmd} deg instead of the paper's 16.5 deg")
-    runs[f"B ({b_cmd} deg)"] = simulate(cl, alpha_com_deg=b_cmd, t_end=t_end, perturb={"alpha": math.radians(0.5)})
+    runs[f"B ({b_cmd} deg)"] = simulate(cl, alpha_com_deg=b_cmd, t_end=t_end, perturb={"alpha": math.radians(0.5)}).to_pandas()
     start = _bistable_start(c2, cl, 12.5)
     if start is not None:
         c_cmd, x0 = start
-        runs[f"C ({c_cmd:.2f} deg)"] = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0)
+        runs[f"C ({c_cmd:.2f} deg)"] = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0).to_pandas()
         notes.append("point C: started 5 % outside the unstable LCO around the stable trim (its outer basin)")
     else:
-        runs["C (12.5 deg)"] = simulate(cl, alpha_com_deg=12.5, t_end=t_end, perturb={"alpha": math.radians(3.0)})
+        runs["C (12.5 deg)"] = simulate(cl, alpha_com_deg=12.5, t_end=t_end, perturb={"alpha": math.radians(3.0)}).to_pandas()
         notes.append("point C: this model has no unstable LCO around the stable trim at 12.5 deg (no bistability), so "
                      "the 3-deg perturbation decays back to trim; the paper's Fig. 20 behaviour cannot occur here")
     if ramp_result is None:
@@ -264,8 +280,8 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
     # oscillation about the slowly moving command (not the drift of alpha with alpha_com)
     dev = rdf["alpha_deg"] - rdf["alpha_com_deg"]
     ramp_lco = lco_from_history(rdf["t"], dev, t_min=0.9 * rdf["t"].iloc[-1])
-    out = {"runs": runs, "ramp": rdf, "ramp_seconds": t_ramp, "lco_compare": cmp, "ramp_spec": ramp, "notes": notes,
-           "point_B_deg": b_cmd, "ramp_end_lco": ramp_lco}
+    out = TimeHistoryResult(runs=runs, ramp=rdf, ramp_seconds=t_ramp, lco_compare=cmp, ramp_spec=ramp, notes=notes,
+                            point_B_deg=b_cmd, ramp_end_lco=ramp_lco)
     if report is not None:
         report.section("Time histories of C2+SCAS-C0 (Figs. 17-20)")
         report.text(
@@ -296,12 +312,13 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
 
 def simulation_grid(data=None, c2=None, grid_deg=None, t_end=120.0):
     """Constant-alpha_com simulations over a grid (the brute-force way to see the diagram's attractors)."""
-    cl = closed_loop(aircraft("C2", data=data), "scas-c0", schedule=c2["schedule"] if c2 else None)
-    grid_deg = np.arange(-10.0, 20.001, 2.0) if grid_deg is None else np.asarray(grid_deg)
+    fleet = as_fleet(data)
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=c2.schedule if c2 else None)
+    grid_deg = fleet.alpha_grid_deg(2.0) if grid_deg is None else np.asarray(grid_deg)
     t0 = time.perf_counter()
     rows = []
     for a in grid_deg:
-        df = simulate(cl, alpha_com_deg=float(a), t_end=t_end, perturb={"alpha": math.radians(1.0)}, dt_out=0.05)
+        df = simulate(cl, alpha_com_deg=float(a), t_end=t_end, perturb={"alpha": math.radians(1.0)}, dt_out=0.05).to_pandas()
         tail = df[df["t"] >= 0.7 * t_end]
         rows.append({"alpha_com_deg": float(a), "alpha_max_deg": float(tail["alpha_deg"].max()),
                      "alpha_min_deg": float(tail["alpha_deg"].min()), "nfev": df.attrs["nfev"]})
@@ -311,19 +328,20 @@ def simulation_grid(data=None, c2=None, grid_deg=None, t_end=120.0):
 @styled
 def scas_c1_study(report=None, data=None, quick=False):
     """C1/C2 + SCAS-C1 (Figs. 21-22): stability over alpha_com, handling qualities vs Table 4 / MIL-F-8785C."""
+    fleet = as_fleet(data)
     import matplotlib.pyplot as plt
 
     t0 = time.perf_counter()
-    sched = design_schedule("scas-c1", aircraft("C1", data=data),
-                            alpha_com_deg=np.arange(-10, 20.001, 1.0 if quick else 0.25))
+    sched = design_schedule("scas-c1", fleet["C1"],
+                            alpha_com_deg=fleet.alpha_grid_deg(1.0 if quick else 0.25))
     t_sched = time.perf_counter() - t0
     studies, hq = {}, []
     for cfg in ("C1", "C2"):
-        ac = aircraft(cfg, data=data)
+        ac = fleet[cfg]
         cl = closed_loop(ac, "scas-c1", schedule=sched)
-        studies[cfg] = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 20.0), label=f"{cfg}+SCAS-C1"))
+        studies[cfg] = run_bifurcation(closed_loop_problem(cl, label=f"{cfg}+SCAS-C1"))
         # n/alpha (g per rad) at the trim, for the CAP criterion
-        for a in np.arange(-10, 20.001, 2.5 if quick else 1.0):
+        for a in fleet.alpha_grid_deg(2.5 if quick else 1.0):
             sysl = cl.linearize(float(a))
             mt = modes(sysl)
             sp = mt[mt["name"] == "short period"]
@@ -341,7 +359,7 @@ def scas_c1_study(report=None, data=None, quick=False):
                        "max_real_part": float(np.max(np.linalg.eigvals(np.asarray(sysl.A)).real))})
     hq = pd.DataFrame(hq)
     stab = {c: bool(st.equilibrium_points()["stable"].all()) for c, st in studies.items()}
-    out = {"schedule": sched, "studies": studies, "hq": hq, "stable_everywhere": stab, "schedule_seconds": t_sched}
+    out = ScasC1StudyResult(schedule=sched, studies=studies, hq=hq, stable_everywhere=stab, schedule_seconds=t_sched)
     if report is not None:
         report.section("SCAS-C1 (full-state EA law) on C1 and C2 (Sec. V.B/V.D, Figs. 21-22, Table 4)")
         report.text(
@@ -378,16 +396,17 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
     maximum k is the flexibility margin: above it SCAS-C0 has no Hopf point in the range. Generalised
     Hopf (GH) points mark where the Hopf changes from supercritical to subcritical (l1 = 0).
     """
+    fleet = as_fleet(data)
     from b1ctrl import continuation as cn
 
-    sched = c2["schedule"] if c2 else design_schedule("scas-c0", aircraft("C0", data=data))
-    ac = aircraft("C1", stiffness=0.5, data=data)
+    sched = c2.schedule if c2 else design_schedule("scas-c0", fleet["C0"])
+    ac = fleet.stiffness(0.5)
     w1 = np.asarray(ac.data.meta["modes"]["frequency_radps"]["C1"], dtype=float)
     cl = closed_loop(ac, "scas-c0", schedule=sched)
     t0 = time.perf_counter()
-    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label="C1x0.5+SCAS-C0"))
+    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=_closed_loop_window(fleet), label="C1x0.5+SCAS-C0"))
     hb = st.equilibrium.special[st.equilibrium.special["type"] == "HB"]
-    out = {"curve": None, "margin_k": np.nan, "gh": pd.DataFrame(), "seconds": 0.0}
+    out = FlexibilityMarginResult()
     if not len(hb):
         return out
 
@@ -399,7 +418,8 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         ac.omega = p2 * w1
         return cl.jacobian(x, p1)
 
-    hc = cn.hopf_curve(f2, hb.iloc[0], 0.5, p1_range=(math.radians(-10.0), math.radians(30.0)), p2_range=k_range,
+    lo, hi = _closed_loop_window(fleet)
+    hc = cn.hopf_curve(f2, hb.iloc[0], 0.5, p1_range=(math.radians(lo), math.radians(hi + BEYOND_ENVELOPE_DEG)), p2_range=k_range,
                        jac=jac2, vectorized=True, ds_max=0.05, state_names=cl.states)
     ac.omega = 0.5 * w1
     pts = hc.points.copy()
@@ -411,7 +431,7 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         gh["stiffness"] = gh["p2"]
     inside = pts[(pts["alpha_com_deg"] >= -10) & (pts["alpha_com_deg"] <= 20)]
     margin = float(inside["stiffness"].max()) if len(inside) else np.nan
-    out.update(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status))
+    out = FlexibilityMarginResult(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status))
     if report is not None:
         import matplotlib.pyplot as plt
 
@@ -425,7 +445,7 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
                "more flexible structures the Hopf turns subcritical, which is when LCOs fold back and coexist with "
                "stable trims (the structure of the paper's Table 5 appears near such a point)."
                if len(gh) else "No generalised-Hopf point on the curve: the Hopf stays supercritical.")
-            + f" Computed in {out['seconds']:.1f} s.")
+            + f" Computed in {out.seconds:.1f} s.")
         fig, ax = plt.subplots(figsize=(7, 4.5))
         sup = pts["l1"] < 0
         ax.plot(pts["alpha_com_deg"][sup], pts["stiffness"][sup], "b.", ms=3, label="Hopf, supercritical (l1 < 0)")
@@ -455,7 +475,8 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
     alpha_com) to the Hopf point where C2 loses stability and flies SCAS-C0 at k = k_GH + 0.01 (supercritical side), then runs the
     Fig. 20 experiment: a start just outside the unstable LCO around the stable trim at 12.5 deg.
     """
-    gh = margin["gh"] if margin is not None else pd.DataFrame()
+    fleet = as_fleet(data)
+    gh = margin.gh if margin is not None else pd.DataFrame()
     if not len(gh):
         return None
     cand = gh[(gh["stiffness"] < 0.5) & (gh["alpha_com_deg"] >= 10) & (gh["alpha_com_deg"] <= 20)]
@@ -465,19 +486,20 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
     # it regains it): nearest in alpha_com to C2's first Hopf point above 10 deg
     hb_c2 = None
     if c2 is not None:
-        sp = [s["cp"] for s in c2["studies"]["C2"].special_points() if s["type"] == "HB" and s["cp"] >= 10]
+        sp = [s["cp"] for s in c2.studies["C2"].special_points() if s["type"] == "HB" and s["cp"] >= 10]
         hb_c2 = min(sp) if sp else None
     if hb_c2 is not None:
         k_gh = float(cand.loc[(cand["alpha_com_deg"] - hb_c2).abs().idxmin(), "stiffness"])
     else:
         k_gh = float(cand["stiffness"].max())
     k = round(k_gh + 0.01, 3)
-    sched = c2["schedule"] if c2 else design_schedule("scas-c0", aircraft("C0", data=data))
-    ac = aircraft("C1", stiffness=k, data=data)
+    sched = c2.schedule if c2 else design_schedule("scas-c0", fleet["C0"])
+    ac = fleet.stiffness(k)
     cl = closed_loop(ac, "scas-c0", schedule=sched)
     t0 = time.perf_counter()
-    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label=f"{ac.config}+SCAS-C0"),
-                         periodic=True, pd_depth=1, po_p_window_deg=(-10.0, 30.0))
+    lo, hi = _closed_loop_window(fleet)
+    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(lo, hi), label=f"{ac.config}+SCAS-C0"),
+                         periodic=True, pd_depth=1, po_p_window_deg=(lo, hi + BEYOND_ENVELOPE_DEG))
     secs = time.perf_counter() - t0
     rows = [{"type": TYPE_NAMES.get(s["type"], s["type"]), "alpha_com_deg": s["cp"], "alpha_deg": s["alpha_deg"],
              "l1": s["l1"], "branch": s["branch"]} for s in st.special_points()]
@@ -496,13 +518,13 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
                 break
     if start is not None:
         c_cmd, x0 = start
-        hist = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0)
+        hist = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0).to_pandas()
         xe, _ = cl.trim(c_cmd)
         tail = hist[hist["t"] > 0.7 * t_end]
         c_note = (f"started at alpha_com = {c_cmd:.2f} deg, 5 % outside the unstable LCO (alpha {math.degrees(x0[0]):.2f} "
                   f"deg; stable trim at {math.degrees(xe[0]):.2f} deg): the response settles on an oscillation with "
                   f"alpha in [{tail['alpha_deg'].min():.2f}, {tail['alpha_deg'].max():.2f}] deg")
-    out = {"k": k, "k_gh": k_gh, "study": st, "table": tab, "history": hist, "note": c_note, "seconds": secs}
+    out = SofterC2Result(k=k, k_gh=k_gh, study=st, table=tab, history=hist, note=c_note, seconds=secs)
     if report is not None:
         import matplotlib.pyplot as plt
 

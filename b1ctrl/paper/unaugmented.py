@@ -4,12 +4,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from b1ctrl.aircraft.model import aircraft
+from b1ctrl.aircraft import as_fleet
 from b1ctrl.aircraft.trim import trim_sweep
 from b1ctrl.analysis.bifurcation import open_loop_problem, run_bifurcation
 from b1ctrl.analysis.crosscheck import crosscheck_table
 from b1ctrl.linear import bode, eigenvalue_migration, modes
 from b1ctrl.paper.reference import TABLE3
+from b1ctrl.paper.results import FlexibleStudyResult, RigidStudyResult
 from b1ctrl.report.figures import bode_figure, migration_figure, plot_branch, study_figure, styled
 
 __all__ = ["rigid_study", "flexible_study", "TABLE3", "point_A"]
@@ -24,9 +25,10 @@ def _in_window(df):
 @styled
 def rigid_study(report=None, data=None, n_grid=301):
     """C0, delta_sht continuation: folds vs Table 3, stability along the branch, Fig. 7 migration."""
+    fleet = as_fleet(data)
     import matplotlib.pyplot as plt
 
-    ac = aircraft("C0", data=data)
+    ac = fleet["C0"]
     study = run_bifurcation(open_loop_problem(ac))
     eqp = _in_window(study.equilibrium_points())
     sp = [s for s in study.special_points() if -10 <= s["alpha_deg"] <= 20]
@@ -38,11 +40,11 @@ def rigid_study(report=None, data=None, n_grid=301):
                      "alpha_deg": s["alpha_deg"], "paper_alpha_deg": ref[2], "q_degps": s["q_degps"],
                      "paper_q_degps": ref[3], "residual": s["residual"]})
     tab = pd.DataFrame(rows)
-    grid = np.linspace(-10, 20, n_grid)
+    grid = np.linspace(*fleet.alpha_valid_deg, n_grid)
     mig = eigenvalue_migration(ac, grid)
     mt = modes(ac.linearize(ac.trim(alpha_deg=1.15)))
     cross = crosscheck_table(study.equilibrium, "C0", "delta_sht")
-    out = {"folds": tab, "study": study, "migration": mig, "modes_1.15": mt, "crosscheck": cross}
+    out = RigidStudyResult(folds=tab, study=study, migration=mig, modes_at_1_15deg=mt, crosscheck=cross)
     if report is not None:
         report.section("Unaugmented rigid model C0 (Sec. IV.A, Fig. 6, Table 3, Fig. 7)")
         report.text(
@@ -79,7 +81,7 @@ def point_A(ac, grid=None):
     """
     from scipy.optimize import minimize_scalar
 
-    grid = np.linspace(-10, 20, 601) if grid is None else grid
+    grid = np.linspace(*ac.alpha_valid_deg, 601) if grid is None else grid
     sw = trim_sweep(ac, grid)
     nm = ac.n_modes
     norm = np.linalg.norm(sw.x[:, 2:2 + nm], axis=1)
@@ -94,9 +96,10 @@ def point_A(ac, grid=None):
 @styled
 def flexible_study(report=None, data=None):
     """C1 and C2 vs C0 (Figs. 8-11): folds, elastic states, point A, stability, Bode at 1.15 deg."""
+    fleet = as_fleet(data)
     import matplotlib.pyplot as plt
 
-    cfgs = {c: aircraft(c, data=data) for c in ("C0", "C1", "C2")}
+    cfgs = {c: fleet[c] for c in ("C0", "C1", "C2")}
     studies = {c: run_bifurcation(open_loop_problem(ac)) for c, ac in cfgs.items()}
     rows = []
     for c, st in studies.items():
@@ -130,8 +133,8 @@ def flexible_study(report=None, data=None):
     bodes = [bode(ac.linearize(ac.trim(alpha_deg=1.15)), "delta_sht", "q", label=c) for c, ac in cfgs.items()]
     mtabs = {c: modes(ac.linearize(ac.trim(alpha_deg=1.15))) for c, ac in cfgs.items()}
     cross = pd.concat([crosscheck_table(st.equilibrium, c, "delta_sht") for c, st in studies.items()], ignore_index=True)
-    out = {"special": sp, "onset": onset, "point_A": A_tab, "bode": bodes, "modes": mtabs, "studies": studies,
-           "crosscheck": cross}
+    out = FlexibleStudyResult(special=sp, onset=onset, point_A=A_tab, bode=bodes, modes=mtabs, studies=studies,
+                              crosscheck=cross)
     if report is not None:
         report.section("Unaugmented flexible models C1 and C2 (Sec. IV.B, Figs. 8-11)")
         report.text(
