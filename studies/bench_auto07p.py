@@ -30,7 +30,8 @@ Getting AUTO-07p
   the Debian package: take them from AUTO-07p's source, e.g.
   ``git clone https://github.com/auto-07p/auto-07p`` and pass
   ``--auto-demos auto-07p/demos`` (default: ``$AUTO_DIR/demos`` if it exists); a git
-  clone or bare mirror of AUTO-07p can be given instead (read with ``git show``).
+  clone or bare mirror of AUTO-07p can be given instead (read with ``git show``); last
+  fallback: this workspace's mirror ``/work/.mirror/auto-07p+auto-07p/repo``.
 
 How the times are measured
 --------------------------
@@ -421,8 +422,11 @@ def one_pass(record):
         with contextlib.redirect_stdout(buf):
             r = auto.run(*args, **kw)
         wall = time.perf_counter() - t0
-        ft = sum(float(l.split()[-1]) for l in buf.getvalue().splitlines()
-                 if "Total Time" in l)
+        text = buf.getvalue()
+        if "Total Time" not in text:
+            tail = " | ".join(text.strip().splitlines()[-3:])
+            raise RuntimeError("AUTO run printed no 'Total Time' (compilation failed?): " + tail)
+        ft = sum(float(l.split()[-1]) for l in text.splitlines() if "Total Time" in l)
         if ref_only:
             log["ref_wall"] += wall
         else:
