@@ -53,11 +53,23 @@ Runs of a demo that b1ctrl cannot do today (branch switching at a branch point o
 periodic branch: ``tor``'s third run) are run in AUTO as reference only: their points
 are listed as AUTO-only and their time is not counted.
 
+How AUTO's constants are mapped
+-------------------------------
+NTST, NCOL, DS, DSMAX and NMX (as ``max_points``) are passed as they are; a UZSTOP value
+of the principal parameter becomes the window edge on the side of the start
+(``p_min``/``p_max``), a PERIOD stop ``period_max``; ISW/MXBF branch switching at
+equilibrium BPs becomes ``branch.switch`` (b1ctrl follows each new branch both ways);
+special-point types AUTO's ILP/ISP switch off are dropped from b1ctrl's side too.  With
+no b1ctrl counterpart: stops on a state (pp2's UZSTOP on U(1)) or on the L2 norm (chu's
+A1), and AUTO's zero weight of the period in the arclength (THL = {11: 0}; b1ctrl's norm
+includes T, so with the same DSMAX and NMX it covers less of a periodic branch whose
+period grows; ``--po-points-factor F`` gives b1ctrl F times the points there).
+
 Usage::
 
     python studies/bench_auto07p.py [--demos ab,abc,...] [--repeat 3]
-        [--auto-demos DIR] [--auto-dir DIR] [--json FILE] [--markdown FILE]
-        [--b1ctrl-only]
+        [--auto-demos DIR] [--auto-dir DIR] [--python PYTHON3] [--json FILE]
+        [--markdown FILE] [--po-points-factor F] [--b1ctrl-only]
 
 Exit status 2 (with a one-line message) when AUTO-07p or the demo files are not found,
 unless ``--b1ctrl-only`` is given (b1ctrl's side alone; its points are printed).
