@@ -61,3 +61,26 @@ def test_study_results_are_dataclasses():
 
     for name in results.__all__:
         assert dataclasses.is_dataclass(getattr(results, name)), name
+
+
+def test_open_and_closed_loop_follow_one_protocol(cl0):
+    from b1ctrl.aircraft import OpenLoop
+    from b1ctrl.linear import ParametrizedSystem
+
+    ac = b1ctrl.aircraft("C1")
+    ol = OpenLoop(ac)
+    for sysm, p_deg, guess in ((ol, -7.0, {"alpha_guess_deg": 9.0}), (cl0, 5.0, {})):
+        assert isinstance(sysm, ParametrizedSystem)
+        eq = sysm.trim(p_deg, **guess)
+        assert eq.residual < 1e-9
+        p = np.radians(p_deg)
+        X = np.column_stack([eq.x, eq.x])  # vectorized over points
+        assert np.allclose(sysm.rhs(X, p)[:, 0], sysm.rhs(eq.x, p))
+        # dfdp against a central difference in the parameter (the on-the-fly gains differentiate their own
+        # point designs with a 1e-3 deg step, so agreement is to ~1e-5 relative, not to round-off)
+        h = 1e-6
+        fd = (sysm.rhs(eq.x, p + h) - sysm.rhs(eq.x, p - h)) / (2 * h)
+        assert np.allclose(sysm.dfdp(eq.x, p), fd, rtol=1e-4, atol=1e-7)
+        ss = sysm.linearize(p_deg, x=eq.x)
+        assert ss.ninputs == 1 and ss.nstates == len(sysm.states)
+        assert np.allclose(ss.A, sysm.jacobian(eq.x, p))

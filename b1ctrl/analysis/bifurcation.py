@@ -15,7 +15,7 @@ import numpy as np
 from b1ctrl import continuation as cn
 from b1ctrl.errors import InputError
 
-__all__ = ["BifurcationStudy", "open_loop_problem", "closed_loop_problem", "run_bifurcation"]
+__all__ = ["Problem", "BifurcationStudy", "system_problem", "open_loop_problem", "closed_loop_problem", "run_bifurcation"]
 
 
 @dataclass
@@ -35,6 +35,35 @@ class Problem:
     f_vec: object = None
     jac_vec: object = None
     alpha_window_deg: tuple = (-10.0, 20.0)  # replaced by the model's validity window by the builders
+
+
+def system_problem(system, x0, p0_deg, p_range_deg, *, label="", alpha_window_deg=None):
+    """Continuation problem of any one-parameter model (:class:`~b1ctrl.linear.ParametrizedSystem`).
+
+    Parameters
+    ----------
+    system : ParametrizedSystem
+        :class:`~b1ctrl.aircraft.OpenLoop` or :class:`~b1ctrl.laws.ClosedLoop`.
+    x0 : array_like
+        Equilibrium at ``p0_deg`` (SI).
+    p0_deg : float
+        Start value of the parameter, deg.
+    p_range_deg : (float, float)
+        Parameter window, deg.
+    label : str
+        Name of the model in tables and plots (default: the system's name).
+    alpha_window_deg : (float, float), optional
+        Alpha validity window used to flag points, deg (default: the aircraft's, from its data).
+
+    Returns
+    -------
+    Problem
+    """
+    window = tuple(system.aircraft.alpha_valid_deg) if alpha_window_deg is None else tuple(alpha_window_deg)
+    # rhs/jacobian accept (n, k) state blocks: the same callables serve point-wise and vectorized use
+    return Problem(system.rhs, system.jacobian, system.dfdp, np.asarray(x0, dtype=float), math.radians(p0_deg),
+                   math.radians(p_range_deg[0]), math.radians(p_range_deg[1]), list(system.states), system.cp_name,
+                   label or getattr(system, "name", ""), system.rhs, system.jacobian, window)
 
 
 def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=None, margin_deg=1.0):
@@ -58,34 +87,16 @@ def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=
     margin_deg : float
         Margin added to both ends of the delta_sht window, deg.
     """
+    from b1ctrl.aircraft import OpenLoop
     from b1ctrl.aircraft.trim import trim_sweep
 
     if cp != "delta_sht":
         raise InputError(f"open-loop continuation parameter must be delta_sht, got {cp!r} (alpha_com needs --law)")
-    cv = math.radians(delta_cv_deg)
     alpha_window_deg = tuple(ac.alpha_valid_deg) if alpha_window_deg is None else tuple(alpha_window_deg)
     sw = trim_sweep(ac, np.linspace(alpha_window_deg[0], alpha_window_deg[1], 301), delta_cv_deg=delta_cv_deg)
-
-    def f(x, p):
-        return ac.rhs(x, np.array([p, cv]))
-
-    def jac(x, p):
-        return ac.jacobian(x, np.array([p, cv]))[0]
-
-    def dfdp(x, p):
-        return ac.jacobian(x, np.array([p, cv]))[1][:, 0]
-
-    def f_vec(X, p):
-        k = X.shape[1]
-        return ac.rhs(X, np.vstack([np.full(k, p), np.full(k, cv)]))
-
-    def jac_vec(X, p):
-        k = X.shape[1]
-        return ac.jacobian(X, np.vstack([np.full(k, p), np.full(k, cv)]))[0]
-
     lo, hi = sw.delta_sht_deg.min() - margin_deg, sw.delta_sht_deg.max() + margin_deg
-    return Problem(f, jac, dfdp, sw.x[0], float(sw.u[0, 0]), math.radians(lo), math.radians(hi), list(ac.states),
-                   "delta_sht", ac.config, f_vec, jac_vec, alpha_window_deg)
+    return system_problem(OpenLoop(ac, delta_cv_deg), sw.x[0], math.degrees(sw.u[0, 0]), (lo, hi), label=ac.config,
+                          alpha_window_deg=alpha_window_deg)
 
 
 def closed_loop_problem(cl, *, cp_range_deg=None, start_deg=None, label=""):
@@ -102,28 +113,9 @@ def closed_loop_problem(cl, *, cp_range_deg=None, start_deg=None, label=""):
     label : str
         Name of the model in tables and plots.
     """
-    window = tuple(cl.aircraft.alpha_valid_deg)
-    cp_range_deg = window if cp_range_deg is None else cp_range_deg
+    cp_range_deg = tuple(cl.aircraft.alpha_valid_deg) if cp_range_deg is None else tuple(cp_range_deg)
     a0 = cp_range_deg[0] if start_deg is None else start_deg
-    x0, _res = _cl_trim(cl, a0)
-
-    def f_vec(X, p):
-        return cl.rhs(X, p)
-
-    def jac_vec(X, p):
-        return cl.jacobian(X, p)
-
-    return Problem(cl.rhs, cl.jacobian, getattr(cl, "dfdp", None), x0, math.radians(a0),
-                   math.radians(cp_range_deg[0]), math.radians(cp_range_deg[1]), list(cl.states), "alpha_com",
-                   label, f_vec, jac_vec, window)
-
-
-def _cl_trim(cl, alpha_com_deg):
-    r = cl.trim(alpha_com_deg)
-    if isinstance(r, tuple):
-        return np.asarray(r[0], dtype=float), float(r[1])
-    x = getattr(r, "x", r)
-    return np.asarray(x, dtype=float), float(getattr(r, "residual", 0.0))
+    return system_problem(cl, cl.trim(a0).x, a0, cp_range_deg, label=label)
 
 
 @dataclass

@@ -53,6 +53,9 @@ class ClosedLoopTrim(NamedTuple):
 class ClosedLoop:
     """Nonlinear aircraft + SCAS model ``x_dot = f(x, alpha_com)`` for continuation and simulation.
 
+    Follows :class:`b1ctrl.linear.protocol.ParametrizedSystem` (parameter ``alpha_com``), like
+    :class:`b1ctrl.aircraft.OpenLoop` for the unaugmented aircraft.
+
     Build with :func:`closed_loop`. The parameter ``p = alpha_com`` is in **rad** in
     :meth:`rhs`, :meth:`jacobian`, :meth:`dfdp`; ``alpha_com_deg`` in deg elsewhere.
 
@@ -98,6 +101,7 @@ class ClosedLoop:
                                 f"{ac.config} does not have; fly it on a configuration with these states")
         self.sig_idx = np.array([self.states.index(s) for s in provider.signals])
         self.name = f"{ac.config}+{self.law.name.upper()}"
+        self.cp_name = "alpha_com"
 
     def __repr__(self) -> str:
         return f"ClosedLoop({self.name}, n={self.n}, states={self.states})"

@@ -9,8 +9,9 @@
 """
 from b1ctrl.linear.frequency import BodeResult, bode, frequency_grid, root_locus
 from b1ctrl.linear.modal import ModeTracker, eigenvalue_migration, mode_groups, modes
+from b1ctrl.linear.protocol import ParametrizedSystem
 
-__all__ = ["linearize", "modes", "mode_groups", "ModeTracker", "eigenvalue_migration", "bode", "frequency_grid",
+__all__ = ["ParametrizedSystem", "linearize", "modes", "mode_groups", "ModeTracker", "eigenvalue_migration", "bode", "frequency_grid",
            "root_locus", "BodeResult"]
 
 
