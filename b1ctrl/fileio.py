@@ -1,31 +1,177 @@
-"""Ground-floor file helpers: atomic writes and JSON reading (used by every layer)."""
+"""Ground-floor file helpers: atomic writes and JSON reading (used by every layer).
+
+Guarantees of :func:`write_atomic` (README, "Error handling"):
+
+* the target is either the old file or the complete new one, never half written (temporary file in
+  the same folder, ``fsync``, rename);
+* the new file gets the mode a plain ``open(path, "w")`` would give it: ``0o666`` minus the umask,
+  or the mode of the file it replaces (``mkstemp`` alone would leave ``0o600``);
+* a symbolic link is written through (its target is replaced, the link kept); a character device
+  (``/dev/null``, ``/dev/full``, a terminal) is written in place, as ``cp`` does, never replaced by
+  a regular file; directories, FIFOs and sockets are refused;
+* the temporary file is removed on any exception, ``KeyboardInterrupt`` (SIGINT) included, and on
+  SIGTERM when the command line installed its handler (:func:`b1ctrl.cli.main`); a temporary file
+  left by a *killed* writer (SIGKILL, power loss) carries the writer's pid and is removed by the next
+  write to the same target once that process is gone;
+* an ``OSError`` names the target, never the internal temporary file.
+"""
 from __future__ import annotations
 
+import errno
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 from b1ctrl.errors import DataError
 
-__all__ = ["write_atomic", "read_json"]
+__all__ = ["write_atomic", "read_json", "check_output_path", "MAX_JSON_BYTES", "MAX_JSON_DEPTH"]
+
+#: Largest JSON file :func:`read_json` accepts, bytes (a data file is a few kB).
+MAX_JSON_BYTES = 1_000_000
+#: Deepest nesting of objects/arrays :func:`read_json` accepts.
+MAX_JSON_DEPTH = 32
+
+
+def _umask() -> int:
+    # os.umask can only be read by setting it; restore immediately (single call, no I/O in between)
+    m = os.umask(0o022)
+    os.umask(m)
+    return m
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def _clean_stale(folder: Path, name: str) -> None:
+    """Remove ``.<name>.<pid>.*.tmp`` files whose writer process no longer exists."""
+    prefix = f".{name}."
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for e in entries:
+        n = e.name
+        if not (n.startswith(prefix) and n.endswith(".tmp")):
+            continue
+        pid_part = n[len(prefix):].split(".", 1)[0]
+        if not pid_part.isdigit():
+            continue
+        pid = int(pid_part)
+        if pid != os.getpid() and not _pid_alive(pid):
+            try:
+                os.unlink(e.path)
+            except OSError:
+                pass
+
+
+def check_output_path(path, what="output file") -> Path:
+    """Refuse an output path that cannot be written, *before* a long computation starts.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to be written later by :func:`write_atomic`.
+    what : str
+        How the message names the file (e.g. ``"--csv"``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    OSError
+        With the target as ``filename``: the path is a directory, FIFO or socket, or its folder
+        exists but is not writable, or a path component is not a directory.
+    """
+    path = Path(path)
+    if path.exists():
+        st = path.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise OSError(errno.EISDIR, f"{what} is a directory", str(path))
+        if not (stat.S_ISREG(st.st_mode) or stat.S_ISCHR(st.st_mode)):
+            raise OSError(errno.EINVAL, f"{what} is not a regular file or character device", str(path))
+        if not os.access(path, os.W_OK):
+            raise OSError(errno.EACCES, f"{what} is not writable", str(path))
+        return path
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OSError(errno.ENOTDIR, f"{what}: a path component is not a directory", str(path))
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OSError(errno.EACCES, f"{what}: folder is not writable", str(path))
+    return path
 
 
 def write_atomic(path, text: str | bytes) -> Path:
     """Write ``text`` to ``path`` atomically (temporary file in the same folder, then rename).
 
-    A crash or a full disk never leaves a half-written file behind.
+    A crash or a full disk never leaves a half-written file behind; see the module docstring for
+    modes, links, devices and temporary-file cleanup.
+
+    Parameters
+    ----------
+    path : path-like
+        Target file; missing parent folders are created.
+    text : str or bytes
+        Content (``str`` is written as UTF-8 with the newlines unchanged).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        Named after ``path`` (never the temporary file).
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mode = "wb" if isinstance(text, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    if not isinstance(text, (str, bytes)):
+        raise TypeError(f"write_atomic needs str or bytes, got {type(text).__name__}")
+    data = text if isinstance(text, bytes) else text.encode("utf-8")
     try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        target = path.resolve() if path.is_symlink() else path
+        if target.exists():
+            st = target.stat()
+            if stat.S_ISCHR(st.st_mode):
+                # a device is written in place (cp semantics): replacing /dev/null by a file is wrong
+                with open(target, "wb") as fh:
+                    fh.write(data)
+                    fh.flush()
+                return path
+            if not stat.S_ISREG(st.st_mode):
+                kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+                raise OSError(errno.EISDIR if stat.S_ISDIR(st.st_mode) else errno.EINVAL,
+                              f"output path is {kind}", str(path))
+            mode = stat.S_IMODE(st.st_mode)
+        else:
+            mode = 0o666 & ~_umask()
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _clean_stale(target.parent, target.name)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+    try:
+        try:
+            os.fchmod(fd, mode)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, target)
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
     except BaseException:
         try:
             os.unlink(tmp)
@@ -36,11 +182,62 @@ def write_atomic(path, text: str | bytes) -> Path:
 
 
 def read_json(path, missing_hint=""):
-    """Parse a JSON file; :class:`DataError` names the file (and line/column of a syntax error)."""
+    """Parse a JSON file; :class:`DataError` names the file (and line/column of a syntax error).
+
+    The file must be a regular file of at most :data:`MAX_JSON_BYTES` bytes nesting at most
+    :data:`MAX_JSON_DEPTH` levels (so a hostile file cannot exhaust memory or the recursion limit);
+    ``NaN``/``Infinity`` literals are refused (they are not JSON).
+
+    Parameters
+    ----------
+    path : path-like
+        The JSON file.
+    missing_hint : str
+        Appended to the "file not found" message (e.g. what the file is for).
+    """
     path = Path(path)
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        st = path.stat()
     except FileNotFoundError:
         raise DataError(f"{path}: file not found{missing_hint}") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise DataError(f"{path}: not a regular file")
+    if st.st_size > MAX_JSON_BYTES:
+        raise DataError(f"{path.name}: {st.st_size} bytes, larger than the {MAX_JSON_BYTES} accepted for a JSON file")
+    try:
+        raw = path.read_bytes().decode("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path.name}: cannot read as UTF-8 text ({type(exc).__name__})") from None
+
+    def no_constant(name):
+        raise ValueError(f"{name} is not valid JSON")
+
+    # depth is checked on the raw text first: json's recursive parser would hit RecursionError
+    depth = level = 0
+    in_str = esc = False
+    for ch in raw:
+        if in_str:
+            if esc:
+                esc = False
+            elif ch == "\\":
+                esc = True
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "[{":
+            level += 1
+            if level > depth:
+                depth = level
+                if depth > MAX_JSON_DEPTH:
+                    raise DataError(f"{path.name}: JSON nested deeper than {MAX_JSON_DEPTH} levels")
+        elif ch in "]}":
+            level -= 1
+    try:
+        return json.loads(raw, parse_constant=no_constant)
     except json.JSONDecodeError as exc:
         raise DataError(f"{path.name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+    except ValueError as exc:
+        raise DataError(f"{path.name}: {exc}") from None

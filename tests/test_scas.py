@@ -303,26 +303,26 @@ def test_csv_round_trip(which, request, tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))                                  # atomic: no leftovers
 
 
-def _lines(sch, tmp_path):
-    return sch.to_csv(tmp_path / "ok.csv").read_text().splitlines()
+def _resign(meta):
+    """Recompute the metadata checksum (to reach the reader's checks behind it)."""
+    from b1ctrl.laws.schedule import _canonical, _sha256
+
+    meta = json.loads(json.dumps(meta))
+    meta["integrity"]["meta_sha256"] = _sha256(_canonical(meta))
+    return meta
 
 
-def _write(tmp_path, lines):
+def _write_pair(tmp_path, body: bytes, meta: dict, resign_csv=True):
+    from b1ctrl.laws.schedule import _sha256
+
     p = tmp_path / "bad.csv"
-    p.write_text("\n".join(lines) + "\n")
+    p.write_bytes(body)
+    meta = json.loads(json.dumps(meta))
+    if resign_csv:
+        meta["integrity"]["csv_sha256"] = _sha256(body)
+        meta["integrity"]["csv_bytes"] = len(body)
+    (tmp_path / "bad.csv.meta.json").write_text(json.dumps(_resign(meta)))
     return p
-
-
-def _meta_idx(lines):
-    return next(i for i, ln in enumerate(lines) if ln.startswith("# meta:"))
-
-
-def _hdr_idx(lines):
-    return next(i for i, ln in enumerate(lines) if not ln.startswith("#"))
-
-
-def _row(line):
-    return next(csv.reader([line]))
 
 
 def _join(cells):
@@ -331,59 +331,92 @@ def _join(cells):
     return buf.getvalue()
 
 
+def test_csv_opens_in_pandas_without_options(c0, tmp_path):
+    import pandas as pd
+
+    _, sch = c0
+    f = sch.to_csv(tmp_path / "s.csv")
+    df = pd.read_csv(f)
+    assert list(df.columns) == list(sch.columns()) and len(df) == sch.alpha_com_deg.size
+    np.testing.assert_array_equal(df["alpha_com_deg"].to_numpy(), sch.alpha_com_deg)
+    meta = json.loads((tmp_path / "s.csv.meta.json").read_text())
+    assert meta["schema"] == "b1ctrl-gain-schedule/3" and meta["integrity"]["grid"]["count"] == len(df)
+
+
 def test_reader_errors(c0, tmp_path):
     _, sch = c0
-    L = _lines(sch, tmp_path)
-    im, ih = _meta_idx(L), _hdr_idx(L)
-    meta = json.loads(L[im][len("# meta:"):])
-    names = _row(L[ih])
+    sch.to_csv(tmp_path / "ok.csv")
+    raw = (tmp_path / "ok.csv").read_bytes()
+    meta = json.loads((tmp_path / "ok.csv.meta.json").read_text())
+    L = raw.decode().splitlines()
+    names = next(csv.reader([L[0]]))
+
+    def body(lines):
+        return ("\n".join(lines) + "\n").encode()
 
     def edit_meta(**kw):
-        m = dict(meta)
+        m = json.loads(json.dumps(meta))
         for k, v in kw.items():
             if v is None:
                 m.pop(k)
             else:
                 m[k] = v
-        M = list(L)
-        M[im] = "# meta: " + json.dumps(m)
-        return M
+        return m
 
     def edit_cell(row, col, val):
         M = list(L)
-        cells = _row(M[ih + row])
+        cells = next(csv.reader([M[row]]))
         cells[names.index(col)] = val
-        M[ih + row] = _join(cells)
-        return M
+        M[row] = _join(cells)
+        return body(M)
 
     def drop_column(col):
         j = names.index(col)
-        return L[:ih] + [_join([c for i, c in enumerate(_row(ln)) if i != j]) for ln in L[ih:]]
+        m = json.loads(json.dumps(meta))
+        m["integrity"]["columns"] = [c for c in names if c != col]
+        return body([_join([c for i, c in enumerate(next(csv.reader([ln]))) if i != j]) for ln in L]), m
 
     cases = [
-        (L[:im] + L[im + 1:], "no '# meta"),
-        (edit_meta(schema="b1ctrl-gain-schedule/99"), "schema"),
-        (edit_meta(schema="b1ctrl-gain-schedule/1"), "schema 'b1ctrl-gain-schedule/1' is no longer supported.*"
-                                                     "regenerate"),
-        (edit_meta(trim_feedforward=None), "lacks the key 'trim_feedforward'"),
-        (drop_column("u_trim[delta_sht_cmd]"), r"required column 'u_trim\[delta_sht_cmd\]' is missing"),
-        (edit_meta(signals=None), "lacks the key 'signals'"),
-        (edit_meta(interpolation="akima"), "interpolation"),
-        ([ln if i != im else "# meta: {not json" for i, ln in enumerate(L)], "not valid JSON"),
-        (edit_cell(3, "K[delta_sht_cmd,q]", "abc"), r"column 'K\[delta_sht_cmd,q\]', row 3: 'abc' is not a number"),
-        (edit_cell(2, "eig0_re", "nan"), "column 'eig0_re', row 2: non-finite"),
-        (edit_cell(4, "alpha_com_deg", "-20"),
+        (raw, edit_meta(schema="b1ctrl-gain-schedule/99"), "schema"),
+        (raw, edit_meta(schema="b1ctrl-gain-schedule/1"), "schema 'b1ctrl-gain-schedule/1' is no longer supported.*"
+                                                          "regenerate"),
+        (raw, edit_meta(trim_feedforward=None), "lacks the key 'trim_feedforward'"),
+        (*drop_column("u_trim[delta_sht_cmd]"), r"required column 'u_trim\[delta_sht_cmd\]' is missing"),
+        (raw, edit_meta(signals=None), "lacks the key 'signals'"),
+        (raw, edit_meta(signals=["alpha", "integrator"]), "signals .* are not those of law scas-c0"),
+        (raw, edit_meta(commands=["delta_cv_cmd"]), "are not those of law scas-c0"),
+        (raw, edit_meta(interpolation="akima"), "interpolation"),
+        (edit_cell(3, "K[delta_sht_cmd,q]", "abc"), meta, r"column 'K\[delta_sht_cmd,q\]', row 3: 'abc' is not a number"),
+        (edit_cell(2, "eig0_re", "nan"), meta, "column 'eig0_re', row 2: non-finite"),
+        (edit_cell(4, "alpha_com_deg", "-20"), meta,
          "column 'alpha_com_deg', row 4: breakpoints must be strictly increasing"),
-        (L[:ih + 2], "at least 2 breakpoint rows"),
-        (L[:ih + 3] + [L[ih + 3] + ",1.0"], "row 3 has"),
-        (drop_column("K[delta_sht_cmd,alpha]"), r"required column 'K\[delta_sht_cmd,alpha\]' is missing"),
-        (drop_column("trim:q"), "required column 'trim:q' is missing"),
+        (body(L[:2]), meta, "at least 2 breakpoint rows"),
+        (body(L[:3] + [L[3] + ",1.0"] + L[4:]), meta, "row 3 has"),
+        (body(L[:-1]), meta, "grid count"),
+        (*drop_column("K[delta_sht_cmd,alpha]"), r"required column 'K\[delta_sht_cmd,alpha\]' is missing"),
+        (*drop_column("trim:q"), "required column 'trim:q' is missing"),
     ]
-    for lines, pat in cases:
-        p = _write(tmp_path, lines)
+    for b, m, pat in cases:
+        p = _write_pair(tmp_path, b, m)
         with pytest.raises(ScheduleError, match=pat) as ei:
             GainSchedule.from_csv(p, law="scas-c0")
         assert "\n" not in str(ei.value) and "bad.csv" in str(ei.value)
+    # integrity: the same edits without re-signing are caught by the checksums
+    p = tmp_path / "bad.csv"
+    p.write_bytes(raw[: raw.rindex(b"\n", 0, len(raw) - 1) + 1])          # truncated at a row boundary
+    (tmp_path / "bad.csv.meta.json").write_text(json.dumps(meta))
+    with pytest.raises(ScheduleError, match="checksum mismatch.*truncated or edited"):
+        GainSchedule.from_csv(p, law="scas-c0")
+    p.write_bytes(raw)
+    (tmp_path / "bad.csv.meta.json").write_text(json.dumps(edit_meta(signals=["alpha", "integrator"])))
+    with pytest.raises(ScheduleError, match="metadata checksum mismatch"):
+        GainSchedule.from_csv(p, law="scas-c0")
+    (tmp_path / "bad.csv.meta.json").unlink()
+    with pytest.raises(ScheduleError, match="sidecar bad.csv.meta.json not found"):
+        GainSchedule.from_csv(p, law="scas-c0")
+    p.write_text("# meta: {\"schema\": \"b1ctrl-gain-schedule/2\"}\nalpha_com_deg\n1\n")
+    with pytest.raises(ScheduleError, match="schema 'b1ctrl-gain-schedule/2' is no longer supported.*regenerate"):
+        GainSchedule.from_csv(p, law="scas-c0")
     with pytest.raises(ScheduleError, match="for law 'scas-c0', not 'scas-c1'"):
         GainSchedule.from_csv(tmp_path / "ok.csv", law="scas-c1")
     with pytest.raises(ScheduleError, match="not found"):

@@ -31,13 +31,32 @@ from b1ctrl.aircraft.trim import TrimPoint
 from b1ctrl.aircraft.trim import trim as _trim
 from b1ctrl.errors import InputError
 
-__all__ = ["Aircraft", "TrimPoint", "aircraft", "CONFIGURATIONS"]
+__all__ = ["Aircraft", "TrimPoint", "aircraft", "CONFIGURATIONS", "control_name"]
 
 CONFIGURATIONS = ("C0", "C1", "C2")
 
 # rigid column order inside the model
 _RCOLS = ["CZ0", "CZ_alpha", "CZ_delta_sht", "CZ_delta_cv", "CZ_q",
           "CM0", "CM_alpha", "CM_delta_sht", "CM_delta_cv", "CM_q"]
+
+
+def control_name(label: str) -> str:
+    """A configuration label as a python-control system name (``C1x0.5`` -> ``C1x0p5``).
+
+    python-control refuses ``.`` in system and signal names (it separates subsystem and signal in
+    interconnections), and a non-integer stiffness factor puts one in the label.
+
+    Parameters
+    ----------
+    label : str
+        Configuration or closed-loop label, e.g. ``"C1x0.5+SCAS-C0"``.
+
+    Examples
+    --------
+    >>> control_name("C1x0.5+SCAS-C0")
+    'C1x0p5+SCAS-C0'
+    """
+    return str(label).replace(".", "p")
 
 
 class _NaturalSplineTable:
@@ -171,6 +190,11 @@ class Aircraft:
         """Upper end of the alpha validity window, deg."""
         return self.alpha_valid_deg[1]
 
+    @property
+    def alpha_table_deg(self) -> tuple:
+        """Tabulated alpha range ``(first, last breakpoint)``, deg (beyond it: linear extrapolation)."""
+        return math.degrees(self.data.alpha_rad[0]), math.degrees(self.data.alpha_rad[-1])
+
     def in_validity(self, alpha_rad) -> np.ndarray:
         """True where alpha (rad) lies inside the aerodynamic data validity range."""
         a = np.asarray(alpha_rad)
@@ -188,6 +212,24 @@ class Aircraft:
                 f"alpha = {v:.4g} deg is outside the aerodynamic tables ({math.degrees(lo):g}..{math.degrees(hi):g} deg) "
                 "and extrapolation is off (drop --no-extrapolate, or pass extrapolate=True)"
             )
+
+    def _check_xu(self, x, u):
+        """Shapes and types of a state/input pair: (n,)|(n,k) and (2,)|(2,k), finite reals."""
+        try:
+            xa = np.asarray(x, dtype=float)
+            ua = np.asarray(u, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"state and input must be arrays of real numbers (states {self.states}, inputs "
+                             f"{self.inputs})") from None
+        if xa.ndim not in (1, 2) or xa.shape[0] != self.n:
+            raise InputError(f"state has shape {xa.shape}, configuration {self.config} needs ({self.n},) or "
+                             f"({self.n}, k) ({', '.join(self.states)})")
+        if ua.ndim not in (1, 2) or ua.shape[0] != 2:
+            raise InputError(f"input has shape {ua.shape}, expected (2,) or (2, k) (delta_sht, delta_cv)")
+        if xa.ndim == 2 and ua.ndim == 2 and ua.shape[1] not in (1, xa.shape[1]):
+            raise InputError(f"state has {xa.shape[1]} columns but input {ua.shape[1]}")
+        if ua.ndim == 2 and xa.ndim == 1:
+            raise InputError("a 2-D input needs a 2-D state (one column per point)")
 
     def _columns(self, x, u):
         """Broadcast x (n,)|(n,k), u (2,)|(2,k) to 2-D columns; returns X, U, single."""
@@ -236,10 +278,7 @@ class Aircraft:
         -------
         ndarray, shape like ``x``
         """
-        if np.shape(x)[0] != self.n:
-            raise InputError(f"state has {np.shape(x)[0]} entries, configuration {self.config} has {self.n} ({self.states})")
-        if np.shape(u)[0] != 2:
-            raise InputError(f"input has {np.shape(u)[0]} entries, expected 2 (delta_sht, delta_cv)")
+        self._check_xu(x, u)
         X, U, single = self._columns(x, u)
         a, q = X[0], X[1]
         d, dcv = U[0], U[1]
@@ -275,6 +314,7 @@ class Aircraft:
         A : ndarray, shape (n, n) or (k, n, n)
         B : ndarray, shape (n, 2) or (k, n, 2)
         """
+        self._check_xu(x, u)
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         single = x.ndim == 1
@@ -366,24 +406,44 @@ class Aircraft:
         """
         import control
 
-        x, u = (tp.x, tp.u) if hasattr(tp, "x") else (np.asarray(tp[0], float), np.asarray(tp[1], float))
+        if outputs is not None:
+            raise InputError("outputs: only None (C = I, outputs named like the states) is supported")
+        if isinstance(tp, TrimPoint):
+            if tp.config and tp.config != self.config:
+                raise InputError(f"trim point of configuration {tp.config} given to the {self.config} model; "
+                                 f"trim this model instead ({self.config}.trim(...))")
+            if list(tp.states) != list(self.states):
+                raise InputError(f"trim point has states {tp.states}, the {self.config} model {self.states}")
+            x, u = tp.x, tp.u
+        elif isinstance(tp, (tuple, list)) and len(tp) == 2:
+            x, u = tp
+        else:
+            raise InputError(f"linearize needs a TrimPoint or a pair (x, u), got {type(tp).__name__}")
+        self._check_xu(x, u)
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        if x.ndim != 1 or u.ndim != 1:
+            raise InputError(f"linearize needs one operating point: x ({self.n},), u (2,); got {x.shape}, {u.shape}")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
+            raise InputError("operating point has non-finite entries")
         A, B = self.jacobian(x, u)
         n = A.shape[0]
         return control.ss(A, B, np.eye(n), np.zeros((n, B.shape[1])), states=list(self.states),
-                          inputs=list(self.inputs), outputs=list(self.states), name=f"{self.config}")
+                          inputs=list(self.inputs), outputs=list(self.states), name=control_name(self.config))
 
 
-def aircraft(config: str = "C0", *, stiffness: float | None = None, data=None, thrust_moment_Nm: float = 0.0,
+def aircraft(config: str | None = None, *, stiffness: float | None = None, data=None, thrust_moment_Nm: float = 0.0,
              extrapolate: bool = True) -> Aircraft:
     """Build the model of a configuration.
 
     Parameters
     ----------
-    config : {"C0", "C1", "C2"}
-        C0 rigid (alpha, q only), C1 baseline flexible, C2 more flexible (Table 2 frequencies).
+    config : {"C0", "C1", "C2"}, optional
+        Default C0, or C1 when ``stiffness`` is given. C0 rigid (alpha, q only), C1 baseline
+        flexible, C2 more flexible (Table 2 frequencies).
     stiffness : float, optional
         Factor on the C1 (Table 2 baseline) modal frequencies; gives a flexible model labelled
-        ``C1x<factor>`` (``config`` must then be "C1" or the default).
+        ``C1x<factor>`` (``config`` must then be "C1" or omitted; with "C0" or "C2" it is refused).
+        Accepted range 0.01..100.
     data : path-like or AircraftData, optional
         Data directory to load instead of the bundled one (format: :mod:`b1ctrl.aircraft.datafiles`),
         or data already loaded by :func:`~b1ctrl.aircraft.load_data`.
@@ -402,12 +462,20 @@ def aircraft(config: str = "C0", *, stiffness: float | None = None, data=None, t
     >>> tp.residual < 1e-10
     True
     """
+    if config is None:
+        config = "C0" if stiffness is None else "C1"
     if not isinstance(config, str) or config.upper() not in CONFIGURATIONS:
         raise InputError(f"unknown configuration {config!r}; choose one of C0, C1, C2")
     config = config.upper()
     for name, val in (("thrust_moment_Nm", thrust_moment_Nm), ("stiffness", stiffness)):
-        if val is not None and (not isinstance(val, (int, float)) or not math.isfinite(val)):
+        if val is not None and (isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer))
+                                or not math.isfinite(val)):
             raise InputError(f"{name} must be a finite number, got {val!r}")
+    if stiffness is not None and config == "C0":
+        raise InputError("stiffness scales the modal frequencies of a flexible model; C0 is rigid: use "
+                         "config 'C1' with stiffness (or drop stiffness)")
+    if stiffness is not None and not 0.01 <= stiffness <= 100.0:
+        raise InputError(f"stiffness factor must be in 0.01..100 (a factor on the C1 frequencies), got {stiffness!r}")
     if isinstance(data, AircraftData):  # already loaded and validated (a Fleet builds many models from one load)
         d = data
         if (config != "C0" or stiffness is not None) and d.elastic is None:

@@ -186,6 +186,15 @@ def trim(ac: Aircraft, alpha_deg=None, delta_sht_deg=None, *, delta_cv_deg=0.0, 
     delta_cv_deg = _finite("delta_cv_deg", delta_cv_deg)
     if (alpha_deg is None) == (delta_sht_deg is None):
         raise InputError("give exactly one of alpha_deg or delta_sht_deg")
+    for name, v in (("alpha", alpha_deg), ("delta_sht", delta_sht_deg), ("delta_cv", delta_cv_deg)):
+        # beyond +-90 deg the small-angle longitudinal model (and any table) is meaningless
+        if v is not None and abs(v) > 90.0:
+            raise InputError(f"{name} = {v:g} deg is outside the accepted range -90..90 deg")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or not 1 <= max_iter <= 1000:
+        raise InputError(f"max_iter must be an integer in 1..1000, got {max_iter!r}")
+    tol = finite_number("tol", tol)
+    if not 0 < tol < 1:
+        raise InputError(f"tol must be in (0, 1), got {tol!r}")
     if alpha_deg is not None:
         ac._check_alpha(math.radians(alpha_deg))
         x = np.zeros(ac.n)

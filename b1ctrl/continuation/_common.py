@@ -8,10 +8,12 @@ import enum
 
 import numpy as np
 
+from b1ctrl.errors import B1ctrlError
+
 __all__ = ["Status", "ContinuationError", "fd_jacobian"]
 
 
-class ContinuationError(ValueError):
+class ContinuationError(B1ctrlError, ValueError):
     """Bad arguments to a continuation routine (wrong shapes, non-finite f, no equilibrium near x0)."""
 
 

@@ -9,6 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from b1ctrl.aircraft.model import control_name
 from b1ctrl.errors import InputError, ScheduleError, TrimError, finite_number
 from b1ctrl.laws.definitions import get_law
 
@@ -95,6 +96,13 @@ class ClosedLoop:
         if list(provider.commands) != self.law.commands:
             raise ScheduleError(f"gain schedule commands {provider.commands} do not match law {self.law.name} "
                                 f"({self.law.commands})")
+        # a schedule edited to drop (or add) a feedback signal would fly a different law, unstable
+        # as often as not: the signals must be exactly the law's for the schedule's mode count
+        n_eta = sum(1 for s in provider.signals if s.startswith("eta") and s[3:].isdigit())
+        expected = self.law.signals(n_eta)
+        if list(provider.signals) != expected:
+            raise ScheduleError(f"gain schedule signals {list(provider.signals)} do not match law {self.law.name} "
+                                f"({expected})")
         missing = [s for s in provider.signals if s not in self.states]
         if missing:
             raise ScheduleError(f"the {self.law.name} gains feed back {', '.join(missing)}, which configuration "
@@ -109,8 +117,9 @@ class ClosedLoop:
     # ---- vector field -------------------------------------------------------------------
     def _split(self, x):
         x = np.asarray(x, dtype=float)
-        if x.shape[0] != self.n:
-            raise InputError(f"closed-loop state has {x.shape[0]} entries, {self.name} has {self.n} ({self.states})")
+        if x.ndim not in (1, 2) or x.shape[0] != self.n:
+            raise InputError(f"closed-loop state has shape {x.shape}, {self.name} needs ({self.n},) or ({self.n}, k) "
+                             f"({self.states})")
         single = x.ndim == 1
         X = x[:, None] if single else x
         U = np.zeros((2, X.shape[1]))
@@ -332,7 +341,7 @@ class ClosedLoop:
         A = self.jacobian(x, p)
         B = self.dfdp(x, p)[:, None]
         return control.ss(A, B, np.eye(self.n), np.zeros((self.n, 1)), states=list(self.states),
-                          inputs=["alpha_com"], outputs=list(self.states), name=self.name)
+                          inputs=["alpha_com"], outputs=list(self.states), name=control_name(self.name))
 
     def gains(self, alpha_com_deg) -> dict:
         """Named gains ``K[cmd,signal]`` at ``alpha_com`` (deg)."""

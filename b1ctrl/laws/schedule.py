@@ -34,13 +34,26 @@ within 1 % of its target at all interval midpoints: measured 0.39 % worst for C0
 because the aerodynamic tables have sharp features at alpha = 15-18 deg), see
 ``tests/test_scas.py``.
 
-CSV format (schema ``b1ctrl-gain-schedule/2``)
-----------------------------------------------
-Lines starting with ``#`` form the header; one of them is ``# meta: {json}`` with the keys
-``schema``, ``law``, ``design_config``, ``package_version``, ``sign_convention``, ``interpolation``,
-``extrapolation``, ``commands``, ``signals``, ``targets`` (list of ``[re, im]``), ``target_labels``,
-``trim_feedforward``, ``actuators`` and ``units``. Schema 1 files (before the trim feed-forward
-columns) are refused with a message asking to regenerate them. Then a plain CSV table, one row per breakpoint, columns:
+File format (schema ``b1ctrl-gain-schedule/3``): a CSV table and a sidecar JSON
+----------------------------------------------------------------------------------
+``F.csv`` is a plain CSV table (one header row, one row per breakpoint, no comment lines), so
+``pandas.read_csv(F.csv)`` and a spreadsheet open it without options. ``F.csv.meta.json`` holds
+the metadata: ``schema``, ``law``, ``design_config``, ``package_version``, ``sign_convention``,
+``interpolation``, ``extrapolation``, ``commands``, ``signals``, ``targets`` (list of ``[re, im]``),
+``target_labels``, ``trim_feedforward``, ``actuators``, ``units`` and ``integrity``:
+
+* ``csv_file`` (the CSV's name), ``csv_sha256`` and ``csv_bytes`` of the exact CSV bytes;
+* ``columns`` (the header row), ``grid``: ``count``, ``first_deg``, ``last_deg``, ``spacing_deg``
+  (the uniform breakpoint step, or null if the grid is not uniform);
+* ``meta_sha256``: SHA-256 of the canonical JSON (sorted keys) of the metadata without
+  ``integrity``, so that an edited law, signal list or target list is detected too.
+
+Both files are written atomically (CSV first, then the sidecar); a crash between the two leaves
+a pair whose checksum does not match, which the reader refuses. The reader verifies every
+integrity entry, that the commands and signals are exactly those of the law (for the schedule's
+mode count) and, with ``law=``, the law; a truncated, edited or mismatched schedule is a
+:class:`~b1ctrl.errors.ScheduleError`. Schema 1 and 2 files (metadata in a ``# meta:`` comment
+line) are refused with a message asking to regenerate them. CSV columns:
 
 * ``alpha_com_deg`` — strictly increasing;
 * ``trim:<state>`` — the closed-loop equilibrium at the breakpoint on the design configuration
@@ -62,6 +75,7 @@ columns) are refused with a message asking to regenerate them. Then a plain CSV 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import math
@@ -73,11 +87,17 @@ import numpy as np
 from b1ctrl.errors import ScheduleError
 from b1ctrl.fileio import write_atomic
 
-__all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS", "gain_column", "u_trim_column", "y_trim_column"]
+__all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS", "META_SUFFIX", "gain_column", "u_trim_column",
+           "y_trim_column", "meta_path"]
 
-SCHEMA = "b1ctrl-gain-schedule/2"
+SCHEMA = "b1ctrl-gain-schedule/3"
 #: Older schemas and why they are no longer read.
-_OLD_SCHEMAS = {"b1ctrl-gain-schedule/1": "it predates the trim feed-forward columns u_trim[...], y_trim[...]"}
+_OLD_SCHEMAS = {"b1ctrl-gain-schedule/1": "it predates the trim feed-forward columns u_trim[...], y_trim[...]",
+                "b1ctrl-gain-schedule/2": "it keeps its metadata in a '# meta:' comment line without checksums"}
+#: Suffix of the metadata sidecar: ``F.csv`` -> ``F.csv.meta.json``.
+META_SUFFIX = ".meta.json"
+#: Largest schedule CSV accepted, bytes (121 SCAS-C1 breakpoints are ~150 kB).
+MAX_SCHEDULE_BYTES = 20_000_000
 INTERPOLATIONS = ("cubic", "pchip", "linear")
 SIGN_CONVENTION = ("u_cmd = u_trim(alpha_com) - K (y - y_trim(alpha_com)), y = [signals]; u_cmd drives "
                    "first-order unit-DC-gain actuators w/(s+w); the integrator state is "
@@ -117,6 +137,34 @@ def y_trim_column(sig: str) -> str:
         Feedback signal name, e.g. ``"alpha"``.
     """
     return f"y_trim[{sig}]"
+
+
+def meta_path(path) -> Path:
+    """The metadata sidecar of a schedule CSV (``F.csv`` -> ``F.csv.meta.json``).
+
+    Parameters
+    ----------
+    path : path-like
+        The schedule CSV.
+    """
+    p = Path(path)
+    return p.with_name(p.name + META_SUFFIX)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _canonical(meta: dict) -> bytes:
+    return json.dumps({k: v for k, v in meta.items() if k != "integrity"}, sort_keys=True,
+                      allow_nan=False).encode("utf-8")
+
+
+def _grid_record(a) -> dict:
+    d = np.diff(a)
+    uniform = d.size > 0 and bool(np.all(np.abs(d - d[0]) <= 1e-9 * max(1.0, abs(d[0]))))
+    return {"count": int(a.size), "first_deg": float(a[0]), "last_deg": float(a[-1]),
+            "spacing_deg": float(d[0]) if uniform else None}
 
 
 def _signal_unit(sig: str) -> str:
@@ -387,26 +435,39 @@ class GainSchedule:
         return cols
 
     def to_csv(self, path) -> Path:
-        """Write the schedule atomically (temporary file + rename) in the documented format.
+        """Write the schedule: ``path`` (plain CSV) and ``path.meta.json`` (metadata + checksums).
+
+        Both are written atomically (temporary file + rename), the CSV first; see the module
+        docstring for the format.
 
         Parameters
         ----------
         path : path-like
+            The CSV file; the sidecar is :func:`meta_path` of it.
 
         Returns
         -------
         Path
+            ``path``.
         """
+        path = Path(path)
+        if path.name.endswith(META_SUFFIX):
+            raise ScheduleError(f"{path}: give the CSV name, not the metadata sidecar")
         buf = io.StringIO()
-        buf.write(f"# b1ctrl gain schedule ({self.law}, designed on {self.design_config})\n")
-        buf.write("# " + SIGN_CONVENTION + "\n")
-        buf.write("# meta: " + json.dumps(self._meta(), sort_keys=True) + "\n")
         cols = self.columns()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(list(cols))
         for r in range(self.alpha_com_deg.size):
             w.writerow([repr(float(v[r])) for v in cols.values()])
-        return write_atomic(path, buf.getvalue())
+        body = buf.getvalue().encode("utf-8")
+        meta = self._meta()
+        meta["integrity"] = {"csv_file": path.name, "csv_sha256": _sha256(body), "csv_bytes": len(body),
+                             "columns": list(cols), "grid": _grid_record(self.alpha_com_deg),
+                             "meta_sha256": _sha256(_canonical(meta))}
+        text = json.dumps(meta, indent=1, sort_keys=True, allow_nan=False) + "\n"
+        write_atomic(path, body)
+        write_atomic(meta_path(path), text)
+        return path
 
     @classmethod
     def from_csv(cls, path, law: str | None = None, interpolation: str | None = None) -> "GainSchedule":
@@ -423,56 +484,20 @@ class GainSchedule:
         Raises
         ------
         ScheduleError
-            Missing/unreadable file, missing or unknown schema, law mismatch, missing column,
+            Missing/unreadable file or sidecar, missing or unknown schema, checksum or grid
+            mismatch (truncated or edited), law mismatch, commands/signals not those of the law, missing column,
             non-numeric or non-finite cell, breakpoints not strictly increasing (the message
             names the file, the column and the row).
         """
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ScheduleError(f"{path}: schedule file not found; create it with "
-                                f"'b1ctrl schedule --law ... --out {path}'") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ScheduleError(f"{path}: cannot read schedule ({exc})") from None
-        meta = None
-        body = []
-        for ln in text.splitlines():
-            s = ln.strip()
-            if not s:
-                continue
-            if s.startswith("#"):
-                c = s[1:].strip()
-                if c.startswith("meta:"):
-                    try:
-                        meta = json.loads(c[5:])
-                    except json.JSONDecodeError as exc:
-                        raise ScheduleError(f"{path}: '# meta:' header is not valid JSON ({exc.msg})") from None
-                continue
-            body.append(ln)
-        if not isinstance(meta, dict):
-            raise ScheduleError(f"{path}: no '# meta: {{...}}' header line; not a b1ctrl gain schedule "
-                                f"(write one with 'b1ctrl schedule')")
-        if meta.get("schema") in _OLD_SCHEMAS:
-            raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is no longer supported "
-                                f"({_OLD_SCHEMAS[meta.get('schema')]}); regenerate the file with "
-                                f"'b1ctrl schedule --law {meta.get('law', '...')} --out {path}' (schema {SCHEMA!r})")
-        if meta.get("schema") != SCHEMA:
-            raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is not supported (expected {SCHEMA!r})")
-        for key in ("law", "design_config", "commands", "signals", "trim_states", "targets", "target_labels",
-                    "trim_feedforward"):
-            if key not in meta:
-                raise ScheduleError(f"{path}: header meta lacks the key '{key}'")
-        if law is not None and meta["law"] != law:
-            raise ScheduleError(f"{path}: schedule is for law {meta['law']!r}, not {law!r}; pass a "
-                                f"{law} schedule or --law {meta['law']}")
+        meta, body = _read_verified(path, law)
         interp = interpolation or meta.get("interpolation", "cubic")
         if interp not in INTERPOLATIONS:
             raise ScheduleError(f"{path}: interpolation {interp!r} unknown (use {', '.join(INTERPOLATIONS)})")
-        if not body:
-            raise ScheduleError(f"{path}: no column header row")
         rows = list(csv.reader(body))
         names = [c.strip() for c in rows[0]]
+        if "columns" in meta["integrity"] and meta["integrity"]["columns"] != names:
+            raise ScheduleError(f"{path}: the header row differs from the columns recorded in the metadata")
         if len(set(names)) != len(names):
             dup = sorted({n for n in names if names.count(n) > 1})
             raise ScheduleError(f"{path}: duplicate column(s) {', '.join(dup)}")
@@ -483,6 +508,8 @@ class GainSchedule:
         except (TypeError, ValueError, IndexError):
             raise ScheduleError(f"{path}: meta 'targets' must be a list of [re, im] pairs") from None
         k = targets.size
+        if not all(isinstance(x, str) for x in commands + signals + tstates):
+            raise ScheduleError(f"{path}: meta 'commands', 'signals' and 'trim_states' must be lists of names")
         required = (["alpha_com_deg"] + [f"trim:{s}" for s in tstates]
                     + [u_trim_column(c) for c in commands] + [y_trim_column(s) for s in signals]
                     + [gain_column(c, s) for c in commands for s in signals]
@@ -491,6 +518,10 @@ class GainSchedule:
         if missing:
             raise ScheduleError(f"{path}: required column '{missing[0]}' is missing"
                                 + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
+        gains_in_file = [n for n in names if n.startswith("K[")]
+        extra_k = sorted(set(gains_in_file) - {gain_column(c, s) for c in commands for s in signals})
+        if extra_k:
+            raise ScheduleError(f"{path}: gain column '{extra_k[0]}' is not among the meta's commands x signals")
         data = {n: [] for n in names}
         if len(rows) < 3:
             raise ScheduleError(f"{path}: needs at least 2 breakpoint rows, found {len(rows) - 1}")
@@ -513,6 +544,20 @@ class GainSchedule:
             raise ScheduleError(f"{path}: column 'alpha_com_deg', row {r}: breakpoints must be strictly "
                                 f"increasing ({a[r - 2]:g} then {a[r - 1]:g})")
         N = a.size
+        grid = meta["integrity"]["grid"]
+        if not isinstance(grid, dict):
+            raise ScheduleError(f"{path}: integrity 'grid' must be an object")
+        want = _grid_record(a)
+        for key in ("count", "first_deg", "last_deg"):
+            g = grid.get(key)
+            if not isinstance(g, (int, float)) or isinstance(g, bool) or abs(g - want[key]) > 1e-9 * max(1.0, abs(g)):
+                raise ScheduleError(f"{path}: breakpoint grid {key} is {want[key]:g}, the metadata records {g!r} "
+                                    "(truncated or edited table); regenerate it with 'b1ctrl schedule'")
+        sp = grid.get("spacing_deg")
+        if (sp is None) != (want["spacing_deg"] is None) or (
+                sp is not None and abs(sp - want["spacing_deg"]) > 1e-9 * max(1.0, abs(sp))):
+            raise ScheduleError(f"{path}: breakpoint spacing is {want['spacing_deg']!r} deg, the metadata records "
+                                f"{sp!r} (edited table)")
         K = np.stack([np.stack([col[gain_column(c, s)] for s in signals], axis=-1) for c in commands], axis=1)
         eig = np.stack([col[f"eig{i}_re"] + 1j * col[f"eig{i}_im"] for i in range(k)], axis=1)
         j = 0
@@ -530,7 +575,7 @@ class GainSchedule:
         extra = {key: v for key, v in meta.items()
                  if key not in ("schema", "law", "design_config", "commands", "signals", "trim_states",
                                 "targets", "target_labels", "interpolation", "units", "sign_convention",
-                                "extrapolation", "schedule_variable", "trim_feedforward")}
+                                "extrapolation", "schedule_variable", "trim_feedforward", "integrity")}
         extra["source"] = str(path)
         return cls(law=meta["law"], design_config=meta["design_config"], alpha_com_deg=a,
                    commands=commands, signals=signals, K=K, trim_states=tstates,
@@ -542,3 +587,106 @@ class GainSchedule:
                    u_trim=np.stack([col[u_trim_column(c)] for c in commands], axis=1),
                    y_trim=np.stack([col[y_trim_column(s)] for s in signals], axis=1),
                    trim_feedforward=bool(meta["trim_feedforward"]))
+
+
+def _read_verified(path: Path, law) -> tuple:
+    """Read a schedule CSV and its sidecar and verify schema, checksums and law; returns (meta, body lines)."""
+    import stat as _stat
+
+    from b1ctrl.laws.definitions import LAWS
+
+    hint = f"create it with 'b1ctrl schedule --law ... --out {path}'"
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise ScheduleError(f"{path}: schedule file not found; {hint}") from None
+    except OSError as exc:
+        raise ScheduleError(f"{path}: cannot read schedule ({exc.strerror})") from None
+    if not _stat.S_ISREG(st.st_mode):
+        raise ScheduleError(f"{path}: not a regular file")
+    if st.st_size > MAX_SCHEDULE_BYTES:
+        raise ScheduleError(f"{path}: {st.st_size} bytes, larger than the {MAX_SCHEDULE_BYTES} accepted")
+    try:
+        raw = path.read_bytes()
+        text = raw.decode("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScheduleError(f"{path}: cannot read schedule ({type(exc).__name__})") from None
+    if path.name.endswith(META_SUFFIX):
+        raise ScheduleError(f"{path}: this is the metadata sidecar; pass the schedule CSV "
+                            f"{path.name[:-len(META_SUFFIX)]}")
+    first = text.lstrip().splitlines()[0] if text.strip() else ""
+    if first.startswith("#"):
+        old = None
+        for ln in text.splitlines():
+            if ln.startswith("# meta:"):
+                try:
+                    old = json.loads(ln[7:]).get("schema")
+                except (json.JSONDecodeError, AttributeError):
+                    old = None
+        why = _OLD_SCHEMAS.get(old, "it starts with comment lines")
+        raise ScheduleError(f"{path}: schema {old!r} is no longer supported ({why}); regenerate the file with "
+                            f"'b1ctrl schedule --law ... --out {path}' (schema {SCHEMA!r})")
+    mp = meta_path(path)
+    if not mp.exists():
+        raise ScheduleError(f"{path}: metadata sidecar {mp.name} not found (schema {SCHEMA!r} keeps law, signals "
+                            f"and checksums there); {hint}")
+    try:
+        if not mp.is_file() or mp.stat().st_size > 10_000_000:
+            raise ScheduleError(f"{path}: metadata sidecar {mp.name} is not a regular file of at most 10 MB")
+        meta = json.loads(mp.read_text(encoding="utf-8"), parse_constant=lambda c: float("nan"))
+    except json.JSONDecodeError as exc:
+        raise ScheduleError(f"{mp}: metadata is not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    except (OSError, UnicodeDecodeError, RecursionError) as exc:
+        raise ScheduleError(f"{mp}: cannot read metadata ({type(exc).__name__})") from None
+    if not isinstance(meta, dict):
+        raise ScheduleError(f"{mp}: metadata must be a JSON object")
+    if meta.get("schema") in _OLD_SCHEMAS:
+        raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is no longer supported "
+                            f"({_OLD_SCHEMAS[meta.get('schema')]}); regenerate the file with "
+                            f"'b1ctrl schedule --law {meta.get('law', '...')} --out {path}' (schema {SCHEMA!r})")
+    if meta.get("schema") != SCHEMA:
+        raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is not supported (expected {SCHEMA!r})")
+    for key in ("law", "design_config", "commands", "signals", "trim_states", "targets", "target_labels",
+                "trim_feedforward", "integrity"):
+        if key not in meta:
+            raise ScheduleError(f"{path}: metadata lacks the key '{key}'")
+    integ = meta["integrity"]
+    if not isinstance(integ, dict) or not all(k in integ for k in ("csv_sha256", "csv_bytes", "grid", "meta_sha256")):
+        raise ScheduleError(f"{path}: metadata 'integrity' must hold csv_sha256, csv_bytes, grid and meta_sha256")
+    if not _finite_tree(meta):
+        raise ScheduleError(f"{mp}: metadata holds NaN or Infinity, which is not JSON")
+    if integ["meta_sha256"] != _sha256(_canonical(meta)):
+        raise ScheduleError(f"{mp}: metadata checksum mismatch: the metadata was edited after it was written; "
+                            "regenerate the schedule with 'b1ctrl schedule'")
+    if integ["csv_bytes"] != len(raw) or integ["csv_sha256"] != _sha256(raw):
+        raise ScheduleError(f"{path}: checksum mismatch ({len(raw)} bytes, the metadata records "
+                            f"{integ['csv_bytes']!r}): the table was truncated or edited after it was written; "
+                            "regenerate it with 'b1ctrl schedule'")
+    if law is not None and meta["law"] != law:
+        raise ScheduleError(f"{path}: schedule is for law {meta['law']!r}, not {law!r}; pass a "
+                            f"{law} schedule or --law {meta['law']}")
+    lw = LAWS.get(meta["law"]) if isinstance(meta["law"], str) else None
+    if lw is None:
+        raise ScheduleError(f"{path}: unknown law {meta['law']!r} in the metadata (known: {', '.join(LAWS)})")
+    sigs = meta["signals"]
+    if not isinstance(sigs, list) or not isinstance(meta["commands"], list):
+        raise ScheduleError(f"{path}: metadata 'commands' and 'signals' must be lists")
+    n_eta = sum(1 for x in sigs if isinstance(x, str) and x.startswith("eta") and x[3:].isdigit())
+    if list(meta["commands"]) != lw.commands or list(sigs) != lw.signals(n_eta):
+        raise ScheduleError(f"{path}: commands {meta['commands']} / signals {sigs} are not those of law {lw.name} "
+                            f"({lw.commands} / {lw.signals(n_eta)})")
+    body = [ln for ln in text.splitlines() if ln.strip()]
+    if not body:
+        raise ScheduleError(f"{path}: no column header row")
+    return meta, body
+
+
+def _finite_tree(o) -> bool:
+    """True if a parsed JSON value holds no NaN/Infinity (which the canonical form cannot encode)."""
+    if isinstance(o, float):
+        return math.isfinite(o)
+    if isinstance(o, dict):
+        return all(_finite_tree(v) for v in o.values())
+    if isinstance(o, list):
+        return all(_finite_tree(v) for v in o)
+    return True
