@@ -9,7 +9,7 @@ configurations C0 rigid, C1 baseline, C2 more flexible; paper Eqs. 1-6, Tables 1
 -8.75
 """
 from b1ctrl.aircraft import Aircraft, TrimPoint, aircraft
-from b1ctrl.errors import B1ctrlError, DataError, InputError, ScheduleError, TrimError
+from b1ctrl.errors import B1ctrlError, DataError, InputError, LimitError, ScheduleError, TrimError
 from b1ctrl.laws import ea
 
 from b1ctrl.version import __version__
@@ -23,6 +23,7 @@ __all__ = [
     "InputError",
     "TrimError",
     "ScheduleError",
+    "LimitError",
     "ea",
     "__version__",
 ]

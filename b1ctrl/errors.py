@@ -5,7 +5,7 @@ Every error a user can cause (bad data file, bad argument, non-converged trim) d
 traceback.
 """
 
-__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError", "finite_number"]
+__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError", "LimitError", "finite_number"]
 
 
 class B1ctrlError(Exception):
@@ -26,6 +26,10 @@ class TrimError(B1ctrlError, RuntimeError):
 
 class ScheduleError(B1ctrlError, ValueError):
     """A gain schedule file is malformed or does not match the model it is used with."""
+
+
+class LimitError(B1ctrlError, RuntimeError):
+    """A resource guard stopped a computation (integrator steps, wall-clock time); partial results kept."""
 
 
 def finite_number(name, v, *, allow_none=False):

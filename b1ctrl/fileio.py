@@ -26,7 +26,8 @@ from pathlib import Path
 
 from b1ctrl.errors import DataError
 
-__all__ = ["write_atomic", "read_json", "check_output_path", "MAX_JSON_BYTES", "MAX_JSON_DEPTH"]
+__all__ = ["write_atomic", "read_json", "check_output_path", "json_dumps", "json_safe", "MAX_JSON_BYTES",
+           "MAX_JSON_DEPTH"]
 
 #: Largest JSON file :func:`read_json` accepts, bytes (a data file is a few kB).
 MAX_JSON_BYTES = 1_000_000
@@ -241,3 +242,57 @@ def read_json(path, missing_hint=""):
         raise DataError(f"{path.name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
     except ValueError as exc:
         raise DataError(f"{path.name}: {exc}") from None
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by ``None`` and numpy/complex/Path values converted.
+
+    JSON has no NaN or Infinity; Python's ``json`` would print them as bare ``NaN`` tokens that
+    strict parsers (``jq``, JavaScript) reject. A missing number is ``null``.
+
+    Parameters
+    ----------
+    obj : object
+        Nested dicts, lists, tuples, numbers, strings, numpy scalars/arrays, complex, Path.
+    """
+    import math
+
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover - numpy is a dependency
+        np = None
+    if obj is None or isinstance(obj, (bool, str, int)):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, complex):
+        return [json_safe(obj.real), json_safe(obj.imag)]
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    if np is not None:
+        if isinstance(obj, np.bool_):
+            return bool(obj)
+        if isinstance(obj, (np.integer, np.floating, np.complexfloating)):
+            return json_safe(obj.item())
+        if isinstance(obj, np.ndarray):
+            return json_safe(obj.tolist())
+    if hasattr(obj, "item") and callable(obj.item):   # pandas scalars
+        return json_safe(obj.item())
+    return str(obj)
+
+
+def json_dumps(obj, indent=1) -> str:
+    """Strictly valid JSON text of ``obj`` (non-finite numbers as ``null``, see :func:`json_safe`).
+
+    Parameters
+    ----------
+    obj : object
+        Value to encode.
+    indent : int or None
+        As for :func:`json.dumps`.
+    """
+    return json.dumps(json_safe(obj), indent=indent, allow_nan=False)

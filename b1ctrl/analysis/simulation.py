@@ -15,11 +15,25 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
-
 from b1ctrl.errors import InputError
 
-__all__ = ["simulate", "SimulationResult", "Ramp", "parse_perturb", "lco_from_history"]
+__all__ = ["simulate", "SimulationResult", "Ramp", "parse_perturb", "lco_from_history", "LIMITS"]
+
+#: Accepted ranges of the simulation arguments (README "Error handling"); checked before the run.
+LIMITS = {
+    "t_end_s": (0.0, 1e6),            # (exclusive, inclusive)
+    "rtol": (1e-13, 1e-2),
+    "atol": (1e-16, 1e-2),
+    "max_steps": (1, 100_000_000),
+    "max_wall_s": (0.0, 86400.0),
+    "ramp_rate_degps": (1e-9, 100.0),
+    "angle_deg": (-90.0, 90.0),       # commands, perturbations of alpha, q (deg/s), surfaces
+    "state_si": 1e3,                  # |x0| bound of the other states (eta, eta_dot, integrator)
+}
+#: Default guards: steps of the integrator and wall-clock seconds.
+MAX_STEPS = 5_000_000
+MAX_WALL_S = 600.0
+_METHODS = ("LSODA", "Radau", "BDF", "DOP853", "RK45", "RK23")
 
 
 @dataclass
@@ -48,7 +62,17 @@ class Ramp:
             raise InputError(f"--ramp {text!r}: expected START:END:RATE in deg, deg, deg/s (e.g. 14.8:15.5:15e-6)") from None
         if not all(math.isfinite(v) for v in (a, b, r)) or r == 0:
             raise InputError(f"--ramp {text!r}: values must be finite and RATE non-zero")
-        return cls(a, b, r)
+        lo, hi = LIMITS["angle_deg"]
+        if not (lo <= a <= hi and lo <= b <= hi):
+            raise InputError(f"--ramp {text!r}: START and END must be in {lo:g}..{hi:g} deg")
+        rlo, rhi = LIMITS["ramp_rate_degps"]
+        if not rlo <= abs(r) <= rhi:
+            raise InputError(f"--ramp {text!r}: |RATE| must be in {rlo:g}..{rhi:g} deg/s")
+        ramp = cls(a, b, r)
+        if ramp.duration_s > LIMITS["t_end_s"][1]:
+            raise InputError(f"--ramp {text!r}: lasts {ramp.duration_s:.3g} s, more than the "
+                             f"{LIMITS['t_end_s'][1]:g} s accepted; raise RATE or narrow START:END")
+        return ramp
 
 
 def parse_perturb(items, states):
@@ -75,6 +99,11 @@ def parse_perturb(items, states):
             raise InputError(f"--perturb {it!r}: {v!r} is not a number") from None
         if not math.isfinite(val):
             raise InputError(f"--perturb {it!r}: value must be finite")
+        is_angle = k in ("alpha", "q") or k.startswith("delta")
+        bound = LIMITS["angle_deg"][1] if is_angle else LIMITS["state_si"]
+        if abs(val) > bound:
+            raise InputError(f"--perturb {it!r}: |value| must be at most {bound:g} "
+                             f"{'deg (deg/s for q)' if is_angle else '(SI)'}")
         out[k] = math.radians(val) if (k in ("alpha", "q") or k.startswith("delta")) else val
     return out
 
@@ -94,9 +123,10 @@ class SimulationResult:
     alpha_com_deg : ndarray (k,)
         Command at ``t``, deg.
     status : int
-        :func:`scipy.integrate.solve_ivp` status (0 reached t_end, < 0 failed).
+        0 reached t_end, -1 the solver failed, -2 a guard stopped the run (steps, wall clock) or the
+        state diverged; the samples up to the stop are kept.
     message : str
-        The solver's message.
+        Why the run ended.
     nfev, njev, nlu : int
         Right-hand-side and Jacobian evaluations, LU decompositions.
     wall_s : float
@@ -105,6 +135,8 @@ class SimulationResult:
         Integration method.
     rtol, atol : float
         Tolerances used.
+    steps : int
+        Integrator steps taken.
     """
 
     t: np.ndarray
@@ -120,11 +152,12 @@ class SimulationResult:
     method: str
     rtol: float
     atol: float
+    steps: int = 0
 
     @property
     def success(self) -> bool:
         """True when the integration reached its final time."""
-        return self.status >= 0
+        return self.status == 0
 
     def to_pandas(self) -> pd.DataFrame:
         """History in user units: ``t``, ``alpha_com_deg``, ``alpha_deg``, ``q_degps``, ``delta_sht_deg``,
@@ -139,14 +172,36 @@ class SimulationResult:
             if s not in ("alpha", "q", "delta_sht"):
                 df[s] = self.x[i]
         df.attrs.update({"nfev": self.nfev, "status": self.status, "message": self.message, "wall_s": self.wall_s,
-                         "method": self.method, "rtol": self.rtol, "atol": self.atol})
+                         "method": self.method, "rtol": self.rtol, "atol": self.atol,
+                         "steps": self.steps})
         if not self.success:
             df.attrs["failed"] = True
         return df
 
 
+def _check_x0(x0, states):
+    for name, v in zip(states, x0):
+        if not math.isfinite(v):
+            raise InputError(f"x0: {name} = {v!r} is not finite")
+        if name in ("alpha", "q") or name.startswith("delta"):
+            bound = math.radians(LIMITS["angle_deg"][1])
+            if abs(v) > bound:
+                raise InputError(f"x0: |{name}| = {abs(v):.4g} exceeds {bound:.4g} (SI: rad, rad/s; 90 deg)")
+        elif abs(v) > LIMITS["state_si"]:
+            raise InputError(f"x0: |{name}| = {abs(v):.4g} exceeds {LIMITS['state_si']:g} (SI)")
+
+
+def _check_range(name, v, lo, hi, lo_open=False):
+    v = float(v)
+    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
+    if not ok:
+        raise InputError(f"{name} = {v!r} outside the accepted range {lo:g} {'<' if lo_open else '<='} {name} <= {hi:g}")
+    return v
+
+
 def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0=None, perturb=None,
-             method="LSODA", rtol=1e-8, atol=1e-10, max_step=np.inf, n_out=None, dt_out=None):
+             method="LSODA", rtol=1e-8, atol=1e-10, max_step=np.inf, n_out=None, dt_out=None,
+             max_steps=MAX_STEPS, max_wall_s=MAX_WALL_S):
     """Simulate the closed loop ``cl`` (from :func:`b1ctrl.laws.closed_loop`).
 
     Parameters
@@ -154,55 +209,90 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
     cl : closed-loop model
         ``cl.rhs(x, alpha_com_rad)``, ``cl.states``, ``cl.trim(alpha_com_deg)``.
     alpha_com_deg : float, optional
-        Constant command, deg.
+        Constant command, deg (-90..90).
     ramp : Ramp, optional
         Slowly varying command instead (t_end defaults to its duration).
     t_end : float
-        Final time, s.
+        Final time, s (0 < t_end <= 1e6).
     x0 : array_like, optional
-        Initial state (SI). Default: the trim at the initial command plus ``perturb``.
+        Initial state (SI; angles and rates within 90 deg, other states within 1e3). Default: the
+        trim at the initial command plus ``perturb``.
     perturb : dict, optional
         State name -> SI increment added to the start.
-    method, rtol, atol, max_step
-        Passed to :func:`scipy.integrate.solve_ivp`.
+    method : str
+        A :mod:`scipy.integrate` solver: LSODA (default), Radau, BDF, DOP853, RK45, RK23.
+    rtol, atol : float
+        Tolerances (1e-13..1e-2 and 1e-16..1e-2).
+    max_step : float
+        Largest step, s.
     n_out, dt_out : optional
         Output sampling (default: every 0.02 s up to 20,000 samples, then uniform).
+    max_steps : int
+        Guard: the run stops after this many integrator steps (default 5,000,000).
+    max_wall_s : float
+        Guard: the run stops after this many wall-clock seconds (default 600).
 
     Returns
     -------
     SimulationResult
         Time, states with their names, status and solver statistics; ``.to_pandas()`` gives the
-        history in user units.
+        history in user units. ``status`` is 0 (reached t_end), -1 (solver failure), or -2 (a
+        guard stopped the run, or the state diverged); the samples up to the stop are kept.
+
+    Raises
+    ------
+    InputError
+        An argument outside its accepted range.
     """
     import time
+
+    from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
+
+    METHODS = {"LSODA": LSODA, "Radau": Radau, "BDF": BDF, "DOP853": DOP853, "RK45": RK45, "RK23": RK23}
 
     if (alpha_com_deg is None) == (ramp is None):
         raise InputError("give exactly one of alpha_com_deg or ramp")
     if ramp is not None:
+        if not isinstance(ramp, Ramp):
+            raise InputError(f"ramp must be a Ramp, got {type(ramp).__name__}")
         t_end = ramp.duration_s if t_end is None else t_end
         cmd = ramp
         a0 = ramp.start_deg
     else:
-        if not math.isfinite(alpha_com_deg):
-            raise InputError("alpha_com must be finite")
-        a0 = float(alpha_com_deg)
+        a0 = _check_range("alpha_com_deg", _num("alpha_com_deg", alpha_com_deg), *LIMITS["angle_deg"])
 
         def cmd(t):
             return a0
 
-    if t_end is None or not math.isfinite(t_end) or t_end <= 0:
-        raise InputError(f"t_end must be a positive number of seconds, got {t_end!r}")
+    if t_end is None:
+        raise InputError("t_end must be a positive number of seconds, got None")
+    t_end = _check_range("t_end", _num("t_end", t_end), *LIMITS["t_end_s"], lo_open=True)
+    rtol = _check_range("rtol", _num("rtol", rtol), *LIMITS["rtol"])
+    atol = _check_range("atol", _num("atol", atol), *LIMITS["atol"])
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)):
+        raise InputError(f"max_steps must be an integer, got {max_steps!r}")
+    _check_range("max_steps", max_steps, *LIMITS["max_steps"])
+    max_wall_s = _check_range("max_wall_s", _num("max_wall_s", max_wall_s), *LIMITS["max_wall_s"], lo_open=True)
+    if method not in _METHODS:
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(_METHODS)}")
     n = len(cl.states)
     if x0 is None:
         r = cl.trim(a0)
         x0 = np.array(r[0] if isinstance(r, tuple) else getattr(r, "x", r), dtype=float)
     else:
-        x0 = np.asarray(x0, dtype=float)
+        try:
+            x0 = np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError("x0 must be an array of numbers") from None
         if x0.shape != (n,):
-            raise InputError(f"x0 has {x0.size} entries, the closed loop has {n} states ({', '.join(cl.states)})")
+            raise InputError(f"x0 has shape {x0.shape}, the closed loop has {n} states ({', '.join(cl.states)})")
+        _check_x0(x0, cl.states)
     x0 = x0.copy()
     for k, v in (perturb or {}).items():
+        if k not in cl.states:
+            raise InputError(f"perturb: unknown state {k!r}; states are {', '.join(cl.states)}")
         x0[cl.states.index(k)] += v
+    _check_x0(x0, cl.states)
 
     def rhs(t, x):
         return cl.rhs(x, math.radians(float(cmd(t))))
@@ -216,14 +306,55 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
         kw["jac"] = lambda t, x: cl.jacobian(x, math.radians(float(cmd(t))))
     t0 = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, t_end), x0, method=method, rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step,
-                    **kw)
+    # solve_ivp's own loop, written out so that the step and wall-clock guards can stop the run
+    # between steps and keep what was computed (solve_ivp offers neither)
+    solver = METHODS[method](rhs, 0.0, x0, t_end, rtol=rtol, atol=atol, max_step=max_step, **kw)
+    ts, ys = [], []
+    if t_eval.size and t_eval[0] == 0.0:
+        ts.append(np.array([0.0]))
+        ys.append(x0[:, None])
+        k_eval = 1
+    else:
+        k_eval = 0
+    status, message, steps = None, "", 0
+    while status is None:
+        msg = solver.step()
+        steps += 1
+        if solver.status == "failed":
+            status, message = -1, msg or "solver failed"
+            break
+        t_new = solver.t
+        j = int(np.searchsorted(t_eval, t_new, side="right"))
+        if j > k_eval:
+            sol = solver.dense_output()
+            ts.append(t_eval[k_eval:j])
+            ys.append(np.atleast_2d(sol(t_eval[k_eval:j])))
+            k_eval = j
+        if solver.status == "finished":
+            status, message = 0, "reached t_end"
+        elif not np.all(np.isfinite(solver.y)) or abs(solver.y[0]) > math.pi:
+            status, message = -2, (f"the state diverged at t = {t_new:.6g} s (alpha beyond 180 deg or not finite); "
+                                   "the closed loop is unstable from this start")
+        elif steps >= max_steps:
+            status, message = -2, (f"step guard: stopped after {steps} steps at t = {t_new:.6g} s of {t_end:g} s "
+                                   "(raise max_steps, loosen rtol/atol or shorten t_end)")
+        elif time.perf_counter() - t0 > max_wall_s:
+            status, message = -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t_new:.6g} s of "
+                                   f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
     wall = time.perf_counter() - t0
-    return SimulationResult(t=sol.t, x=sol.y, state_names=list(cl.states),
-                            alpha_com_deg=np.array([float(cmd(t)) for t in sol.t]) if ramp else np.full(sol.t.shape, a0),
-                            status=int(sol.status), message=str(sol.message), nfev=int(sol.nfev),
-                            njev=int(getattr(sol, "njev", 0) or 0), nlu=int(getattr(sol, "nlu", 0) or 0), wall_s=wall,
-                            method=method, rtol=rtol, atol=atol)
+    T = np.concatenate(ts) if ts else np.zeros(0)
+    X = np.concatenate(ys, axis=1) if ys else np.zeros((n, 0))
+    return SimulationResult(t=T, x=X, state_names=list(cl.states),
+                            alpha_com_deg=np.array([float(cmd(t)) for t in T]) if ramp else np.full(T.shape, a0),
+                            status=int(status), message=message, nfev=int(solver.nfev),
+                            njev=int(getattr(solver, "njev", 0) or 0), nlu=int(getattr(solver, "nlu", 0) or 0),
+                            wall_s=wall, method=method, rtol=rtol, atol=atol, steps=steps)
+
+
+def _num(name, v):
+    from b1ctrl.errors import finite_number
+
+    return finite_number(name, v)
 
 
 def lco_from_history(t, y, t_min=None):

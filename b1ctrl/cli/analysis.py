@@ -1,9 +1,11 @@
 """CLI subcommands of the analysis layer: ``bifurcate`` and ``simulate``."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
+
+from b1ctrl.cli.contract import bounded_float, bounded_int
+from b1ctrl.fileio import json_dumps
 
 __all__ = ["register"]
 
@@ -31,20 +33,12 @@ def cmd_bifurcate(args):
     from b1ctrl.errors import InputError
 
     if args.law is None:
-        if args.cp != "delta_sht":
-            raise InputError("--cp alpha_com needs a control law (--law scas-c0 or scas-c1)")
         ac = aircraft(args.config, stiffness=args.stiffness, data=args.data, extrapolate=args.extrapolate)
         prob = open_loop_problem(ac)
     else:
-        if args.cp != "alpha_com":
-            raise InputError("with --law the continuation parameter is alpha_com (--cp alpha_com)")
         ac, cl = _closed_loop(args)
         cp_max = 25.0 if args.cp_max is None else args.cp_max
-        if not args.cp_min < cp_max:
-            raise InputError(f"--cp-min ({args.cp_min}) must be below --cp-max ({cp_max})")
         prob = closed_loop_problem(cl, cp_range_deg=(args.cp_min, cp_max), label=f"{ac.config}+{args.law.upper()}")
-    if args.pd_depth < 0 or args.ntst < 4:
-        raise InputError("--pd-depth must be >= 0 and --ntst >= 4")
     win = None if args.law is None else (args.cp_min, cp_max + 5.0)
     study = run_bifurcation(prob, periodic=args.periodic, pd_depth=args.pd_depth, ntst=args.ntst,
                             progress=None if args.json else _say, po_p_window_deg=win)
@@ -54,7 +48,7 @@ def cmd_bifurcate(args):
 
         save_figure(study_figure(study, title=f"{prob.label}: bifurcation diagram"), args.plot)
     if args.json:
-        print(json.dumps(d, indent=1, allow_nan=False, default=float))
+        print(json_dumps(d))
         return
     print(f"{prob.label}: continuation in {prob.cp_name} ({d['branches'][0]['status']})")
     for s in d["special_points"]:
@@ -72,35 +66,47 @@ def cmd_simulate(args):
     import numpy as np
 
     from b1ctrl.analysis.simulation import Ramp, lco_from_history, parse_perturb, simulate
-    from b1ctrl.errors import InputError
+    from b1ctrl.errors import InputError, LimitError
     from b1ctrl.fileio import write_atomic
 
-    ac, cl = _closed_loop(args)
+    # every argument is checked before the (possibly long) model build and run
     ramp = Ramp.parse(args.ramp) if args.ramp else None
-    if ramp is None and args.alpha_com is None:
-        raise InputError("simulate needs --alpha-com DEG or --ramp START:END:RATE")
     x0 = None
     if args.x0:
         try:
             x0 = np.array([float(v) for v in args.x0.split(",")])
         except ValueError:
-            raise InputError(f"--x0 {args.x0!r}: expected comma-separated numbers (SI) for {', '.join(cl.states)}") from None
+            raise InputError(f"--x0 {args.x0!r}: expected comma-separated numbers (SI), one per closed-loop "
+                             "state") from None
+    ac, cl = _closed_loop(args)
+    if x0 is not None and x0.size != len(cl.states):
+        raise InputError(f"--x0 has {x0.size} values, {ac.config}+{args.law.upper()} has {len(cl.states)} states "
+                         f"({', '.join(cl.states)})")
+    perturb = parse_perturb(args.perturb, cl.states)
+    if ramp is None and args.t_end is None:
+        raise InputError("simulate --alpha-com needs --t-end S (seconds to simulate)")
     df = simulate(cl, alpha_com_deg=None if ramp else args.alpha_com, ramp=ramp, t_end=args.t_end, x0=x0,
-                  perturb=parse_perturb(args.perturb, cl.states), method=args.method, rtol=args.rtol, atol=args.atol).to_pandas()
-    if args.csv:
+                  perturb=perturb, method=args.method, rtol=args.rtol, atol=args.atol,
+                  max_steps=args.max_steps, max_wall_s=args.max_wall).to_pandas()
+    if args.csv and len(df):
         write_atomic(args.csv, df.to_csv(index=False))
+    if df.attrs["status"] != 0:
+        kept = f"; the {len(df)} samples up to the stop were written to {args.csv}" if args.csv and len(df) else ""
+        raise LimitError(f"simulation stopped: {df.attrs['message']}{kept}")
     tail = df["t"] >= 0.7 * df["t"].iloc[-1]
     lco = lco_from_history(df["t"][tail], df["alpha_deg"][tail])
     summary = {"t_end": float(df["t"].iloc[-1]), "samples": len(df), "nfev": df.attrs["nfev"],
-               "wall_s": df.attrs["wall_s"], "method": args.method, "final_alpha_deg": float(df["alpha_deg"].iloc[-1]),
+               "steps": df.attrs["steps"], "wall_s": df.attrs["wall_s"], "method": args.method,
+               "final_alpha_deg": float(df["alpha_deg"].iloc[-1]),
                "last30pct_alpha_max_deg": lco["max"], "last30pct_alpha_min_deg": lco["min"],
                "last30pct_period_s": lco["period"], "csv": str(args.csv) if args.csv else None}
     if args.json:
-        print(json.dumps(summary, indent=1, default=float))
+        print(json_dumps(summary))
     else:
+        per = f"{lco['period']:.4g} s" if lco["period"] == lco["period"] else "none (no oscillation)"
         print(f"{ac.config}+{args.law.upper()}: {summary['t_end']:.6g} s simulated ({args.method}, "
               f"{summary['nfev']} f-evals, {summary['wall_s']:.2f} s wall); final alpha {summary['final_alpha_deg']:.4f} deg; "
-              f"last 30%: alpha in [{lco['min']:.4f}, {lco['max']:.4f}] deg, period {lco['period']:.4g} s"
+              f"last 30%: alpha in [{lco['min']:.4f}, {lco['max']:.4f}] deg, period {per}"
               + (f"\nwrote {args.csv}" if args.csv else ""))
 
 
@@ -110,15 +116,23 @@ def register(sub, add_model_args, finite_float, positive_float):
     add_model_args(s)
     s.add_argument("--law", choices=["scas-c0", "scas-c1"], required=True)
     s.add_argument("--schedule", type=Path, default=None, metavar="CSV")
-    s.add_argument("--alpha-com", type=finite_float, default=None, metavar="DEG")
-    s.add_argument("--ramp", default=None, metavar="START:END:RATE", help="slowly varying alpha_com, deg, deg, deg/s")
-    s.add_argument("--t-end", type=positive_float, default=None, metavar="S")
+    s.add_argument("--alpha-com", type=bounded_float("angle"), default=None, metavar="DEG",
+                   help="constant commanded alpha, deg (-90..90)")
+    s.add_argument("--ramp", default=None, metavar="START:END:RATE",
+                   help="slowly varying alpha_com, deg, deg, deg/s (|RATE| 1e-9..100, duration <= 1e6 s)")
+    s.add_argument("--t-end", type=bounded_float("t_end"), default=None, metavar="S",
+                   help="simulated time, s (0 < S <= 1e6; default with --ramp: its duration)")
     s.add_argument("--perturb", action="append", default=[], metavar="NAME=VALUE",
                    help="initial perturbation of a state (deg / deg/s for angles and rates); repeatable")
-    s.add_argument("--x0", default=None, help="initial state, comma-separated SI values (overrides the trim start)")
+    s.add_argument("--x0", default=None, help="initial state, comma-separated SI values (overrides the trim start; "
+                                               "angles and rates within 90 deg, other states within 1e3)")
     s.add_argument("--method", default="LSODA", choices=["LSODA", "Radau", "BDF", "DOP853", "RK45"])
-    s.add_argument("--rtol", type=positive_float, default=1e-8)
-    s.add_argument("--atol", type=positive_float, default=1e-10)
+    s.add_argument("--rtol", type=bounded_float("rtol"), default=1e-8, help="relative tolerance, 1e-13..1e-2")
+    s.add_argument("--atol", type=bounded_float("atol"), default=1e-10, help="absolute tolerance, 1e-16..1e-2")
+    s.add_argument("--max-steps", type=bounded_int("max_steps"), default=5_000_000,
+                   help="step guard: stop after this many integrator steps (1000..1e8, default 5e6)")
+    s.add_argument("--max-wall", type=bounded_float("max_wall"), default=600.0, metavar="S",
+                   help="wall-clock guard, s (0 < S <= 86400, default 600)")
     s.add_argument("--csv", type=Path, default=None)
     s.set_defaults(func=cmd_simulate)
 
@@ -128,12 +142,15 @@ def register(sub, add_model_args, finite_float, positive_float):
                    help="continuation parameter (deg); alpha_com needs --law")
     s.add_argument("--law", choices=["scas-c0", "scas-c1"], default=None)
     s.add_argument("--schedule", type=Path, default=None, metavar="CSV")
-    s.add_argument("--cp-min", type=finite_float, default=-10.0, help="alpha_com window start, deg")
-    s.add_argument("--cp-max", type=finite_float, default=None,
-                   help="alpha_com window end, deg (default 25: past the data range, as the paper does)")
+    s.add_argument("--cp-min", type=bounded_float("angle"), default=None,
+                   help="alpha_com window start, deg (with --law; default -10)")
+    s.add_argument("--cp-max", type=bounded_float("angle"), default=None,
+                   help="alpha_com window end, deg (with --law; default 25: past the data range, as the paper does)")
     s.add_argument("--periodic", action="store_true", help="periodic branches from every Hopf point")
-    s.add_argument("--pd-depth", type=int, default=1, help="levels of period-doubling switching (default 1)")
-    s.add_argument("--ntst", type=int, default=40, help="collocation mesh intervals")
+    s.add_argument("--pd-depth", type=bounded_int("pd_depth"), default=None,
+                   help="levels of period-doubling switching, 0..4 (with --periodic; default 1)")
+    s.add_argument("--ntst", type=bounded_int("ntst"), default=None,
+                   help="collocation mesh intervals, 4..400 (with --periodic; default 40)")
     s.add_argument("--plot", type=Path, default=None, help="bifurcation diagram figure (.png/.pdf)")
     s.set_defaults(func=cmd_bifurcate)
 
@@ -147,7 +164,10 @@ def cmd_study(args):
     from b1ctrl.paper import augmented, unaugmented
     from b1ctrl.report import Report
 
+    from b1ctrl.aircraft.datafiles import load_data
+
     out = Path(args.out)
+    load_data(args.data, need_elastic=args.name != "rigid")   # inputs first: no empty folder for a typo
     out.mkdir(parents=True, exist_ok=True)
     rep = Report(f"b1ctrl study: {args.name}")
     if args.name == "rigid":

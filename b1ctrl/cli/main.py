@@ -9,11 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from b1ctrl.cli.contract import bounded_float, bounded_int
 from b1ctrl.errors import B1ctrlError
 
 __all__ = ["main", "build_parser"]
@@ -21,8 +23,17 @@ __all__ = ["main", "build_parser"]
 EXIT_USAGE = 2
 
 
+#: A token starting with "-" and then a digit, "." or inf/nan is a (negative) number, never an
+#: option: argparse's own test misses "-1e5" and "-.5e-3" and would report "expected one argument".
+_NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose errors are one line (no usage block) with exit status 2."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):  # noqa: D401 - argparse API
         self.exit(EXIT_USAGE, f"b1ctrl: error: {message} (see '{self.prog} --help')\n")
@@ -47,14 +58,18 @@ def positive_float(text):
 
 
 def _add_model_args(p, multi=False):
+    # --config defaults to None so that an explicit '--config C0 --stiffness 0.5' can be refused;
+    # contract.resolve_defaults fills C0 (or C1 with --stiffness)
     if multi:
-        p.add_argument("--config", nargs="+", default=["C0"], metavar="CFG",
-                       help="configurations C0 (rigid), C1 (baseline), C2 (more flexible)")
+        p.add_argument("--config", nargs="+", default=None, metavar="CFG",
+                       help="configurations C0 (rigid), C1 (baseline), C2 (more flexible); default C0")
+        p.set_defaults(multi_config=True)
     else:
-        p.add_argument("--config", default="C0", metavar="CFG",
-                       help="configuration C0 (rigid), C1 (baseline flexible), C2 (more flexible); default C0")
-    p.add_argument("--stiffness", type=positive_float, default=None,
-                   help="factor on the C1 modal frequencies (flexible model 'C1x<factor>')")
+        p.add_argument("--config", default=None, metavar="CFG",
+                       help="configuration C0 (rigid), C1 (baseline flexible), C2 (more flexible); default C0 "
+                            "(C1 with --stiffness)")
+    p.add_argument("--stiffness", type=bounded_float("stiffness"), default=None,
+                   help="factor on the C1 modal frequencies (flexible model 'C1x<factor>'), 0.01..100")
     p.add_argument("--data", type=Path, default=None, metavar="DIR",
                    help="data directory to load instead of the bundled B-1-like data")
     p.add_argument("--no-extrapolate", dest="extrapolate", action="store_false",
@@ -62,13 +77,16 @@ def _add_model_args(p, multi=False):
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
 
+ANGLE = bounded_float("angle")
+
+
 def _add_point_args(p):
     g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--alpha", type=finite_float, metavar="DEG", help="trim angle of attack, deg")
-    g.add_argument("--delta-sht", type=finite_float, metavar="DEG", help="trim tail deflection, deg")
-    p.add_argument("--alpha-guess", type=finite_float, metavar="DEG",
+    g.add_argument("--alpha", type=ANGLE, metavar="DEG", help="trim angle of attack, deg (-90..90)")
+    g.add_argument("--delta-sht", type=ANGLE, metavar="DEG", help="trim tail deflection, deg (-90..90)")
+    p.add_argument("--alpha-guess", type=ANGLE, metavar="DEG",
                    help="with --delta-sht: pick the trim nearest this alpha (several may exist)")
-    p.add_argument("--delta-cv", type=finite_float, default=0.0, metavar="DEG", help="control vanes, deg (held)")
+    p.add_argument("--delta-cv", type=ANGLE, default=0.0, metavar="DEG", help="control vanes, deg (held)")
 
 
 def _model(args, config=None):
@@ -86,26 +104,17 @@ def _trim(ac, args):
 
 
 def _emit(args, obj, human):
-    if args.json:
-        print(json.dumps(obj, indent=1, default=_json_default))
-    else:
-        print(human)
+    from b1ctrl.fileio import json_dumps
+
+    # strictly valid JSON: a missing number is null, never NaN/Infinity
+    print(json_dumps(obj) if args.json else human)
 
 
-def _json_default(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, complex):
-        return [o.real, o.imag]
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def _validity_note(tp):
-    return "" if tp.in_validity else "  [alpha outside the aerodynamic validity range -10..20 deg]"
+def _validity_note(tp, ac=None):
+    if tp.in_validity:
+        return ""
+    lo, hi = ac.alpha_valid_deg if ac is not None else (-10.0, 20.0)
+    return f"  [alpha outside the aerodynamic validity range {lo:g}..{hi:g} deg]"
 
 
 # ---- subcommands ------------------------------------------------------------------------------
@@ -114,7 +123,7 @@ def cmd_trim(args):
     tp = _trim(ac, args)
     d = tp.as_dict()
     lines = [f"trim of {ac.config}: alpha = {tp.alpha_deg:.6g} deg, q = {tp.q_degps:.6g} deg/s, "
-             f"delta_sht = {tp.delta_sht_deg:.6g} deg, residual = {tp.residual:.2e}{_validity_note(tp)}"]
+             f"delta_sht = {tp.delta_sht_deg:.6g} deg, residual = {tp.residual:.2e}{_validity_note(tp, ac)}"]
     for k, v in d["states"].items():
         lines.append(f"  {k:>10s} = {v: .8g}")
     _emit(args, d, "\n".join(lines))
@@ -138,8 +147,6 @@ def _linear_model(args, what):
         from b1ctrl.cli.operating_point import closed_loop_cli_linearize
 
         return closed_loop_cli_linearize(args)
-    if args.alpha is None and args.delta_sht is None:
-        raise _usage(f"{what} needs --alpha or --delta-sht (or --law with --alpha-com)")
     ac = _model(args)
     tp = _trim(ac, args)
     return ac.linearize(tp), tp.as_dict()
@@ -150,17 +157,10 @@ def cmd_linearize(args):
     d = _ss_json(sys_)
     d["trim"] = info
     with np.printoptions(precision=5, suppress=False, linewidth=160):
-        human = (f"linearization ({sys_.name}) at {json.dumps({k: info[k] for k in info if k.endswith('_deg')})}\n"
+        at = ", ".join(f"{k} = {info[k]:.6g}" for k in info if k.endswith("_deg"))
+        human = (f"linearization ({sys_.name}) at {at}\n"
                  f"states: {d['states']}\ninputs: {d['inputs']}\nA =\n{np.asarray(sys_.A)}\nB =\n{np.asarray(sys_.B)}")
     _emit(args, d, human)
-
-
-class _Usage(B1ctrlError):
-    pass
-
-
-def _usage(msg):
-    return _Usage(msg)
 
 
 def cmd_modes(args):
@@ -267,8 +267,10 @@ def cmd_folds(args):
 
 
 def cmd_paper(args):
+    from b1ctrl.aircraft.datafiles import load_data
     from b1ctrl.paper.job import run_paper
 
+    load_data(args.data, need_elastic=True)   # inputs first: run_paper creates the output folder
     run_paper(out_dir=args.out, quick=args.quick, data=args.data)
 
 
@@ -289,13 +291,13 @@ def build_parser():
         s = sub.add_parser(name, help=hlp)
         _add_model_args(s)
         g = s.add_mutually_exclusive_group()
-        g.add_argument("--alpha", type=finite_float, metavar="DEG", help="trim angle of attack, deg")
-        g.add_argument("--delta-sht", type=finite_float, metavar="DEG", help="trim tail deflection, deg")
-        s.add_argument("--alpha-guess", type=finite_float, metavar="DEG")
-        s.add_argument("--delta-cv", type=finite_float, default=0.0, metavar="DEG")
+        g.add_argument("--alpha", type=ANGLE, metavar="DEG", help="trim angle of attack, deg (-90..90)")
+        g.add_argument("--delta-sht", type=ANGLE, metavar="DEG", help="trim tail deflection, deg (-90..90)")
+        s.add_argument("--alpha-guess", type=ANGLE, metavar="DEG", help="with --delta-sht: the trim nearest this alpha")
+        s.add_argument("--delta-cv", type=ANGLE, default=None, metavar="DEG", help="control vanes, deg (default 0)")
         s.add_argument("--law", choices=["scas-c0", "scas-c1"], help="close the loop with a control law")
-        s.add_argument("--schedule", type=Path, metavar="CSV", help="gain schedule (default: computed)")
-        s.add_argument("--alpha-com", type=finite_float, metavar="DEG", help="commanded alpha (with --law)")
+        s.add_argument("--schedule", type=Path, metavar="CSV", help="gain schedule (with --law; default: computed)")
+        s.add_argument("--alpha-com", type=ANGLE, metavar="DEG", help="commanded alpha, deg (with --law)")
         s.set_defaults(func=fn)
 
     s = sub.add_parser("bode", help="Bode overlay of several configurations (Fig. 11)")
@@ -312,17 +314,17 @@ def build_parser():
     _add_point_args(s)
     s.add_argument("--input", default="delta_sht")
     s.add_argument("--output", default="q")
-    s.add_argument("--k-min", type=finite_float, default=0.0)
-    s.add_argument("--k-max", type=finite_float, default=5.0)
-    s.add_argument("--n", type=int, default=200)
+    s.add_argument("--k-min", type=bounded_float("gain"), default=0.0, help="first gain (|k| <= 1e6)")
+    s.add_argument("--k-max", type=bounded_float("gain"), default=5.0, help="last gain (|k| <= 1e6)")
+    s.add_argument("--n", type=bounded_int("rlocus_n"), default=200, help="number of gains, 2..20000 (default 200)")
     s.add_argument("--out", type=Path)
     s.set_defaults(func=cmd_rlocus)
 
     s = sub.add_parser("migration", help="eigenvalue migration along the trim branch (Fig. 7)")
     _add_model_args(s)
-    s.add_argument("--alpha-min", type=finite_float, default=-10.0)
-    s.add_argument("--alpha-max", type=finite_float, default=20.0)
-    s.add_argument("--n", type=int, default=121)
+    s.add_argument("--alpha-min", type=ANGLE, default=-10.0, help="first trim alpha, deg (default -10)")
+    s.add_argument("--alpha-max", type=ANGLE, default=20.0, help="last trim alpha, deg (default 20)")
+    s.add_argument("--n", type=bounded_int("migration_n"), default=121, help="number of trims, 2..2001 (default 121)")
     s.add_argument("--out", type=Path)
     s.add_argument("--csv", type=Path)
     s.set_defaults(func=cmd_migration)
@@ -353,6 +355,37 @@ def _register_later(sub):
     register(sub, _add_model_args, finite_float, positive_float)
 
 
+class _Terminated(BaseException):
+    """Raised by the SIGTERM handler so that ``finally``/cleanup code (temporary files) runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
+def _quiet_stdout():
+    """After a closed pipe: point stdout at /dev/null so the interpreter's final flush is silent."""
+    import os
+
+    try:
+        fd = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(fd, sys.stdout.fileno())
+        os.close(fd)
+    except (OSError, ValueError, AttributeError):  # stdout without a descriptor (tests' capture)
+        pass
+
+
+def _warning_note(caught):
+    """One stderr line for the numerical-library warnings of a run (instead of their tracebacks)."""
+    if not caught:
+        return
+    first = caught[0]
+    msg = str(first.message).splitlines()[0] if str(first.message) else ""
+    more = f" (and {len(caught) - 1} more)" if len(caught) > 1 else ""
+    sys.stderr.write(f"b1ctrl: note: numerical warning from {first.category.__name__}: {msg}{more}; "
+                     "check the result (tighten tolerances or move away from singular points)\n")
+
+
 def main(argv=None):
     """Entry point of ``b1ctrl``: parse ``argv``, run the command, map package errors to exit status 2.
 
@@ -364,26 +397,55 @@ def main(argv=None):
     Returns
     -------
     int
-        Exit status: 0 success, 2 user error (one line on stderr), 130 interrupted.
+        Exit status: 0 success (also when the reader of stdout closed the pipe early), 2 user
+        error (one line on stderr), 130 interrupted (SIGINT), 143 terminated (SIGTERM).
     """
+    import signal
+    import threading
+    import warnings
+
     import matplotlib
+
+    from b1ctrl.cli.contract import check, check_outputs, resolve_defaults
 
     matplotlib.use("Agg")  # headless: the only place a backend is chosen
     parser = build_parser()
     args = parser.parse_args(argv)
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            check(args)
+            resolve_defaults(args)
+            check_outputs(args)
+            args.func(args)
+            sys.stdout.flush()
+        _warning_note([w for w in caught if issubclass(w.category, (RuntimeWarning, UserWarning))
+                       and not issubclass(w.category, DeprecationWarning)])
+    except BrokenPipeError:
+        # the reader (e.g. 'b1ctrl ... | head -1') is gone: nothing left to say, to nobody
+        _quiet_stdout()
+        return 0
     except B1ctrlError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         sys.stderr.write(f"b1ctrl: error: {msg}\n")
         return EXIT_USAGE
     except OSError as exc:
         # unwritable output path, missing file: a user problem, reported in one line
-        sys.stderr.write(f"b1ctrl: error: {exc.strerror or exc}: {exc.filename or ''}\n")
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"b1ctrl: error: {where}{exc.strerror or exc}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write("b1ctrl: interrupted\n")
         return 130
+    except _Terminated:
+        sys.stderr.write("b1ctrl: terminated\n")
+        return 143
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     return 0
 
 

@@ -5,9 +5,11 @@ its own ``_register_<name>`` function so the file merges trivially.
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
+
+from b1ctrl.cli.contract import bounded_float
+from b1ctrl.fileio import json_dumps
 
 __all__ = ["register"]
 
@@ -30,18 +32,18 @@ def _register_schedule(sub, add_model_args, finite_float, positive_float):
     s.add_argument("--design", default=None, metavar="CFG",
                    help="design configuration (default: C0 for scas-c0, C1 for scas-c1)")
     s.add_argument("--out", type=Path, default=None, metavar="FILE.csv", help="schedule file to write (atomic)")
-    s.add_argument("--alpha-min", type=finite_float, default=DEFAULT_RANGE_DEG[0], metavar="DEG",
-                   help=f"first alpha_com breakpoint, deg (default {DEFAULT_RANGE_DEG[0]:g})")
-    s.add_argument("--alpha-max", type=finite_float, default=DEFAULT_RANGE_DEG[1], metavar="DEG",
-                   help=f"last alpha_com breakpoint, deg (default {DEFAULT_RANGE_DEG[1]:g})")
-    s.add_argument("--step", type=positive_float, default=DEFAULT_STEP_DEG, metavar="DEG",
-                   help=f"breakpoint spacing, deg (default {DEFAULT_STEP_DEG:g})")
+    s.add_argument("--alpha-min", type=bounded_float("angle"), default=DEFAULT_RANGE_DEG[0], metavar="DEG",
+                   help=f"first alpha_com breakpoint, deg (-90..90, default {DEFAULT_RANGE_DEG[0]:g})")
+    s.add_argument("--alpha-max", type=bounded_float("angle"), default=DEFAULT_RANGE_DEG[1], metavar="DEG",
+                   help=f"last alpha_com breakpoint, deg (-90..90, default {DEFAULT_RANGE_DEG[1]:g})")
+    s.add_argument("--step", type=bounded_float("step"), default=DEFAULT_STEP_DEG, metavar="DEG",
+                   help=f"breakpoint spacing, deg (0.01..30, at most 3001 breakpoints; default {DEFAULT_STEP_DEG:g})")
     s.add_argument("--interpolation", choices=list(INTERPOLATIONS), default="cubic",
                    help="interpolation of the gains in alpha_com recorded in the file (default cubic)")
-    s.add_argument("--integrator-eig", type=finite_float, default=INTEGRATOR_EIG, metavar="1/S",
-                   help=f"integrator eigenvalue (default {INTEGRATOR_EIG:g})")
-    s.add_argument("--stiffness", type=positive_float, default=None,
-                   help="design on C1 with the modal frequencies scaled by this factor")
+    s.add_argument("--integrator-eig", type=bounded_float("integrator_eig"), default=INTEGRATOR_EIG, metavar="1/S",
+                   help=f"integrator eigenvalue, -100..0 exclusive (default {INTEGRATOR_EIG:g})")
+    s.add_argument("--stiffness", type=bounded_float("stiffness"), default=None,
+                   help="design on C1 with the modal frequencies scaled by this factor (0.01..100)")
     s.add_argument("--data", type=Path, default=None, metavar="DIR",
                    help="data directory to load instead of the bundled B-1-like data")
     s.add_argument("--no-extrapolate", dest="extrapolate", action="store_false",
@@ -72,7 +74,7 @@ def cmd_schedule(args):
     summ["build_seconds"] = dt
     summ["out"] = str(args.out) if args.out is not None else None
     if args.json:
-        print(json.dumps(summ, indent=1))
+        print(json_dumps(summ))
         return
     lines = [f"{law.name} designed on {ac.config}: {summ['n_breakpoints']} breakpoints, alpha_com "
              f"{grid[0]:g}..{grid[-1]:g} deg, {dt:.2f} s",
