@@ -257,6 +257,7 @@ class Aircraft:
 
     def coefficients(self, x, u):
         """Total ``C_Z`` and ``C_M`` at ``(x, u)`` (vectorized over the trailing axis of ``x``)."""
+        self._check_xu(x, u)
         X, U, single = self._columns(x, u)
         CZ, CM = self._aero(X, U)
         out = {"CZ": CZ, "CM": CM}

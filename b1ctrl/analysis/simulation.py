@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+
 from b1ctrl.errors import InputError
 
 __all__ = ["simulate", "SimulationResult", "Ramp", "parse_perturb", "lco_from_history", "LIMITS"]

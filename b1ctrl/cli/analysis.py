@@ -30,7 +30,6 @@ def _closed_loop(args):
 def cmd_bifurcate(args):
     from b1ctrl.aircraft.model import aircraft
     from b1ctrl.analysis.bifurcation import closed_loop_problem, open_loop_problem, run_bifurcation
-    from b1ctrl.errors import InputError
 
     if args.law is None:
         ac = aircraft(args.config, stiffness=args.stiffness, data=args.data, extrapolate=args.extrapolate)
@@ -160,11 +159,10 @@ STUDIES = ("rigid", "flexible", "scas-c0", "time-histories", "scas-c1")
 
 def cmd_study(args):
     """One study of the paper, with its own HTML + PDF report (``report_<name>.html/.pdf``)."""
+    from b1ctrl.aircraft.datafiles import load_data
     from b1ctrl.fileio import write_atomic
     from b1ctrl.paper import augmented, unaugmented
     from b1ctrl.report import Report
-
-    from b1ctrl.aircraft.datafiles import load_data
 
     out = Path(args.out)
     load_data(args.data, need_elastic=args.name != "rigid")   # inputs first: no empty folder for a typo

@@ -161,6 +161,8 @@ def check(args):
             _refuse("give --alpha-com (constant command) or --ramp START:END:RATE, not both")
         if not (_given(args, "ramp") or _given(args, "alpha_com")):
             _refuse("simulate needs --alpha-com DEG or --ramp START:END:RATE")
+        if _given(args, "alpha_com") and not _given(args, "t_end"):
+            _refuse("simulate --alpha-com needs --t-end S (seconds to simulate)")
     if cmd == "bifurcate":
         if not _given(args, "law"):
             for opt in ("cp_min", "cp_max", "schedule"):

@@ -7,7 +7,6 @@ extrapolation off, a malformed data file) print one line on stderr and exit with
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
 import sys

@@ -84,7 +84,7 @@ from pathlib import Path
 
 import numpy as np
 
-from b1ctrl.errors import ScheduleError
+from b1ctrl.errors import B1ctrlError, ScheduleError
 from b1ctrl.fileio import write_atomic
 
 __all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS", "META_SUFFIX", "gain_column", "u_trim_column",
@@ -640,7 +640,7 @@ def _read_verified(path: Path, law) -> tuple:
         raise ScheduleError(f"{mp}: cannot read metadata ({type(exc).__name__})") from None
     if not isinstance(meta, dict):
         raise ScheduleError(f"{mp}: metadata must be a JSON object")
-    if meta.get("schema") in _OLD_SCHEMAS:
+    if isinstance(meta.get("schema"), str) and meta["schema"] in _OLD_SCHEMAS:
         raise ScheduleError(f"{path}: schema {meta.get('schema')!r} is no longer supported "
                             f"({_OLD_SCHEMAS[meta.get('schema')]}); regenerate the file with "
                             f"'b1ctrl schedule --law {meta.get('law', '...')} --out {path}' (schema {SCHEMA!r})")
@@ -675,10 +675,46 @@ def _read_verified(path: Path, law) -> tuple:
     if list(meta["commands"]) != lw.commands or list(sigs) != lw.signals(n_eta):
         raise ScheduleError(f"{path}: commands {meta['commands']} / signals {sigs} are not those of law {lw.name} "
                             f"({lw.commands} / {lw.signals(n_eta)})")
+    _check_meta_types(path, meta, lw, n_eta)
     body = [ln for ln in text.splitlines() if ln.strip()]
     if not body:
         raise ScheduleError(f"{path}: no column header row")
     return meta, body
+
+
+def _check_meta_types(path, meta, lw, n_eta):
+    """Types and counts of the metadata entries the reader relies on (a re-signed but hand-made file)."""
+    def names(key):
+        v = meta[key]
+        if not isinstance(v, list) or not all(isinstance(x, str) and x for x in v):
+            raise ScheduleError(f"{path}: metadata '{key}' must be a list of names")
+        return v
+
+    import re
+
+    if not isinstance(meta["design_config"], str) or not re.fullmatch(r"C[012](x[0-9.eE+-]+)?", meta["design_config"]):
+        raise ScheduleError(f"{path}: metadata 'design_config' must be a configuration label (C0, C1, C2, C1x<k>), "
+                            f"got {str(meta['design_config'])[:40]!r}")
+    ts = names("trim_states")
+    if ts[:2] != ["alpha", "q"] or ts[-1] != "integrator":
+        raise ScheduleError(f"{path}: metadata 'trim_states' must start with alpha, q and end with integrator")
+    labels = names("target_labels")
+    t = meta["targets"]
+    ok = isinstance(t, list) and t and all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                                                     for c in p) for p in t)
+    if not ok:
+        raise ScheduleError(f"{path}: metadata 'targets' must be a non-empty list of [re, im] pairs")
+    try:
+        n_targets = lw.targets(n_eta)[0].size
+    except B1ctrlError:
+        n_targets = None
+    if (n_targets is not None and len(t) != n_targets) or len(labels) != len(t):
+        raise ScheduleError(f"{path}: metadata lists {len(t)} targets and {len(labels)} labels; law {lw.name} "
+                            f"assigns {n_targets}")
+    if meta["trim_feedforward"] is not lw.trim_feedforward:
+        raise ScheduleError(f"{path}: metadata 'trim_feedforward' must be {str(lw.trim_feedforward).lower()} "
+                            f"for law {lw.name}")
 
 
 def _finite_tree(o) -> bool:
