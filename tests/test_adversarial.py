@@ -949,11 +949,11 @@ def test_closed_pipe_ends_quietly():                                            
 def test_numerical_warnings_become_one_note(capsys, monkeypatch):
     import warnings
 
-    import b1ctrl.cli.main as climain
+    climain = sys.modules["b1ctrl.cli.main"]
 
     def noisy(args):
-        for _ in range(3):
-            warnings.warn("overflow encountered in exp", RuntimeWarning, stacklevel=1)
+        for i in range(3):
+            warnings.warn(f"overflow encountered in exp ({i})", RuntimeWarning, stacklevel=1)
         print("done")
 
     monkeypatch.setattr(climain, "cmd_folds", noisy)
