@@ -202,7 +202,7 @@ class AircraftData:
 #: error or a unit slip (a density of 1055 is g/m^3, an inertia < 0 is a typo).
 FIELD_RANGES = {
     ("flight_condition", "V_T_mps"): (0.0, 1500.0, False, "m/s"),
-    ("flight_condition", "mach"): (0.0, 5.0, False, "1"),
+    ("flight_condition", "mach"): (0.0, 5.0, False, "(dimensionless)"),
     ("flight_condition", "altitude_m"): (0.0, 11000.0, True, "m (ISA troposphere)"),
     ("flight_condition", "rho_kgpm3"): (0.0, 2.0, False, "kg/m^3"),
     ("geometry", "c_m"): (0.0, 100.0, False, "m"),
@@ -214,7 +214,7 @@ FIELD_RANGES = {
     ("validity", "alpha_min_deg"): (-90.0, 90.0, True, "deg"),
     ("validity", "alpha_max_deg"): (-90.0, 90.0, True, "deg"),
     ("modes", "generalized_mass_kgm2"): (0.0, 1e9, False, "kg m^2"),
-    ("modes", "damping_ratio"): (0.0, 2.0, True, "1"),
+    ("modes", "damping_ratio"): (0.0, 2.0, True, "(dimensionless)"),
     ("modes", "frequency_radps"): (0.0, 1e4, False, "rad/s"),
 }
 #: Largest CSV table accepted, bytes (the bundled tables are a few kB).

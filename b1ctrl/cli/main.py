@@ -156,7 +156,8 @@ def cmd_linearize(args):
     d = _ss_json(sys_)
     d["trim"] = info
     with np.printoptions(precision=5, suppress=False, linewidth=160):
-        at = ", ".join(f"{k} = {info[k]:.6g}" for k in info if k.endswith("_deg"))
+        # round-off (1e-17 deg) printed as 0: the human line shows what is physically there
+        at = ", ".join(f"{k} = {0.0 if abs(info[k]) < 1e-9 else info[k]:.6g}" for k in info if k.endswith("_deg"))
         human = (f"linearization ({sys_.name}) at {at}\n"
                  f"states: {d['states']}\ninputs: {d['inputs']}\nA =\n{np.asarray(sys_.A)}\nB =\n{np.asarray(sys_.B)}")
     _emit(args, d, human)
