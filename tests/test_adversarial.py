@@ -831,10 +831,11 @@ def test_simulation_guards_keep_partial_results(capsys, tmp_path):
     from b1ctrl.analysis.simulation import simulate
 
     cl = closed_loop(b1ctrl.aircraft("C0"), "scas-c0", "on-the-fly")
-    df = simulate(cl, alpha_com_deg=5.0, t_end=100.0, perturb={"alpha": 0.01}, max_steps=50)
-    assert df.attrs["status"] == -2 and "step guard" in df.attrs["message"] and 0 < len(df) and df.t.iloc[-1] < 100
-    df = simulate(cl, alpha_com_deg=5.0, t_end=1e5, perturb={"alpha": 0.01}, max_step=1e-3, max_wall_s=0.2)
-    assert df.attrs["status"] == -2 and "wall-clock guard" in df.attrs["message"]
+    r = simulate(cl, alpha_com_deg=5.0, t_end=100.0, perturb={"alpha": 0.01}, max_steps=50)
+    assert r.status == -2 and not r.success and "step guard" in r.message and 0 < r.t.size and r.t[-1] < 100
+    assert r.steps == 50 and r.x.shape == (4, r.t.size) and len(r.to_pandas()) == r.t.size
+    r = simulate(cl, alpha_com_deg=5.0, t_end=1e5, perturb={"alpha": 0.01}, max_step=1e-3, max_wall_s=0.2)
+    assert r.status == -2 and "wall-clock guard" in r.message
     csv = tmp_path / "h.csv"
     line = cli_error(capsys, ["simulate", "--law", "scas-c0", "--alpha-com", "5", "--t-end", "100000", "--method", "RK45", "--perturb",
                               "alpha=1", "--max-steps", "1000", "--csv", str(csv)])
