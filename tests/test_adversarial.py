@@ -235,7 +235,9 @@ LIBRARY_REACHED = [
     (["linearize", "--law", "scas-c0", "--alpha-com", "5", "--schedule", "missing.csv"], "not found"),
     (["trim", "--alpha", "5", "--data", "/nonexistent/dir"], "not a directory"),
     (["trim", "--alpha", "5", "--no-extrapolate", "--alpha", "25"], "outside the aerodynamic tables"),
-    (["bode", "--alpha", "1", "--out", "fig.jpg"], "unsupported suffix"),
+    (["bode", "--alpha", "1", "--out", "fig.jpg"], "unsupported figure suffix"),
+    (["bifurcate", "--config", "C2", "--plot", "diagram.gif"], "unsupported figure suffix"),
+    (["migration", "--out", "fig"], "unsupported figure suffix"),
     (["bode", "--alpha", "1", "--input", "thrust"], ""),
     (["modes", "--config", "C1", "--alpha", "5", "--stiffness", "0.5", "--data", "/nonexistent"], "not a directory"),
 ]
@@ -496,6 +498,8 @@ CSV_EDITS = [
     (lambda L, h: L[:h], "no header"),
     (lambda L, h: ["\u00e9" * 80 + "," + L[h]] + L[h + 1:], "not of the form"),
     (lambda L, h: L[:h + 1] + [("9" * 500) + L[h + 1][L[h + 1].index(","):]] + L[h + 2:], "non-finite"),
+    (lambda L, h: L[:h + 1] + [("7" * 200_000) + L[h + 1][L[h + 1].index(","):]] + L[h + 2:], "readable CSV"),
+    (lambda L, h: L[:h + 1] + ['"unterminated' + L[h + 1]] + L[h + 2:], "cells|readable|not a number"),
 ]
 
 
@@ -803,6 +807,21 @@ def _api_cases():
         "continuation bad range": lambda: cn.equilibria(f2, [0.0, 0.0], 0.0, p_min=1, p_max=-1),
         "continuation nan": lambda: cn.equilibria(f2, [np.nan, 0.0], 0.0, p_min=-1, p_max=1),
         "read_json missing": lambda: read_json("/nonexistent.json"),
+        "modes non-square": lambda: b1ctrl.linear.modes(np.zeros((2, 3))),
+        "modes nan": lambda: b1ctrl.linear.modes(np.array([[np.nan, 0], [0, 1.0]])),
+        "modes names": lambda: b1ctrl.linear.modes(np.eye(2), states=["a"]),
+        "modes string": lambda: b1ctrl.linear.modes("A"),
+        "root_locus unknown input": lambda: b1ctrl.linear.root_locus(ac0().linearize(ac0().trim(alpha_deg=1)),
+                                                                     "thrust", "q", [0, 1]),
+        "root_locus unknown output": lambda: b1ctrl.linear.root_locus(ac0().linearize(ac0().trim(alpha_deg=1)),
+                                                                      "delta_sht", "theta", [0, 1]),
+        "root_locus huge gains": lambda: b1ctrl.linear.root_locus(ac0().linearize(ac0().trim(alpha_deg=1)),
+                                                                  "delta_sht", "q", np.zeros(10**6)),
+        "root_locus 2-D gains": lambda: b1ctrl.linear.root_locus(ac0().linearize(ac0().trim(alpha_deg=1)),
+                                                                 "delta_sht", "q", np.zeros((2, 2))),
+        "root_locus not a system": lambda: b1ctrl.linear.root_locus(np.eye(2), "delta_sht", "q", [0, 1]),
+        "migration huge": lambda: b1ctrl.linear.eigenvalue_migration(ac0(), np.zeros(10**6)),
+        "migration nan": lambda: b1ctrl.linear.eigenvalue_migration(ac0(), [0.0, np.nan]),
         "read_json dir": lambda: read_json("/"),
     }
     return cases

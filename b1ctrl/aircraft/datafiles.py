@@ -114,7 +114,10 @@ def read_csv_table(path, *, text_columns=()):
     lines = [ln for ln in raw.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise DataError(f"{fname}: no header row")
-    rows = list(csv.reader(lines))
+    try:
+        rows = list(csv.reader(lines))
+    except csv.Error as exc:   # e.g. a cell beyond the csv module's field size limit
+        raise DataError(f"{fname}: not a readable CSV table ({exc})") from None
     names, units = _parse_header(rows[0], fname)
     cols = {n: [] for n in names}
     for i, row in enumerate(rows[1:], start=2):

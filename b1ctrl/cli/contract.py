@@ -218,6 +218,12 @@ def check_outputs(args):
         if not parent.is_dir():
             raise OSError(20, "--out: a path component is not a directory", str(out))
         return
+    figure_opts = {"bode": "out", "rlocus": "out", "migration": "out", "bifurcate": "plot"}
+    fig = figure_opts.get(cmd)
+    if fig and getattr(args, fig, None) is not None:
+        suffix = Path(getattr(args, fig)).suffix.lower()
+        if suffix not in (".png", ".pdf", ".svg"):
+            _refuse(f"--{fig} {getattr(args, fig)}: unsupported figure suffix '{suffix}' (use .png, .pdf or .svg)")
     for opt in ("out", "csv", "plot"):
         p = getattr(args, opt, None)
         if p is not None:

@@ -494,7 +494,10 @@ class GainSchedule:
         interp = interpolation or meta.get("interpolation", "cubic")
         if interp not in INTERPOLATIONS:
             raise ScheduleError(f"{path}: interpolation {interp!r} unknown (use {', '.join(INTERPOLATIONS)})")
-        rows = list(csv.reader(body))
+        try:
+            rows = list(csv.reader(body))
+        except csv.Error as exc:
+            raise ScheduleError(f"{path}: not a readable CSV table ({exc})") from None
         names = [c.strip() for c in rows[0]]
         if "columns" in meta["integrity"] and meta["integrity"]["columns"] != names:
             raise ScheduleError(f"{path}: the header row differs from the columns recorded in the metadata")

@@ -115,6 +115,10 @@ def bode(sys, input="delta_sht", output="q", omega=None, label=None):
     return BodeResult(omega, mag, 20 * np.log10(np.maximum(mag, 1e-300)), phase, label or sys.name)
 
 
+#: Most gains :func:`root_locus` accepts in one call.
+MAX_GAINS = 100_000
+
+
 def root_locus(sys, input, output, gains, *, sort=True):
     """Closed-loop eigenvalues of the scalar loop ``u_input = -k * y_output`` over a gain grid.
 
@@ -127,7 +131,7 @@ def root_locus(sys, input, output, gains, *, sort=True):
     sys : control.StateSpace
     input, output : str
     gains : array_like
-        Feedback gains (output units per input unit).
+        Feedback gains (output units per input unit), 1-D, finite, at most :data:`MAX_GAINS`.
     sort : bool
         Order the root branches continuously from gain to gain.
 
@@ -138,15 +142,27 @@ def root_locus(sys, input, output, gains, *, sort=True):
     """
     from scipy.optimize import linear_sum_assignment
 
+    if not all(hasattr(sys, a) for a in ("A", "B", "C", "D", "input_labels", "output_labels")):
+        raise InputError(f"root_locus needs a named control.StateSpace, got {type(sys).__name__}")
+    if input not in list(sys.input_labels):
+        raise InputError(f"unknown input {input!r}; choose one of {', '.join(sys.input_labels)}")
+    if output not in list(sys.output_labels):
+        raise InputError(f"unknown output {output!r}; choose one of {', '.join(sys.output_labels)}")
     i = list(sys.input_labels).index(input)
     o = list(sys.output_labels).index(output)
+    try:
+        k = np.asarray(gains, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("root_locus gains must be numbers") from None
+    # one n x n eigenproblem per gain: cap the count so a typo cannot ask for gigabytes
+    if k.ndim != 1 or not 1 <= k.size <= MAX_GAINS or not np.all(np.isfinite(k)):
+        raise InputError(f"root_locus gains must be a 1-D array of 1..{MAX_GAINS} finite numbers, got shape {k.shape}")
     A = np.asarray(sys.A)
     b = np.asarray(sys.B)[:, i]
     c = np.asarray(sys.C)[o, :]
     d = float(np.asarray(sys.D)[o, i])
     if d != 0:
         raise InputError("root_locus needs a strictly proper channel (D = 0)")
-    k = np.asarray(gains, dtype=float)
     Acl = A[None] - k[:, None, None] * np.outer(b, c)[None]
     roots = np.linalg.eigvals(Acl)
     if sort:

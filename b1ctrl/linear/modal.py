@@ -76,12 +76,21 @@ def modes(sys_or_A, states=None, *, labels="participation"):
         ``wn`` (rad/s), ``zeta``, ``period`` (s, 2 pi / imag, inf for real roots),
         ``time_constant`` (s, -1/real), ``participation`` (dict group -> share).
     """
-    if hasattr(sys_or_A, "A"):
-        A = np.asarray(sys_or_A.A, dtype=float)
-        states = list(sys_or_A.state_labels) if states is None else states
-    else:
-        A = np.asarray(sys_or_A, dtype=float)
-        states = states or [f"x{i}" for i in range(A.shape[0])]
+    try:
+        if hasattr(sys_or_A, "A"):
+            A = np.asarray(sys_or_A.A, dtype=float)
+            states = list(sys_or_A.state_labels) if states is None else states
+        else:
+            A = np.asarray(sys_or_A, dtype=float)
+            states = states or [f"x{i}" for i in range(A.shape[0] if A.ndim else 0)]
+    except (TypeError, ValueError):
+        raise InputError("modes needs a StateSpace or a square matrix of numbers") from None
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise InputError(f"modes needs a square state matrix, got shape {A.shape}")
+    if not np.all(np.isfinite(A)):
+        raise InputError("modes: the state matrix has non-finite entries")
+    if len(states) != A.shape[0]:
+        raise InputError(f"modes: {len(states)} state names for a {A.shape[0]}-state matrix")
     w, V = np.linalg.eig(A)
     P = _participation(A, w, V)
     grp = mode_groups(states)
@@ -206,7 +215,13 @@ def eigenvalue_migration(ac, alpha_deg=None, *, trims=None, A_list=None, cp=None
         if trims is None:
             if ac is None or alpha_deg is None:
                 raise InputError("eigenvalue_migration needs (ac, alpha_deg), trims, or A_list")
-            sw = trim_sweep(ac, np.asarray(alpha_deg, dtype=float))
+            try:
+                a = np.asarray(alpha_deg, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError("eigenvalue_migration alpha_deg must be numbers") from None
+            if a.ndim != 1 or not 1 <= a.size <= 100_001 or not np.all(np.isfinite(a)):
+                raise InputError(f"eigenvalue_migration alpha_deg must be 1..100001 finite values, got shape {a.shape}")
+            sw = trim_sweep(ac, a)
             A_all, _ = ac.jacobian(sw.x.T, sw.u.T)
             cp = sw.alpha_deg if cp is None else cp
         else:
