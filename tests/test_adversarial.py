@@ -300,6 +300,16 @@ def test_non_integer_stiffness_works_everywhere(capsys, k):                     
     assert "." not in cl.linearize(5.0).name
 
 
+@pytest.mark.parametrize("argv", [
+    ["trim", "--alpha", "5"], ["rlocus", "--alpha", "1", "--n", "3"], ["migration", "--n", "3"], ["folds"],
+    ["bode", "--alpha", "1"], ["simulate", "--law", "scas-c0", "--alpha-com", "3", "--t-end", "1"],
+    ["linearize", "--law", "scas-c0", "--alpha-com", "3"],
+], ids=lambda a: a[0])
+def test_stiffness_half_on_every_command(capsys, argv):                             # issue: works on every command
+    out, _ = cli_ok(capsys, [*argv, "--stiffness", "0.5", "--json"])
+    _strict_json(out)
+
+
 def test_stiffness_closed_loop_cli(capsys):
     out, _ = cli_ok(capsys, ["modes", "--config", "C1", "--stiffness", "0.5", "--law", "scas-c0", "--alpha-com", "5",
                              "--json"])

@@ -232,7 +232,7 @@ def cmd_rlocus(args):
     if args.out:
         save_figure(root_locus_figure(k, roots, title=f"{ac.config}: u_{args.input} = -k {args.output}"), args.out)
     d = {"gains": k.tolist(), "roots_real": roots.real.tolist(), "roots_imag": roots.imag.tolist()}
-    _emit(args, d, f"root locus of {args.output} -> {args.input} over k in [{args.k_min}, {args.k_max}]"
+    _emit(args, d, f"root locus of {args.output} -> {args.input} over k in [{args.k_min:g}, {args.k_max:g}]"
                    + (f"; wrote {args.out}" if args.out else ""))
 
 
