@@ -36,7 +36,15 @@ MAX_JSON_DEPTH = 32
 
 
 def _umask() -> int:
-    # os.umask can only be read by setting it; restore immediately (single call, no I/O in between)
+    # Linux reports the umask in /proc without changing it (no window in which another thread
+    # would create files with a wrong mask); elsewhere set and restore it at once
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
     m = os.umask(0o022)
     os.umask(m)
     return m
