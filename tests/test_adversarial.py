@@ -298,6 +298,9 @@ def test_non_integer_stiffness_works_everywhere(capsys, k):                     
     assert "." not in sys_.name and ac.config == f"C1x{float(k):g}"
     cl = closed_loop(ac, "scas-c0", "on-the-fly")
     assert "." not in cl.linearize(5.0).name
+    from b1ctrl.aircraft import OpenLoop
+
+    assert "." not in OpenLoop(ac).linearize(-7.0).name
 
 
 @pytest.mark.parametrize("argv", [

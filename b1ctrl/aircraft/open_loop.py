@@ -126,10 +126,12 @@ class OpenLoop:
         """
         import control
 
+        from b1ctrl.aircraft.model import control_name
+
         d = finite_number("delta_sht_deg", delta_sht_deg)
         if x is None:
             x = self.trim(d).x
         p = math.radians(d)
         return control.ss(self.jacobian(x, p), self.dfdp(x, p)[:, None], np.eye(self.n), np.zeros((self.n, 1)),
                           states=list(self.states), inputs=["delta_sht"], outputs=list(self.states),
-                          name=f"{self.name}_open_loop")
+                          name=control_name(f"{self.name}_open_loop"))
