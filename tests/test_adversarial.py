@@ -235,9 +235,9 @@ LIBRARY_REACHED = [
     (["linearize", "--law", "scas-c0", "--alpha-com", "5", "--schedule", "missing.csv"], "not found"),
     (["trim", "--alpha", "5", "--data", "/nonexistent/dir"], "not a directory"),
     (["trim", "--alpha", "5", "--no-extrapolate", "--alpha", "25"], "outside the aerodynamic tables"),
-    (["bode", "--alpha", "1", "--out", "fig.jpg"], "unsupported figure suffix"),
-    (["bifurcate", "--config", "C2", "--plot", "diagram.gif"], "unsupported figure suffix"),
-    (["migration", "--out", "fig"], "unsupported figure suffix"),
+    (["bode", "--alpha", "1", "--out", "fig.jpg"], "unsupported suffix"),
+    (["bifurcate", "--config", "C2", "--plot", "diagram.gif"], "unsupported suffix"),
+    (["migration", "--out", "fig"], "unsupported suffix"),
     (["bode", "--alpha", "1", "--input", "thrust"], ""),
     (["modes", "--config", "C1", "--alpha", "5", "--stiffness", "0.5", "--data", "/nonexistent"], "not a directory"),
 ]

@@ -223,7 +223,7 @@ def check_outputs(args):
     if fig and getattr(args, fig, None) is not None:
         suffix = Path(getattr(args, fig)).suffix.lower()
         if suffix not in (".png", ".pdf", ".svg"):
-            _refuse(f"--{fig} {getattr(args, fig)}: unsupported figure suffix '{suffix}' (use .png, .pdf or .svg)")
+            _refuse(f"--{fig} {getattr(args, fig)}: unsupported suffix '{suffix}' for a figure (use .png, .pdf or .svg)")
     for opt in ("out", "csv", "plot"):
         p = getattr(args, opt, None)
         if p is not None:
