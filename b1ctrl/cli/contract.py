@@ -217,6 +217,10 @@ def check_outputs(args):
             parent = parent.parent
         if not parent.is_dir():
             raise OSError(20, "--out: a path component is not a directory", str(out))
+        import os
+
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise OSError(13, "--out: folder is not writable", str(out))
         return
     figure_opts = {"bode": "out", "rlocus": "out", "migration": "out", "bifurcate": "plot"}
     fig = figure_opts.get(cmd)
