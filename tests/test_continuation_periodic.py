@@ -345,7 +345,7 @@ def test_orbit_start_hopf_nf_exact():
     t = np.linspace(0.0, 2 * np.pi * 1.05, 200)
     X = 0.5 * np.c_[np.cos(t), np.sin(t)] * (1 + 0.01 * np.sin(3 * t))[:, None]
     po = cn.periodic(hopf_nf, orbit=(t, X), p0=0.25, p_min=0.2, p_max=0.3, ntst=16,
-                     ds=0.02, ds_max=0.05)
+                     ds=0.02, ds_max=0.05, direction=1)
     assert po.state_names == ["x0", "x1"]
     P = po.points
     assert abs(P.amplitude.iloc[0] - 0.5) < 1e-9 and abs(P.period.iloc[0] - 2 * np.pi) < 1e-9

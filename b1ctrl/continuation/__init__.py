@@ -1,6 +1,7 @@
 """Numerical continuation and bifurcation analysis of ODEs ``dx/dt = f(x, p)``.
 
-Generic (knows nothing about aircraft). Equilibrium branches with LP/HB/BP detection,
+Generic (knows nothing about aircraft; imports nothing from b1ctrl but :mod:`b1ctrl.errors`).
+One pseudo-arclength driver (:mod:`.driver`) serves every branch type. Equilibrium branches with LP/HB/BP detection,
 periodic orbits by orthogonal collocation with Floquet multipliers and LPC/PD/NS/BP
 detection, branch switching, and two-parameter continuation of LP and HB points.
 
@@ -14,7 +15,9 @@ Example
 ['LP']
 """
 from ._common import ContinuationError, Status
+from .driver import ContinuationOptions
 from .equilibria import EquilibriumBranch, equilibria
+from .results import Event, SpecialPoint
 from .periodic import PeriodicBranch, periodic
 from .twopar import fold_curve, hopf_curve
 from .diagram import Diagram, diagram
@@ -29,5 +32,8 @@ __all__ = [
     "diagram",
     "Diagram",
     "ContinuationError",
+    "ContinuationOptions",
+    "Event",
+    "SpecialPoint",
     "Status",
 ]

@@ -14,7 +14,11 @@ __all__ = ["Status", "ContinuationError", "fd_jacobian"]
 
 
 class ContinuationError(B1ctrlError, ValueError):
-    """Bad arguments to a continuation routine (wrong shapes, non-finite f, no equilibrium near x0)."""
+    """Bad arguments to a continuation routine (wrong shapes, non-finite f, no equilibrium near x0).
+
+    Part of the package's one error family (:class:`b1ctrl.errors.B1ctrlError`); still a
+    ``ValueError`` for callers that catch that.
+    """
 
 
 class Status(str, enum.Enum):
@@ -28,6 +32,7 @@ class Status(str, enum.Enum):
     LOOP_CLOSED = "branch closed on itself"
     PERIOD_LIMIT = "period limit (homoclinic approach)"
     HOPF_REACHED = "reached a Hopf point (amplitude collapsed)"
+    TERMINAL_EVENT = "terminal event"
 
     def __str__(self) -> str:  # pragma: no cover - trivial
         return self.value

@@ -17,287 +17,25 @@ Allgower, E. L. & Georg, K. (1990). *Numerical Continuation Methods*. Springer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 import pandas as pd
 
 from ._common import ContinuationError, Status
+from .driver import (ContinuationOptions, Crossing, DenseProblem, Driver, Point, Run, join_runs,
+                     resolve_direction)
+from .results import BranchResult, SpecialPoint, special_frame
 from .normal_forms import lyapunov_from_system
 from .testfunctions import (FunctionSystem, bp_system, critical_pair, fold_borders,
                             fold_system, hopf_normalise, hopf_system, newton_square)
 
-__all__ = ["equilibria", "EquilibriumBranch", "Curve", "CurveRun"]
-
-
-# =============================================================================== generic curve
-@dataclass
-class CurveRun:
-    """Raw output of one direction of :class:`Curve` continuation."""
-
-    z: list
-    t: list
-    J: list
-    iters: list
-    status: Status
-    message: str
-    closed: bool = False
-
-
-class Curve:
-    """Pseudo-arclength continuation of ``G(z) = 0``, ``G: R^{N+1} -> R^N``.
-
-    Parameters
-    ----------
-    res : callable
-        ``z -> G(z)`` (N,).
-    jac : callable
-        ``z -> dG/dz`` (N, N+1).
-    weights : ndarray (N+1,)
-        Arclength metric ``|dz|^2 = sum(weights * dz**2)``; zero weights exclude auxiliary
-        unknowns (e.g. eigenvectors) from the step length.
-    bounds : list of (index, lo, hi)
-        Stop with :attr:`Status.RANGE_LEFT` when ``z[index]`` leaves ``[lo, hi]``; the last
-        point is corrected exactly onto the boundary.
-    accept : callable, optional
-        ``z -> (z, changed)`` called on each accepted point (e.g. to update bordering vectors);
-        if ``changed`` the Jacobian is re-evaluated.
-    """
-
-    def __init__(self, res, jac, weights, bounds, ds=0.01, ds_min=1e-8, ds_max=0.5,
-                 max_points=2000, newton_tol=1e-10, max_newton=12, accept=None,
-                 cos_min=0.9, label=lambda z: ""):
-        self.res = res
-        self.jac = jac
-        self.w = np.asarray(weights, dtype=float)
-        self.bounds = list(bounds)
-        self.ds, self.ds_min, self.ds_max = float(ds), float(ds_min), float(ds_max)
-        self.max_points = int(max_points)
-        self.tol = float(newton_tol)
-        self.max_newton = int(max_newton)
-        self.accept = accept
-        self.cos_min = cos_min
-        self.label = label
-
-    # --------------------------------------------------------------- basic operations
-    def wdot(self, a, b):
-        return float(np.sum(self.w * a * b))
-
-    def wnorm(self, a):
-        return math.sqrt(max(self.wdot(a, a), 0.0))
-
-    def tangent(self, J, t_prev=None):
-        """Unit (weighted) tangent: null vector of ``J``, oriented along ``t_prev``."""
-        if t_prev is None:
-            _, _, Vt = np.linalg.svd(J)
-            t = Vt[-1]
-        else:
-            M = np.vstack([J, self.w * t_prev])
-            rhs = np.zeros(M.shape[0])
-            rhs[-1] = 1.0
-            try:
-                t = np.linalg.solve(M, rhs)
-            except np.linalg.LinAlgError:
-                _, _, Vt = np.linalg.svd(J)
-                t = Vt[-1]
-            if not np.all(np.isfinite(t)):
-                _, _, Vt = np.linalg.svd(J)
-                t = Vt[-1]
-        nt = self.wnorm(t)
-        if nt == 0.0:
-            nt = np.linalg.norm(t)
-        t = t / nt
-        if t_prev is not None and self.wdot(t, t_prev) < 0:
-            t = -t
-        return t
-
-    def correct(self, zp, t, J0=None, row=None, target=0.0):
-        """Newton corrector on ``[G(z); row.(z - zp) - target] = 0``.
-
-        ``row`` defaults to the pseudo-arclength row ``w * t``. The Jacobian ``J0`` (e.g. from
-        the previous point) is reused as a chord while convergence is fast and refreshed
-        otherwise. Returns ``(z, J, iters, ok, residual)`` with ``J`` evaluated at ``z``.
-        """
-        if row is None:
-            row = self.w * t
-        z = np.array(zp, dtype=float)
-        J = self.jac(z) if J0 is None else J0
-        fresh = J0 is None
-        last = np.inf
-        for it in range(1, self.max_newton + 1):
-            G = self.res(z)
-            if not np.all(np.isfinite(G)):
-                return z, None, it, False, np.inf
-            M = np.vstack([J, row])
-            rhs = -np.concatenate([G, [row @ (z - zp) - target]])
-            try:
-                dz = np.linalg.solve(M, rhs)
-            except np.linalg.LinAlgError:
-                return z, None, it, False, np.inf
-            if not np.all(np.isfinite(dz)):
-                return z, None, it, False, np.inf
-            z = z + dz
-            step = float(np.max(np.abs(dz)))
-            if step <= self.tol * (1.0 + float(np.max(np.abs(z)))):
-                Jz = self.jac(z)
-                G = self.res(z)
-                r = float(np.max(np.abs(G))) if G.size else 0.0
-                return z, Jz, it, bool(np.all(np.isfinite(Jz))), r
-            if step > 0.5 * last and not fresh:
-                J = self.jac(z)  # chord convergence too slow: refresh the Jacobian
-                fresh = True
-            last = step
-        return z, None, self.max_newton, False, np.inf
-
-    # --------------------------------------------------------------- main loop
-    def _clip(self, za, zb, J, k, bound):
-        """Correct onto ``z[k] = bound`` starting from the linear interpolant of ``za, zb``."""
-        lam = (bound - za[k]) / (zb[k] - za[k])
-        zi = za + lam * (zb - za)
-        row = np.zeros_like(za)
-        row[k] = 1.0
-        zi[k] = bound
-        z, Jz, _, ok, _ = self.correct(zi, None, J, row=row, target=0.0)
-        if ok:
-            z[k] = bound
-        return z, Jz, ok
-
-    def run(self, z0, t0, J0, skip_closure=False, free_first=False):
-        """Follow the curve from ``z0`` along ``t0`` until a stopping condition.
-
-        ``free_first`` skips the distance and angle checks on the first step: when switching
-        at a branch point ``t0`` is only a direction into the new branch, not its tangent.
-        """
-        zs, ts, Js, its = [z0], [t0], [J0], [0]
-        z, t, J = z0, t0, J0
-        ds = self.ds
-        travelled = 0.0
-        status, message = Status.POINT_LIMIT, ""
-        closed = False
-        while True:
-            if len(zs) >= self.max_points:
-                status = Status.POINT_LIMIT
-                message = f"point limit {self.max_points} reached at {self.label(z)}"
-                break
-            zp = z + ds * t
-            # Full Newton from the predictor (fresh Jacobian): quadratic convergence makes the
-            # iteration count a reliable step-size signal, and at a branch point J0 would be
-            # singular on the pseudo-arclength hyperplane of the second branch.
-            zn, Jn, it, ok, _ = self.correct(zp, t, None)
-            reason = "Newton did not converge"
-            if ok:
-                dist = self.wnorm(zn - z)
-                tn = self.tangent(Jn, t)
-                cosang = self.wdot(tn, t)
-                if free_first and len(zs) == 1:
-                    if dist == 0.0 or dist > 10.0 * ds:
-                        ok, reason = False, "corrector moved too far"
-                elif dist > 2.0 * ds or dist == 0.0:
-                    ok, reason = False, "corrector moved too far"
-                elif cosang < self.cos_min and ds > 10 * self.ds_min:
-                    ok, reason = False, "tangent turned too fast"
-            if not ok:
-                ds *= 0.5
-                if ds < self.ds_min:
-                    status = Status.STEP_COLLAPSED
-                    message = (f"step size fell below ds_min={self.ds_min:g} at "
-                               f"{self.label(z)} ({reason})")
-                    break
-                continue
-            if self.accept is not None:
-                zn, changed = self.accept(zn)
-                if changed:
-                    Jn = self.jac(zn)
-                    tn = self.tangent(Jn, t)
-            # range check with exact clipping at the boundary
-            out = None
-            for k, lo, hi in self.bounds:
-                if zn[k] < lo or zn[k] > hi:
-                    out = (k, lo if zn[k] < lo else hi)
-                    break
-            if out is not None:
-                k, bound = out
-                zc, Jc, okc = self._clip(z, zn, J, k, bound)
-                if not okc and ds > self.ds_min * 2:
-                    # The boundary correction failed from a long step: approach more slowly.
-                    ds *= 0.5
-                    continue
-                if okc and self.wnorm(zc - z) > 1e-12 * (1 + self.wnorm(z)):
-                    if self.accept is not None:
-                        zc, changed = self.accept(zc)
-                        if changed:
-                            Jc = self.jac(zc)
-                    zs.append(zc); Js.append(Jc); ts.append(self.tangent(Jc, t)); its.append(it)
-                status = Status.RANGE_LEFT
-                message = f"left the range at {self.label(zs[-1])}"
-                break
-            travelled += dist
-            # loop closure: the chord z -> zn passes close to the start point
-            if not skip_closure and travelled > 3.0 * ds and len(zs) > 3:
-                d = zn - z
-                lam = self.wdot(z0 - z, d) / max(self.wdot(d, d), 1e-300)
-                if 0.0 <= lam <= 1.0:
-                    perp = self.wnorm(z + lam * d - z0)
-                    if perp < 0.1 * dist + 1e-9 and self.wdot(tn, t0) > 0.5:
-                        zs.append(z0); ts.append(t0); Js.append(J0); its.append(it)
-                        status = Status.LOOP_CLOSED
-                        message = f"branch closed on itself after {len(zs)} points"
-                        closed = True
-                        break
-            zs.append(zn); ts.append(tn); Js.append(Jn); its.append(it)
-            z, t, J = zn, tn, Jn
-            if it <= 3:
-                ds = min(ds * 1.5, self.ds_max)
-            elif it >= 7:
-                ds = max(ds * 0.7, self.ds_min)
-        return CurveRun(zs, ts, Js, its, status, message, closed)
-
-    def point_at(self, za, ta, Ja, s):
-        """Curve point at pseudo-arclength ``s`` from ``za`` along ``ta``; ``(z, J, ok)``."""
-        z, J, _, ok, _ = self.correct(za + s * ta, ta, Ja)
-        return z, J, ok
-
-    def locate(self, za, ta, Ja, zb, psi_fun, psia, psib, rel_tol=1e-7, maxit=40):
-        """Zero of a test function between two curve points by Illinois regula falsi.
-
-        ``psi_fun(z, J) -> float``. Returns ``(z, J, psi)`` of the best point found.
-        """
-        sa, sb = 0.0, self.wdot(ta, zb - za)
-        fa, fb = psia, psib
-        best = None
-        side = 0
-        for _ in range(maxit):
-            s = sb - fb * (sb - sa) / (fb - fa) if fb != fa else 0.5 * (sa + sb)
-            if not (min(sa, sb) < s < max(sa, sb)):
-                s = 0.5 * (sa + sb)
-            z, J, ok = self.point_at(za, ta, Ja, s)
-            if not ok:
-                s = 0.5 * (sa + sb)
-                z, J, ok = self.point_at(za, ta, Ja, s)
-                if not ok:
-                    break
-            fs = psi_fun(z, J)
-            best = (z, J, fs)
-            if fs == 0.0 or abs(sb - sa) < rel_tol * (abs(sb) + 1e-300):
-                break
-            if np.sign(fs) == np.sign(fb):
-                sb, fb = s, fs
-                if side == -1:
-                    fa *= 0.5
-                side = -1
-            else:
-                sa, fa = s, fs
-                if side == 1:
-                    fb *= 0.5
-                side = 1
-        if best is None:
-            return za, Ja, psia
-        return best
+__all__ = ["equilibria", "EquilibriumBranch"]
 
 
 # =============================================================================== result
 @dataclass
-class EquilibriumBranch:
+class EquilibriumBranch(BranchResult):
     """A branch of equilibria with stability and special points.
 
     Attributes
@@ -311,15 +49,12 @@ class EquilibriumBranch:
         ``A q = i omega q``), ``null_vector`` (LP), ``tangents`` (BP: the two branch directions
         in ``(x, p)``), ``residual`` (max-norm of the defining system after refinement),
         ``refined``, ``index`` (last branch point before the special point), ``arclength``.
+    special_points : list of SpecialPoint
+        The same points as objects (branch switching accepts them).
     status : Status
         Status of the first direction run (``statuses`` holds one per direction).
     """
 
-    points: pd.DataFrame
-    special: pd.DataFrame
-    status: Status
-    statuses: dict
-    message: str
     x: np.ndarray
     p: np.ndarray
     eigenvalues: np.ndarray
@@ -327,7 +62,12 @@ class EquilibriumBranch:
     residuals: np.ndarray
     tangents: np.ndarray
     warnings: list = field(default_factory=list)
+    special_points: list = field(default_factory=list)
     _ctx: dict = field(default=None, repr=False)
+
+    def to_pandas(self):
+        """The special points as a DataFrame (the same table as :attr:`special`)."""
+        return special_frame(self.special_points, EQ_COLUMNS)
 
     def __len__(self):
         return self.p.size
@@ -341,8 +81,8 @@ class EquilibriumBranch:
 
         Parameters
         ----------
-        bp_row : pandas.Series or int
-            A 'BP' row of :attr:`special` (or its positional index).
+        bp_row : SpecialPoint or pandas.Series or int
+            A 'BP' point of :attr:`special_points`, a row of :attr:`special`, or its position.
         **options
             Overrides of the options used for this branch (``p_min``, ``ds``, ...).
 
@@ -368,10 +108,6 @@ def _sorted_eigs(Jx):
     lam = np.linalg.eigvals(Jx)
     order = np.lexsort((-lam.imag, -lam.real), axis=-1)
     return np.take_along_axis(lam, order, axis=-1)
-
-
-def _orient_sign(v):
-    return 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
 
 
 def _check_start(sys, x0, p0, tol, maxit):
@@ -405,12 +141,102 @@ def _check_start(sys, x0, p0, tol, maxit):
         "give a better starting guess")
 
 
+# =============================================================================== the problem
+class _EquilibriumProblem(DenseProblem):
+    """``f(x, p) = 0`` in ``z = (x, p)`` for the driver: LP, BP and HB test functions."""
+
+    def __init__(self, sys, weights, bounds, detect, stability_tol, newton_tol, lyapunov,
+                 switching):
+        n = sys.n
+        super().__init__(lambda z: sys.F(z[:n], z[n:]), lambda z: sys.jac(z[:n], z[n:]),
+                         weights, bounds, p_index=n)
+        self.sys, self.n = sys, n
+        self.detect = detect
+        self.stability_tol = stability_tol
+        self.newton_tol = newton_tol
+        self.lyapunov = lyapunov
+        self.switching = switching
+        self.warnings = []
+
+    def describe(self, P):
+        n = self.n
+        lam = _sorted_eigs(P.J[None, :, :n])[0]
+        anorm = float(np.max(np.sum(np.abs(P.J[:, :n]), axis=1)))
+        rtol = self.stability_tol * max(1.0, anorm)
+        itol = 1e-8 * max(1.0, anorm)
+        P.data.update(lam=lam, itol=itol, n_unst=int(np.sum(lam.real > rtol)),
+                      n_cplx=int(np.sum((lam.real > rtol) & (np.abs(lam.imag) > itol))),
+                      bpdet=float(np.linalg.det(np.vstack([P.J, P.t]))))
+
+    def event_args(self, P):
+        return P.z[:self.n].copy(), float(P.z[self.n])
+
+    def crossings(self, A, B, first):
+        n, out = self.n, []
+        # The start of a switched branch is the branch point itself (reported on the parent
+        # branch): both the fold and the branch-point tests are degenerate there.
+        skip = self.switching and first
+        if "LP" in self.detect and not skip and A.t[n] * B.t[n] < 0:
+            out.append(Crossing("LP", lambda Z: Z.t[n], A.t[n], B.t[n], tol=1e-6))
+        a, b = A.data["bpdet"], B.data["bpdet"]
+        if "BP" in self.detect and not skip and a * b < 0:
+            out.append(Crossing("BP", lambda Z: float(np.linalg.det(np.vstack([Z.J, Z.t]))),
+                                a, b, tol=1e-8))
+        da, db = A.data, B.data
+        if "HB" in self.detect and da["n_cplx"] != db["n_cplx"] and \
+                np.sign(db["n_cplx"] - da["n_cplx"]) == np.sign(db["n_unst"] - da["n_unst"]):
+            ka = critical_pair(da["lam"], da["itol"])
+            kb = critical_pair(db["lam"], da["itol"])
+            pa = np.nan if ka is None else float(da["lam"][ka].real)
+            pb = np.nan if kb is None else float(db["lam"][kb].real)
+            if ka is None or kb is None or pa * pb > 0:
+                self.warnings.append(f"possible Hopf point between p={A.z[n]:.8g} and "
+                                     f"{B.z[n]:.8g} could not be refined")
+            else:
+                itol = da["itol"]
+
+                def psi(Z):
+                    lam = np.linalg.eigvals(Z.J[:, :n])
+                    k = critical_pair(lam, itol)
+                    return np.nan if k is None else float(lam[k].real)
+
+                out.append(Crossing("HB", psi, pa, pb, tol=1e-6))
+        return out
+
+    def refine(self, c, Z, A, B):
+        span = math.sqrt(float(np.sum(self.w * (B.z - A.z) ** 2)))
+        if c.kind == "LP":
+            return _refine_lp(self.sys, Z.z, Z.J, span, self.w, self.newton_tol)
+        if c.kind == "BP":
+            return _refine_bp(self.sys, Z.z, Z.J, A.z, B.z, span, self.w, self.newton_tol)
+        sp = _refine_hb(self.sys, Z.z, Z.J, A.data["itol"], span, self.w, self.newton_tol,
+                        self.lyapunov)
+        if sp is None:
+            self.warnings.append(f"possible Hopf point between p={A.z[self.n]:.8g} and "
+                                 f"{B.z[self.n]:.8g} could not be refined")
+        return sp
+
+
+EQ_COLUMNS = ["type", "p", "x", "period", "omega", "l1", "residual", "refined", "index",
+              "arclength", "eigenvector", "null_vector", "tangents"]
+
+
+def _as_row(row, branch, kind):
+    """A special point given as a SpecialPoint, a pandas row or a positional index."""
+    if isinstance(row, (int, np.integer)):
+        if branch is None:
+            raise ContinuationError(f"a positional {kind} index needs the branch")
+        sps = getattr(branch, "special_points", None)
+        row = sps[int(row)] if sps else branch.special.iloc[int(row)]
+    return row
+
+
 # =============================================================================== main API
 def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state_names=None,
                *, vectorized=False, dfdp=None, ds=0.01, ds_min=1e-8, ds_max=0.5,
-               max_points=2000, newton_tol=1e-10, max_newton=12, directions="both",
-               detect=("LP", "HB", "BP"), scale=None, lyapunov=True, stability_tol=1e-9,
-               branch=None, bp=None):
+               max_points=2000, newton_tol=1e-10, max_newton=12, direction=None,
+               directions=None, detect=("LP", "HB", "BP"), scale=None, lyapunov=True,
+               stability_tol=1e-9, branch=None, bp=None, events=None, options=None):
     """Continue a branch of equilibria of ``dx/dt = f(x, p)`` in the scalar parameter ``p``.
 
     Parameters
@@ -434,23 +260,36 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
     ds, ds_min, ds_max : float
         Initial, minimal and maximal pseudo-arclength step (in the scaled metric).
     max_points : int
-        Maximum number of points per direction.
+        Maximum number of points per direction (the start included).
     newton_tol : float
         Newton stops when the max-norm of the update is below ``newton_tol * (1 + |z|)``.
     max_newton : int
         Maximum Newton iterations per step.
-    directions : {'both', 'forward', 'backward'}
-        'forward' starts with increasing ``p`` (at a start on a fold: along the tangent).
+    direction : {'both', 'forward', 'backward', 1, -1}
+        Default 'both': both sides of ``p0``, joined into one branch. 'forward' (1) starts
+        with increasing ``p`` (at a start on a fold: along the tangent).
+    directions : str, optional
+        Alias of ``direction`` (the name used before the option vocabulary was unified).
     detect : sequence of {'LP', 'HB', 'BP'}
+        Built-in special points to locate.
     scale : array_like (n+1,), optional
         Typical magnitudes of ``(x, p)``; the arclength metric uses ``dz / scale``.
     lyapunov : bool
         Compute the first Lyapunov coefficient at Hopf points.
     stability_tol : float
         An eigenvalue is unstable if ``Re > stability_tol * max(1, |f_x|_inf)``.
-    branch, bp : EquilibriumBranch and its 'BP' row, optional
-        Branch switching: start at the branch point ``bp`` of ``branch`` along the second
-        tangent (orthogonal to the first within the null space of ``[f_x, f_p]``).
+    branch : EquilibriumBranch, optional
+        Parent branch for branch switching (with ``bp``).
+    bp : SpecialPoint or pandas.Series or int, optional
+        Branch switching: start at this branch point of ``branch`` along the second tangent
+        (orthogonal to the first within the null space of ``[f_x, f_p]``).
+    events : sequence of Event or dict, optional
+        User events ``{"label": str, "fun": fun(x, p) -> float, "terminal": bool}``: each sign
+        change of ``fun`` along the branch is located (regula falsi on the branch) and reported
+        in ``special`` with ``type`` the label and ``x`` the located state; a terminal event
+        ends the branch there (:attr:`Status.TERMINAL_EVENT`).
+    options : ContinuationOptions, optional
+        Driver options as one object; explicit keywords given here override it.
 
     Returns
     -------
@@ -462,19 +301,20 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         Bad arguments, non-finite ``f`` at the start, ``p0`` outside the range, or no
         equilibrium near ``x0``.
     """
+    if direction is None:
+        direction = directions if directions is not None else "both"
     opts = dict(p_min=p_min, p_max=p_max, jac=jac, state_names=state_names,
                 vectorized=vectorized, dfdp=dfdp, ds=ds, ds_min=ds_min, ds_max=ds_max,
                 max_points=max_points, newton_tol=newton_tol, max_newton=max_newton,
-                directions=directions, detect=detect, scale=scale, lyapunov=lyapunov,
-                stability_tol=stability_tol)
+                direction=direction, detect=detect, scale=scale, lyapunov=lyapunov,
+                stability_tol=stability_tol, events=events)
     if not callable(f):
         raise ContinuationError("f must be callable as f(x, p)")
     switching = bp is not None
     if switching:
         if branch is None:
             raise ContinuationError("branch switching needs branch=<EquilibriumBranch> and bp=<row>")
-        if isinstance(bp, (int, np.integer)):
-            bp = branch.special.iloc[int(bp)]
+        bp = _as_row(bp, branch, "BP")
         if bp["type"] != "BP":
             raise ContinuationError(f"branch switching needs a 'BP' row, got {bp['type']!r}")
         x0 = np.asarray(bp["x"], dtype=float)
@@ -498,8 +338,11 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         raise ContinuationError(f"p_min={p_min} must not exceed p_max={p_max}")
     if not (p_min <= p0 <= p_max):
         raise ContinuationError(f"p0={p0:g} lies outside [p_min, p_max]=[{p_min:g}, {p_max:g}]")
-    if directions not in ("both", "forward", "backward"):
-        raise ContinuationError(f"directions must be 'both', 'forward' or 'backward', got {directions!r}")
+    base = {} if options is None else asdict(options)
+    o = ContinuationOptions.build(base, ds=ds, ds_min=ds_min, ds_max=ds_max,
+                                  max_points=max_points, newton_tol=newton_tol,
+                                  max_newton=max_newton, direction=direction)
+    order = resolve_direction(o.direction)
     detect = tuple(d.upper() for d in detect)
     bad = set(detect) - {"LP", "HB", "BP"}
     if bad:
@@ -515,8 +358,6 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         sc = np.asarray(scale, dtype=float).reshape(-1)
         if sc.size != n + 1 or np.any(sc <= 0) or not np.all(np.isfinite(sc)):
             raise ContinuationError(f"scale must hold {n + 1} positive numbers (x and p)")
-    if not (0 < ds_min <= ds <= ds_max):
-        raise ContinuationError("need 0 < ds_min <= ds <= ds_max")
 
     sys = FunctionSystem(f, n, 1, jac=jac, dfdp=dfdp, vectorized=vectorized)
     try:
@@ -528,73 +369,48 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
     if not np.all(np.isfinite(f0)):
         raise ContinuationError(f"f(x0, p0) is not finite at p0={p0:g}: {f0}")
 
-    weights = 1.0 / sc**2
-    res = lambda z: sys.F(z[:n], z[n:])
-    jacz = lambda z: sys.jac(z[:n], z[n:])
-    label = lambda z: f"p={z[n]:.8g}"
-    curve = Curve(res, jacz, weights, [(n, p_min, p_max)], ds=ds, ds_min=ds_min, ds_max=ds_max,
-                  max_points=max_points, newton_tol=newton_tol, max_newton=max_newton,
-                  label=label)
-
+    pb = _EquilibriumProblem(sys, 1.0 / sc**2, [(n, p_min, p_max)], detect, stability_tol,
+                             newton_tol, lyapunov, switching)
+    drv = Driver(pb, o, events)
     if switching:
         z0 = np.concatenate([x0, [p0]])
-        J0 = jacz(z0)
         t_second = np.asarray(bp["tangents"][1], dtype=float)
-        t0 = t_second / curve.wnorm(t_second)
+        J0 = pb.jacobian(z0)
+        P0 = Point(z0, t_second / drv.wnorm(t_second), J0)
+        pb.describe(P0)
     else:
         x0 = _check_start(sys, x0, p0, newton_tol, max_newton)
         z0 = np.concatenate([x0, [p0]])
-        J0 = jacz(z0)
-        t0 = curve.tangent(J0)
+        J0 = pb.jacobian(z0)
+        t0 = pb.null_tangent(J0)
         # 'forward' means increasing p; at a fold use the sign of the largest component.
         ref = t0[n] if abs(t0[n]) > 1e-12 else t0[np.argmax(np.abs(t0))]
-        if ref < 0:
-            t0 = -t0
+        P0 = drv.start(z0, -t0 if ref < 0 else t0, J0)
 
     runs = {}
-    order = {"both": ("forward", "backward"), "forward": ("forward",),
-             "backward": ("backward",)}[directions]
     for d in order:
-        if d == "backward" and "forward" in runs and runs["forward"].closed:
+        if d == -1 and 1 in runs and runs[1].closed:
             # An isola is complete after one pass; the other direction would retrace it.
-            runs[d] = CurveRun([z0], [-t0], [J0], [0], Status.LOOP_CLOSED,
-                               "not needed: branch closed in the forward direction")
+            runs[d] = Run([replace(P0, t=-P0.t)], [], Status.LOOP_CLOSED,
+                          "not needed: branch closed in the forward direction")
             continue
-        runs[d] = curve.run(z0, t0 if d == "forward" else -t0, J0, free_first=switching)
+        runs[d] = drv.run(replace(P0, t=d * P0.t, data=dict(P0.data)), free_first=switching)
+    pts, sps, istart = join_runs(runs)
 
-    # Join: backward half reversed, then forward half (start point once).
-    zs, ts, Js, its = [], [], [], []
-    if "backward" in runs:
-        rb = runs["backward"]
-        zs += rb.z[::-1]; Js += rb.J[::-1]; its += rb.iters[::-1]
-        ts += [-t for t in rb.t[::-1]]  # re-orient along the joined branch
-    if "forward" in runs:
-        rf = runs["forward"]
-        start = 1 if zs else 0
-        zs += rf.z[start:]; ts += rf.t[start:]; Js += rf.J[start:]; its += rf.iters[start:]
-    Z = np.array(zs)
-    if switching and len(zs) > 1:
-        # The start direction of a switched branch is not its tangent; use the chord instead so
-        # the fold test does not see a spurious sign change at the branch point.
-        i0 = len(runs["backward"].z) - 1 if "backward" in runs else 0
-        j = i0 + 1 if i0 + 1 < len(zs) else i0 - 1
-        chord = (Z[j] - Z[i0]) * (1 if j > i0 else -1)
-        ts[i0] = chord / curve.wnorm(chord)
-    T = np.array(ts)
-    JJ = np.array(Js)
+    Z = np.array([P.z for P in pts])
+    T = np.array([P.t for P in pts])
+    JJ = np.array([P.J for P in pts])
     N = Z.shape[0]
-    istart = len(runs["backward"].z) - 1 if "backward" in runs else 0
-
-    Ax = JJ[:, :, :n]
-    lam = _sorted_eigs(Ax)
-    anorm = np.max(np.sum(np.abs(Ax), axis=2), axis=1)
-    rtol = stability_tol * np.maximum(1.0, anorm)
-    n_unst = np.sum(lam.real > rtol[:, None], axis=1)
-    imag_tol = 1e-8 * np.maximum(1.0, anorm)
-    n_cplx_unst = np.sum((lam.real > rtol[:, None]) & (np.abs(lam.imag) > imag_tol[:, None]),
-                         axis=1)
-    residuals = np.array([float(np.max(np.abs(res(z)))) for z in Z])
-    arcl = np.concatenate([[0.0], np.cumsum([curve.wnorm(Z[i + 1] - Z[i]) for i in range(N - 1)])])
+    if switching and N > 1:
+        # The start direction of a switched branch is not its tangent: report the chord.
+        j = istart + 1 if istart + 1 < N else istart - 1
+        chord = (Z[j] - Z[istart]) * (1 if j > istart else -1)
+        T[istart] = chord / drv.wnorm(chord)
+    lam = np.array([P.data["lam"] for P in pts])
+    n_unst = np.array([P.data["n_unst"] for P in pts])
+    residuals = np.array([float(np.max(np.abs(pb.residual(z)))) for z in Z])
+    steps = np.sqrt(np.sum(pb.w * np.diff(Z, axis=0) ** 2, axis=1))
+    arcl = np.concatenate([[0.0], np.cumsum(steps)])
 
     points = pd.DataFrame({"p": Z[:, n]})
     for i, name in enumerate(state_names):
@@ -603,130 +419,92 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
     points["n_unstable"] = n_unst
     points["arclength"] = arcl
     points["residual"] = residuals
-    points["newton_iterations"] = its
+    points["newton_iterations"] = [P.iters for P in pts]
 
-    # ------------------------------------------------------------ special points
-    warnings_ = []
-    rows = []
-    bpdet = np.array([np.linalg.det(np.vstack([JJ[i], T[i]])) for i in range(N)])
-    # Intervals touching the start of a switched branch: the branch point itself (reported on
-    # the parent branch) makes both test functions degenerate there.
-    skip = {istart - 1, istart} if switching else set()
-    for i in range(N - 1):
-        za, zb, ta, Ja = Z[i], Z[i + 1], T[i], JJ[i]
-        if "LP" in detect and i not in skip and T[i, n] * T[i + 1, n] < 0:
-            row = _refine_lp(sys, curve, za, ta, Ja, zb, T[i, n], T[i + 1, n], newton_tol)
-            rows.append(dict(row, index=i))
-        if "BP" in detect and i not in skip and bpdet[i] * bpdet[i + 1] < 0:
-            row = _refine_bp(sys, curve, za, ta, Ja, zb, T[i], bpdet[i], bpdet[i + 1], newton_tol)
-            rows.append(dict(row, index=i))
-        if "HB" in detect and n_cplx_unst[i] != n_cplx_unst[i + 1] \
-                and np.sign(n_cplx_unst[i + 1] - n_cplx_unst[i]) == np.sign(n_unst[i + 1] - n_unst[i]):
-            row = _refine_hb(sys, curve, za, ta, Ja, zb, lam[i], lam[i + 1], imag_tol[i],
-                             newton_tol, lyapunov)
-            if row is None:
-                warnings_.append(f"possible Hopf point between p={za[n]:.8g} and {zb[n]:.8g} "
-                                 "could not be refined")
-            else:
-                rows.append(dict(row, index=i))
-    cols = ["type", "p", "x", "period", "omega", "l1", "residual", "refined", "index",
-            "arclength", "eigenvector", "null_vector", "tangents"]
-    for r in rows:
-        r["arclength"] = arcl[r["index"]] + curve.wnorm(r["z"] - Z[r["index"]])
-    special = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
-    if len(special):
-        for c in ("period", "omega", "l1"):
-            special[c] = special[c].astype(float)
-        special = special.sort_values("arclength", kind="stable").reset_index(drop=True)
-    else:
-        special = special.astype({"p": float, "period": float, "omega": float, "l1": float})
-
-    statuses = {d: runs[d].status for d in order}
-    message = "; ".join(f"{d}: {runs[d].status.value} ({runs[d].message})" for d in order)
+    for s in sps:
+        s.arclength = arcl[s.index] + drv.wnorm(s.z - Z[s.index])
+    sps.sort(key=lambda s: s.arclength)
+    _label(sps)
+    statuses = {_DIRNAME[d]: runs[d].status for d in order}
+    message = "; ".join(f"{_DIRNAME[d]}: {runs[d].status.value} ({runs[d].message})"
+                        for d in order)
     ctx = dict(opts, f=f)
-    return EquilibriumBranch(points=points, special=special, status=statuses[order[0]],
-                             statuses=statuses, message=message, x=Z[:, :n].copy(),
-                             p=Z[:, n].copy(), eigenvalues=lam, state_names=state_names,
-                             residuals=residuals, tangents=T, warnings=warnings_, _ctx=ctx)
+    return EquilibriumBranch(points=points, special=special_frame(sps, EQ_COLUMNS),
+                             status=statuses[_DIRNAME[order[0]]], statuses=statuses,
+                             message=message, x=Z[:, :n].copy(), p=Z[:, n].copy(),
+                             eigenvalues=lam, state_names=state_names, residuals=residuals,
+                             tangents=T, warnings=pb.warnings, special_points=sps, _ctx=ctx)
+
+
+_DIRNAME = {1: "forward", -1: "backward"}
+
+
+def _label(sps):
+    """Running labels per type along the branch: LP1, LP2, HB1, ..."""
+    count = {}
+    for s in sps:
+        count[s.type] = count.get(s.type, 0) + 1
+        s.label = f"{s.type}{count[s.type]}"
 
 
 # =============================================================================== refinements
-def _base_row(kind, z, n, residual, refined):
-    return dict(type=kind, z=z, p=float(z[n]), x=z[:n].copy(), period=np.nan, omega=np.nan,
-                l1=np.nan, residual=float(residual), refined=bool(refined), eigenvector=None,
-                null_vector=None, tangents=None)
+def _base_point(kind, z, n, residual, refined, J=None):
+    lam = None if J is None else _sorted_eigs(J[None, :, :n])[0]
+    return SpecialPoint(type=kind, p=float(z[n]), x=z[:n].copy(), residual=float(residual),
+                        refined=bool(refined), eigenvalues=lam, z=np.array(z))
 
 
-def _refine_lp(sys, curve, za, ta, Ja, zb, psia, psib, tol):
-    """Locate a fold by the sign change of the tangent's p-component, then refine by Newton on
-    the minimally augmented system ``f = 0, g = 0``."""
+def _wnorm(w, v):
+    return math.sqrt(float(np.sum(w * v * v)))
+
+
+def _refine_lp(sys, zl, Jl, span, w, tol):
+    """Refine a located fold by Newton on the minimally augmented system ``f = 0, g = 0``."""
     n = sys.n
-    psi = lambda z, J: curve.tangent(J, ta)[n]
-    zl, Jl, _ = curve.locate(za, ta, Ja, zb, psi, psia, psib, rel_tol=1e-6)
     b, c = fold_borders(Jl[:, :n])
     rj = lambda z: fold_system(sys, z[:n], z[n:], b, c)[:2]
     zr, ok, r = newton_square(rj, zl, tol=tol, maxit=20)
-    if not ok or curve.wnorm(zr - zl) > 10 * curve.wnorm(zb - za):
+    if not ok or _wnorm(w, zr - zl) > 10 * span:
         zr = zl
         r = float(np.max(np.abs(rj(zl)[0])))
     _, _, v, _ = fold_system(sys, zr[:n], zr[n:], b, c)
-    row = _base_row("LP", zr, n, r, ok)
-    row["null_vector"] = v / np.linalg.norm(v)
-    return row
+    sp = _base_point("LP", zr, n, r, ok, sys.jac(zr[:n], zr[n:]))
+    sp.null_vector = v / np.linalg.norm(v)
+    return sp
 
 
-def _refine_bp(sys, curve, za, ta, Ja, zb, tb, psia, psib, tol):
-    """Locate a branch point by the sign change of ``det([f_x f_p; t^T])``, then refine by
-    Newton on Moore's system; the second branch direction is the null vector of ``[f_x f_p]``
-    orthogonal to the branch tangent."""
+def _refine_bp(sys, zl, Jl, za, zb, span, w, tol):
+    """Refine a located branch point by Newton on Moore's system; the second branch direction
+    is the null vector of ``[f_x f_p]`` orthogonal to the branch tangent."""
     n = sys.n
-
-    def psi(z, J):
-        return float(np.linalg.det(np.vstack([J, curve.tangent(J, ta)])))
-
-    zl, Jl, _ = curve.locate(za, ta, Ja, zb, psi, psia, psib, rel_tol=1e-8)
     U, _, _ = np.linalg.svd(Jl)
     phi = U[:, -1]
     y0 = np.concatenate([zl, phi, [0.0]])
     rj = lambda y: bp_system(sys, y[:n], y[n], y[n + 1:2 * n + 1], y[2 * n + 1])
     y, ok, r = newton_square(rj, y0, tol=tol, maxit=20)
     zr = y[:n + 1]
-    if not ok or curve.wnorm(zr - zl) > 10 * curve.wnorm(zb - za):
+    if not ok or _wnorm(w, zr - zl) > 10 * span:
         zr, ok = zl, False
         r = float(np.max(np.abs(rj(y0)[0])))
     J = sys.jac(zr[:n], zr[n:])
     _, _, Vt = np.linalg.svd(J)
     Nsp = Vt[-2:].T  # basis of the (two-dimensional) null space at the branch point
-    chord = zb - za
-    t1 = Nsp @ (Nsp.T @ chord)
+    t1 = Nsp @ (Nsp.T @ (zb - za))
     t1 /= np.linalg.norm(t1)
     # Gram-Schmidt within the null space: the second direction is orthogonal to the branch.
     cand = [Nsp[:, 0], Nsp[:, 1]]
     cand.sort(key=lambda v: -abs(np.linalg.norm(v - (v @ t1) * t1)))
     t2 = cand[0] - (cand[0] @ t1) * t1
     t2 /= np.linalg.norm(t2)
-    row = _base_row("BP", zr, n, r, ok)
-    row["tangents"] = (t1, t2)
-    return row
+    sp = _base_point("BP", zr, n, r, ok, J)
+    sp.tangents = (t1, t2)
+    return sp
 
 
-def _refine_hb(sys, curve, za, ta, Ja, zb, lama, lamb, imag_tol, tol, lyapunov):
-    """Locate a Hopf point where a complex pair crosses the imaginary axis, then refine by
-    Newton on the extended system; a neutral saddle (real pair) is never reported."""
+def _refine_hb(sys, zl, Jl, imag_tol, span, w, tol, lyapunov):
+    """Refine a located Hopf point by Newton on the extended system; a neutral saddle (real
+    pair) is never reported."""
     n = sys.n
-
-    def psi(z, J):
-        lam = np.linalg.eigvals(J[:, :n])
-        k = critical_pair(lam, imag_tol)
-        return np.nan if k is None else float(lam[k].real)
-
-    ka, kb = critical_pair(lama, imag_tol), critical_pair(lamb, imag_tol)
-    if ka is None or kb is None:
-        return None
-    pa, pb = float(lama[ka].real), float(lamb[kb].real)
-    if pa * pb > 0:
-        return None
-    zl, Jl, _ = curve.locate(za, ta, Ja, zb, psi, pa, pb, rel_tol=1e-6)
     lam, V = np.linalg.eig(Jl[:, :n])
     k = critical_pair(lam, imag_tol)
     if k is None:
@@ -740,18 +518,18 @@ def _refine_hb(sys, curve, za, ta, Ja, zb, lama, lamb, imag_tol, tol, lyapunov):
         return hopf_system(sys, y[:n], y[n:n + 1], y[n + 1], y[n + 2:2 * n + 2], y[2 * n + 2:], c)
 
     y, ok, r = newton_square(rj, y0, tol=tol, maxit=20)
-    if not ok or y[n + 1] <= imag_tol or curve.wnorm(y[:n + 1] - zl) > 10 * curve.wnorm(zb - za):
+    if not ok or y[n + 1] <= imag_tol or _wnorm(w, y[:n + 1] - zl) > 10 * span:
         # Keep the located (unrefined) point rather than losing the Hopf point altogether.
         y, ok = y0, False
         r = float(np.max(np.abs(rj(y0)[0])))
     zr = y[:n + 1]
     omega = float(y[n + 1])
     q = hopf_normalise(y[n + 2:2 * n + 2] + 1j * y[2 * n + 2:])
-    row = _base_row("HB", zr, n, r, ok)
-    row.update(omega=omega, period=2 * np.pi / omega, eigenvector=q)
+    sp = _base_point("HB", zr, n, r, ok, sys.jac(zr[:n], zr[n:]))
+    sp.omega, sp.period, sp.eigenvector = omega, 2 * np.pi / omega, q
     if lyapunov:
         try:
-            row["l1"] = lyapunov_from_system(sys, zr[:n], zr[n:], omega=omega, q=q)
+            sp.l1 = lyapunov_from_system(sys, zr[:n], zr[n:], omega=omega, q=q)
         except (np.linalg.LinAlgError, ContinuationError):
-            row["l1"] = np.nan
-    return row
+            sp.l1 = np.nan
+    return sp

@@ -25,10 +25,14 @@ import pandas as pd
 import scipy.sparse as sp
 from scipy.interpolate import CubicSpline
 from scipy.sparse.linalg import splu
+from functools import lru_cache
+from dataclasses import replace
 
 from . import collocation as col
 from . import floquet as flq
 from ._common import ContinuationError, Status, fd_jacobian
+from .driver import ContinuationOptions, Crossing, Driver, Point, Problem, Run, join_runs, resolve_direction
+from .results import SpecialPoint, special_frame
 
 __all__ = ["periodic", "PeriodicBranch"]
 
@@ -46,16 +50,8 @@ class _Sol:
         return np.concatenate([self.Xn.ravel(), [self.T, self.p]])
 
 
-@dataclass
-class _Step:
-    """A converged point with everything computed at it."""
-
-    sol: _Sol
-    tan: np.ndarray          # unit tangent (W-norm), oriented along the branch
-    mu: np.ndarray           # Floquet multipliers
-    det_sign: float          # sign of det of the augmented Jacobian (BP test)
-    iters: int
-    blocks: np.ndarray
+PO_COLUMNS = ["type", "p", "period", "x", "index", "multiplier", "residual", "test_value", "l1",
+              "label"]
 
 
 class PeriodicBranch:
@@ -70,9 +66,16 @@ class PeriodicBranch:
         ``error_estimate`` (estimated relative profile error, see
         :func:`collocation.error_estimate`), ``type`` ('' or the special-point type).
     special : pandas.DataFrame
-        ``type`` in {'LPC', 'PD', 'NS', 'BP'}, ``p``, ``period``, ``index`` (row of
-        ``points``), ``multiplier`` (the critical one), ``residual`` (test function).
+        ``type`` in {'LPC', 'PD', 'NS', 'BP'} or a user event's label, ``p``, ``period``,
+        ``x`` (the located orbit's node values), ``index`` (row of ``points``), ``multiplier``
+        (the critical one), ``residual`` (max-norm of the collocation system there),
+        ``test_value`` (the test function there), ``l1`` (NaN), ``label`` ('PD1', ...).
+    special_points : list of SpecialPoint
+        The same points as objects (``periodic(f, branch, point)`` accepts them).
     status : Status
+        Status of the first direction (``statuses`` holds one per direction).
+    statuses : dict
+        ``{'forward': Status, 'backward': Status}`` for the directions that were run.
     message : str
     state_names : list of str
     ntst, ncol : int
@@ -83,7 +86,8 @@ class PeriodicBranch:
         self.ncol = ncol
         self._rows = []
         self._sols = []
-        self._special = []
+        self.special_points = []
+        self.statuses = {}
         self.status = None
         self.message = ""
         self.points = None
@@ -101,8 +105,11 @@ class PeriodicBranch:
                 + [f"min_{s}" for s in self.state_names]
                 + ["multipliers", "trivial_multiplier_error", "error_estimate", "type"])
         self.points = pd.DataFrame(self._rows, columns=cols)
-        self.special = pd.DataFrame(
-            self._special, columns=["type", "p", "period", "index", "multiplier", "residual"])
+        self.special = self.to_pandas()
+
+    def to_pandas(self):
+        """The special points as a DataFrame (the table :attr:`special`)."""
+        return special_frame(self.special_points, PO_COLUMNS, floats=("p", "period", "l1"))
 
     def orbit(self, i, n_points=None):
         """Profile of orbit ``i`` (a row position of ``points``).
@@ -132,139 +139,254 @@ class PeriodicBranch:
                 f"status={self.status}>")
 
 
+
 # ----------------------------------------------------------------------------------
-class _Continuer:
-    """Newton corrector, tangent, Floquet and the stepping loop for one branch."""
+class _SparseFactor:
+    """Sparse LU of the bordered collocation matrix (``solve`` and the sign of its determinant)."""
 
-    def __init__(self, fun, n, ncol, opts):
-        self.fun = fun
-        self.n = n
-        self.m = ncol
-        self.o = opts
+    def __init__(self, lu):
+        self.lu = lu
 
-    # -- linear algebra -------------------------------------------------------------
-    def _matrix(self, blocks, dT, dp, cphase, last_row, N):
-        n, m = self.n, self.m
-        nx = (N * m + 1) * n
-        nc = N * m * n
-        rows, cols = col.block_indices(N, m, n)
-        ar = np.arange(nc)
-        per_r = nc + np.arange(n)
-        ph_r = nc + n
-        arc_r = nc + n + 1
-        allx = np.arange(nx)
-        r = np.concatenate([rows, ar, ar, per_r, per_r,
-                            np.full(nx, ph_r), np.full(nx + 2, arc_r)])
-        c = np.concatenate([cols, np.full(nc, nx), np.full(nc, nx + 1),
-                            nx - n + np.arange(n), np.arange(n), allx, np.arange(nx + 2)])
-        d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n),
-                            cphase, last_row])
-        return sp.csc_matrix((d, (r, c)), shape=(nx + 2, nx + 2))
+    def solve(self, rhs):
+        return self.lu.solve(rhs)
 
-    @staticmethod
-    def _det_sign(lu):
+    def det_sign(self):
         """Sign of det(A) from ``Pr A Pc = L U`` (L unit lower triangular)."""
+        lu = self.lu
         s = -1.0 if np.count_nonzero(lu.U.diagonal() < 0) % 2 else 1.0
         for perm in (lu.perm_r, lu.perm_c):
-            seen = np.zeros(perm.size, bool)
-            ncyc = 0
-            for i in range(perm.size):  # cycle count: O(size), once per converged point
-                if not seen[i]:
-                    ncyc += 1
-                    j = i
-                    while not seen[j]:
-                        seen[j] = True
-                        j = perm[j]
-            if (perm.size - ncyc) % 2:
+            # parity of a permutation = (size - number of cycles) mod 2
+            if (perm.size - _cycle_count(perm)) % 2:
                 s = -s
         return s
 
-    def weights(self, mesh):
-        W = col.node_weights(mesh, self.m)
-        return np.concatenate([np.repeat(W, self.n), [1.0, 1.0]])
 
-    def correct(self, mesh, y0, phase_src, phase_base, arc_base=None, arc_tan=None,
-                ds=0.0, fix_p=None, maxiter=None):
-        """Newton's method for collocation + periodicity + phase + (arclength | p fixed).
+def _cycle_count(perm):
+    seen = np.zeros(perm.size, bool)
+    ncyc = 0
+    for i in range(perm.size):  # O(size), once per converged point
+        if not seen[i]:
+            ncyc += 1
+            j = i
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+    return ncyc
 
-        Returns ``(_Step, None)`` or ``(None, reason)``.
-        """
+
+class _PeriodicProblem(Problem):
+    """Collocation + periodicity + integral phase condition in ``z = (x(.), T, p)``.
+
+    The phase condition refers to the orbit a correction starts from (:meth:`prepare`), as in
+    AUTO; the mesh is adapted every ``adapt_every`` steps (:meth:`adapt`).
+    """
+
+    chord = False          # the Jacobian comes with the residual: full Newton
+    insert_special = True  # located orbits are rows of ``points``
+    closure = False
+    p_index = -1
+
+    def __init__(self, fun, n, ncol, mesh, o):
+        self.fun, self.n, self.m, self.o = fun, n, ncol, o
+        self.set_mesh(mesh)
+        self.bounds = [(-1, o["p_min"], o["p_max"])]
+        self._phase_of = None
+
+    # ---- mesh and phase ---------------------------------------------------------------
+    def set_mesh(self, mesh):
+        self.mesh = np.asarray(mesh, dtype=float)
+        N = self.mesh.size - 1
+        self.Nn = N * self.m + 1
+        self.nx = self.Nn * self.n
+        W = col.node_weights(self.mesh, self.m)
+        self.w = np.concatenate([np.repeat(W, self.n), [1.0, 1.0]])
+        self._pattern = _pattern(N, self.m, self.n)
+
+    def set_phase(self, src, base):
+        """Phase condition ``int <x - base, src'> = 0`` (src, base: node arrays)."""
+        self.cphase = col.phase_row(self.mesh, src, self.m).ravel()
+        self.phase_const = float(self.cphase @ base.ravel())
+        self._phase_of = None
+
+    def prepare(self, P):
+        if self._phase_of is not P:
+            X = P.z[:self.nx].reshape(self.Nn, self.n)
+            self.set_phase(X, X)
+            self._phase_of = P
+
+    def adapt(self, P, steps):
+        o = self.o
+        if not (o["adapt_mesh"] and steps > 0 and steps % o["adapt_every"] == 0):
+            return P
+        return self.remesh(P)
+
+    def remesh(self, P):
+        """Equidistribute the mesh of ``P``; interpolate its orbit and tangent onto it."""
         n, m = self.n, self.m
-        N = mesh.size - 1
-        Nn = N * m + 1
-        nx = Nn * n
-        W = self.weights(mesh)
-        cphase = col.phase_row(mesh, phase_src, m).ravel()
-        phase_const = cphase @ phase_base.ravel()
-        if fix_p is None:
-            last_row = W * arc_tan
-        else:
-            last_row = np.zeros(nx + 2)
-            last_row[-1] = 1.0
-        tol = self.o["newton_tol"]
-        maxiter = self.o["newton_maxiter"] if maxiter is None else maxiter
-        y = y0.copy()
-        prev = np.inf
-        for it in range(1, maxiter + 1):
-            Xn = y[:nx].reshape(Nn, n)
-            T, p = y[nx], y[nx + 1]
-            try:
-                r, blocks, dT, dp, _ = col.assemble(self.fun, mesh, Xn, T, p, m)
-            except FloatingPointError as e:
-                return None, str(e)
-            if fix_p is None:
-                arc = last_row @ (y - arc_base) - ds
-            else:
-                arc = p - fix_p
-            R = np.concatenate([r, Xn[-1] - Xn[0], [cphase @ y[:nx] - phase_const, arc]])
-            A = self._matrix(blocks, dT, dp, cphase, last_row, N)
-            try:
-                # threshold pivoting (0.1, as UMFPACK's default) keeps the fill-reducing
-                # column order largely intact: half the fill and time of strict pivoting
-                lu = splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.1)
-            except RuntimeError:
-                return None, "singular Jacobian"
-            dy = -lu.solve(R)
-            if not np.all(np.isfinite(dy)):
-                return None, "non-finite Newton update"
-            y = y + dy
-            err = np.max(np.abs(dy)) / (1.0 + np.max(np.abs(y)))
-            if err < tol:
-                if y[nx] <= 0:
-                    return None, "period became non-positive"
-                sol = _Sol(mesh, y[:nx].reshape(Nn, n).copy(), float(y[nx]), float(y[nx + 1]))
-                # the tangent solves [F_y; row] t = e_last with the Jacobian of the last
-                # iterate (|dy| < tol, so it is the Jacobian at the solution to O(tol))
-                e = np.zeros(nx + 2)
-                e[-1] = 1.0
-                tan = lu.solve(e)
-                tan /= math.sqrt(tan @ (W * tan))
-                S, P = flq.transfer_matrices(blocks)
-                mu = flq.multipliers(P)
-                return _Step(sol, tan, mu, self._det_sign(lu), it, blocks), None
-            if it > 2 and err > 2.0 * prev:
-                return None, f"Newton diverging (update {err:.1e})"
-            prev = err
-        return None, f"no convergence in {maxiter} iterations (update {err:.1e})"
+        X = P.z[:self.nx].reshape(self.Nn, n)
+        new = col.adapt_mesh(self.mesh, X, m)
+        Xn = col.remesh(self.mesh, X, m, new)
+        tx = col.remesh(self.mesh, P.t[:self.nx].reshape(self.Nn, n), m, new)
+        self.set_mesh(new)
+        t = np.concatenate([tx.ravel(), P.t[-2:]])
+        t /= math.sqrt(t @ (self.w * t))
+        return Point(np.concatenate([Xn.ravel(), P.z[-2:]]), t, None, P.iters, dict(P.data))
 
-    def step(self, A, ds):
-        """Pseudo-arclength step of length ``ds`` from point ``A`` (a _Step)."""
-        y0 = A.sol.y()
-        return self.correct(A.sol.mesh, y0 + ds * A.tan, A.sol.Xn, A.sol.Xn,
-                            arc_base=y0, arc_tan=A.tan, ds=ds)
+    # ---- the curve --------------------------------------------------------------------
+    def _split(self, z):
+        return z[:self.nx].reshape(self.Nn, self.n), z[self.nx], z[self.nx + 1]
 
-    def remesh_step(self, A):
-        """Equidistribute the mesh of point A; interpolate solution and tangent."""
-        s = A.sol
-        new = col.adapt_mesh(s.mesh, s.Xn, self.m)
+    def _rest(self, Xn, z):
+        return [Xn[-1] - Xn[0], [self.cphase @ z[:self.nx] - self.phase_const]]
+
+    def residual(self, z):
+        Xn, T, p = self._split(z)
+        r, *_ = col.assemble(self.fun, self.mesh, Xn, T, p, self.m, need_jac=False)
+        return np.concatenate([r, *self._rest(Xn, z)])
+
+    def linearize(self, z):
+        Xn, T, p = self._split(z)
+        r, blocks, dT, dp, _ = col.assemble(self.fun, self.mesh, Xn, T, p, self.m)
+        return np.concatenate([r, *self._rest(Xn, z)]), (blocks, dT, dp)
+
+    def jacobian(self, z):
+        return self.linearize(z)[1]
+
+    def factor(self, J, row):
+        blocks, dT, dp = J
         n = self.n
-        Nn_old = s.Xn.shape[0]
-        Xn = col.remesh(s.mesh, s.Xn, self.m, new)
-        tx = col.remesh(s.mesh, A.tan[:-2].reshape(Nn_old, n), self.m, new)
-        tan = np.concatenate([tx.ravel(), A.tan[-2:]])
-        W = self.weights(new)
-        tan /= math.sqrt(tan @ (W * tan))
-        return _Step(_Sol(new, Xn, s.T, s.p), tan, A.mu, A.det_sign, A.iters, None)
+        rows, cols, shape = self._pattern
+        d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
+        A = sp.csc_matrix((d, (rows, cols)), shape=shape)
+        try:
+            # threshold pivoting (0.1, as UMFPACK's default) keeps the fill-reducing column
+            # order largely intact: half the fill and time of strict pivoting
+            return _SparseFactor(splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.1))
+        except RuntimeError:
+            return None
+
+    def weights(self, z):
+        return self.w
+
+    def check(self, z):
+        return "period became non-positive" if z[self.nx] <= 0 else None
+
+    def finish(self, P, factor):
+        _, P_ = flq.transfer_matrices(P.J[0])
+        P.data["mu"] = flq.multipliers(P_)
+        P.data["det_sign"] = factor.det_sign()
+
+    def describe(self, P):
+        Xn, T, p = self._split(P.z)
+        sol = _Sol(self.mesh.copy(), Xn.copy(), float(T), float(p))
+        mu = P.data["mu"]
+        nt, terr = _nontrivial(mu)
+        mx, mn = _extrema(sol, self.m)
+        P.data["sol"] = sol
+        P.data["row"] = ([sol.p, sol.T, bool(np.all(np.abs(nt) < 1.0)),
+                          int(np.sum(np.abs(nt) > 1.0)), float(np.max(mx - mn) / 2.0)]
+                         + list(mx) + list(mn)
+                         + [mu, float(terr), col.error_estimate(sol.mesh, sol.Xn, self.m), P.kind])
+
+    def event_args(self, P):
+        Xn, _, p = self._split(P.z)
+        return Xn.copy(), float(p)
+
+    def label(self, z):
+        return f"p={z[-1]:.8g}, T={z[self.nx]:.6g}"
+
+    # ---- test functions ---------------------------------------------------------------
+    def crossings(self, A, B, first):
+        if not self.o["detect"]:
+            return []
+        out = []
+        pA, pB = A.t[-1], B.t[-1]
+        # a sign change of dp/ds at noise level (|t_p| ~ 1e-10 on the almost vertical branch
+        # near a homoclinic orbit) is not a fold
+        fold = pA * pB < 0 and max(abs(pA), abs(pB)) > self.o["fold_tol"]
+        if fold:
+            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB))
+        # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
+        # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
+        # (the trivial one shows it), which would give false PD/NS.
+        trust = max(_nontrivial(A.data["mu"])[1],
+                    _nontrivial(B.data["mu"])[1]) <= self.o["floquet_tol"]
+        if not trust:
+            return out
+        sa, sb = A.data["det_sign"], B.data["det_sign"]
+        if not fold and sa != sb:
+            out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
+                                sign_only=True))
+        for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
+            a, b = psi(A.data["mu"]), psi(B.data["mu"])
+            if a * b < 0:
+                out.append(Crossing(kind, lambda Z, psi=psi: psi(Z.data["mu"]), a, b))
+        return out
+
+    def refine(self, c, Z, A, B):
+        if c.kind in ("PD", "NS"):
+            val = c.psi(Z)
+            # a genuine zero, not a jump of the test function (multiplier reordering)
+            if abs(val) > 1e-3 * max(abs(c.a), abs(c.b)):
+                return None
+        mu = Z.data["mu"]
+        crit = complex(_critical_multiplier(c.kind, mu))
+        if c.kind == "NS" and abs(crit.imag) < 1e-6:
+            return None  # neutral saddle (real mu1*mu2 = 1): not a bifurcation
+        Xn, T, p = self._split(Z.z)
+        self.prepare(Z)
+        res = float(np.max(np.abs(self.residual(Z.z))))
+        return SpecialPoint(type=c.kind, p=float(p), x=Xn.copy(), period=float(T), residual=res,
+                            eigenvalues=mu, multiplier=crit, z=Z.z.copy())
+
+    def special_point(self, kind, P, **kw):
+        Xn, T, p = self._split(P.z)
+        return SpecialPoint(type=kind, p=float(p), x=Xn.copy(), period=float(T),
+                            eigenvalues=P.data.get("mu"), z=P.z.copy(), **kw)
+
+    # ---- stops ------------------------------------------------------------------------
+    def stop(self, Q, pts):
+        o = self.o
+        amps = [P.data["row"][4] for P in pts]
+        # a branch that grew from a Hopf point and shrinks back to zero amplitude has reached
+        # a (possibly other) Hopf point; continuing would retrace the same orbits backwards:
+        # back at the Hopf level, or past it (a local amplitude minimum far below the maximum)
+        back = amps[-1] < 4 * amps[0] or (amps[-1] > amps[-2] and amps[-2] < 0.1 * max(amps))
+        _, T, p = self._split(Q.z)
+        if o["stop_at_hopf"] and len(amps) > 3 and max(amps) > 40 * amps[0] and back:
+            return Status.HOPF_REACHED, (f"amplitude {amps[-1]:.3g} back to the Hopf level at "
+                                         f"p={p:.10g}: the branch ends on a Hopf point")
+        if T > o["period_max"]:
+            return Status.PERIOD_LIMIT, (f"period {T:.6g} > period_max={o['period_max']:g} at "
+                                         f"p={p:.10g}: approaching a homoclinic orbit")
+        est = Q.data["row"][-2]
+        if est > o["mesh_tol"]:
+            return Status.MESH_TOO_COARSE, (
+                f"estimated discretisation error {est:.1e} > mesh_tol={o['mesh_tol']:g} at "
+                f"p={p:.8g} (T={T:.6g}): increase ntst")
+        return None
+
+    def failure(self, P, reason):
+        if P.data.get("row") is not None and P.data["row"][-2] > 0.1 * self.o["mesh_tol"]:
+            return Status.MESH_TOO_COARSE
+        return Status.NEWTON_DIVERGED if "diverg" in reason else Status.STEP_COLLAPSED
+
+
+@lru_cache(maxsize=16)
+def _pattern(N, m, n):
+    """Row and column indices of the bordered collocation matrix (fixed for a mesh size):
+    blocks, the T and p columns, periodicity, phase and the border row."""
+    nx = (N * m + 1) * n
+    nc = N * m * n
+    brows, bcols = col.block_indices(N, m, n)
+    ar = np.arange(nc)
+    per_r = nc + np.arange(n)
+    allx = np.arange(nx)
+    r = np.concatenate([brows, ar, ar, per_r, per_r, np.full(nx, nc + n),
+                        np.full(nx + 2, nc + n + 1)])
+    c = np.concatenate([bcols, np.full(nc, nx), np.full(nc, nx + 1), nx - n + np.arange(n),
+                        np.arange(n), allx, np.arange(nx + 2)])
+    return r, c, (nx + 2, nx + 2)
 
 
 # ----------------------------------------------------------------------------------
@@ -391,24 +513,25 @@ def _check_opts(o):
         raise ContinuationError("amplitude must be positive")
 
 
-# ----------------------------------------------------------------------------------
+
 def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max=np.inf,
              ntst=None, ncol=4, ds=0.05, ds_min=1e-7, ds_max=1.0, max_points=300,
              amplitude=1e-3, period_max=np.inf, adapt_mesh=True, adapt_every=3,
-             state_names=None, newton_tol=1e-9, newton_maxiter=10, vectorized=False,
-             jac=None, direction=1, detect=True, mesh_tol=0.1, floquet_tol=1e-3,
-             fold_tol=1e-6, stop_at_hopf=True):
+             state_names=None, newton_tol=1e-9, max_newton=None, newton_maxiter=None,
+             vectorized=False, jac=None, direction=None, detect=True, mesh_tol=0.1,
+             floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None):
     """Continue a branch of periodic orbits of ``dx/dt = f(x, p)``.
 
     Three ways to start:
 
-    * ``periodic(f, eq, hopf)``: from a Hopf point, a row (Series) or row label of
-      ``eq.special`` with type 'HB'. Predictor ``x_hopf + eps Re(q e^{i omega t})``,
-      ``T = 2 pi / omega``, corrected with ``p`` free (AUTO's Hopf start).
+    * ``periodic(f, eq, hopf)``: from a Hopf point, a :class:`SpecialPoint` of
+      ``eq.special_points`` or a row (Series) or row label of ``eq.special`` with type 'HB'.
+      Predictor ``x_hopf + eps Re(q e^{i omega t})``, ``T = 2 pi / omega``, corrected with
+      ``p`` free (AUTO's Hopf start).
     * ``periodic(f, orbit=(t, X), p0=...)``: from a simulated orbit covering about one
       period; the period is estimated from the return to the first point and the orbit
-      is Newton-corrected at ``p = p0`` before continuing.
-    * ``periodic(f, branch, pd)``: at a 'PD' row of ``branch.special`` switch to the
+      is Newton-corrected at ``p = p0`` before continuing (by default on both sides of p0).
+    * ``periodic(f, branch, pd)``: at a 'PD' point of ``branch`` switch to the
       period-doubled branch (orbit traversed twice plus a multiple of the Floquet
       eigenfunction of the -1 multiplier, period 2T).
 
@@ -417,9 +540,11 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     f : callable
         ``f(x, p) -> (n,)``; with ``vectorized=True``, ``f(X (n,k), p) -> (n,k)``.
     eq : EquilibriumBranch or PeriodicBranch, optional
-    hopf : pandas.Series or label, optional
-        HB row of ``eq.special`` or PD row of ``branch.special``.
+        Branch carrying the Hopf point (or, for switching, the PD point).
+    hopf : SpecialPoint, pandas.Series or label, optional
+        HB point of ``eq`` or PD point of a periodic ``branch``.
     orbit : tuple (t (N,), X (N, n)), optional
+        A simulated orbit covering at least one period.
     p0 : float
         Parameter of ``orbit``.
     p_min, p_max : float
@@ -431,27 +556,31 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     ds, ds_min, ds_max : float
         Pseudo-arclength step in the norm ``sqrt(int |x|^2 dtau + T^2 + p^2)``.
     max_points : int
-        Maximum number of continuation steps (Status.POINT_LIMIT).
+        Maximum number of continuation steps per direction (Status.POINT_LIMIT).
     amplitude : float
         Initial amplitude of the Hopf / PD predictor relative to ``max(1, |x|_inf)``.
     period_max : float
         Stop when the period exceeds this (Status.PERIOD_LIMIT: homoclinic approach).
-    stop_at_hopf : bool
-        Stop with Status.HOPF_REACHED when a branch that grew from a Hopf point shrinks back to
-        the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
     adapt_mesh : bool
         Re-equidistribute the mesh every ``adapt_every`` steps.
     adapt_every : int
-        Steps between mesh re-distributions.
+        Steps between mesh adaptations.
     state_names : list of str, optional
+        Names of the states (columns ``max_<s>``, ``min_<s>``).
     newton_tol : float
         Relative tolerance on the Newton update.
-    newton_maxiter : int
+    max_newton : int, optional
+        Newton iterations per step (default 10).
+    newton_maxiter : int, optional
+        Alias of ``max_newton``.
     vectorized : bool
+        ``f`` accepts ``X`` of shape (n, k).
     jac : callable, optional
         ``jac(x, p) -> (n, n)`` (``(k, n, n)`` when vectorized); default central FD.
-    direction : {1, -1}
-        Initial sign of dp for an orbit start.
+    direction : {'both', 'forward', 'backward', 1, -1}, optional
+        For an orbit start (default 'both'): which side(s) of ``p0`` to follow ('forward' or
+        1: increasing p). Hopf and PD starts follow the new branch away from the bifurcation
+        (default 'forward'; 'both' is not meaningful there and is read as 'forward').
     detect : bool
         Detect and locate LPC/PD/NS/BP.
     mesh_tol : float
@@ -465,6 +594,14 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     fold_tol : float
         Sign changes of the p-component of the unit tangent are taken as LPC only if
         it exceeds this at one end of the step.
+    stop_at_hopf : bool
+        Stop with Status.HOPF_REACHED when a branch that grew from a Hopf point shrinks back to
+        the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
+    events : sequence of Event or dict, optional
+        User events ``fun(X, p) -> float`` where ``X`` is the orbit, the node values
+        ``(k, n)`` on the collocation mesh (e.g. ``lambda X, p: X[:, 0].max() - 0.3``); sign
+        changes are located on the branch and reported in ``special`` (``type`` the label,
+        ``x`` the located orbit's nodes); a terminal event ends the branch there.
 
     Returns
     -------
@@ -474,21 +611,38 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              ds_min=float(ds_min), ds_max=float(ds_max), max_points=max_points,
              amplitude=float(amplitude), period_max=float(period_max), stop_at_hopf=bool(stop_at_hopf),
              adapt_mesh=bool(adapt_mesh), adapt_every=adapt_every,
-             newton_tol=float(newton_tol), newton_maxiter=int(newton_maxiter),
-             detect=bool(detect), mesh_tol=float(mesh_tol),
+             newton_tol=float(newton_tol), detect=bool(detect), mesh_tol=float(mesh_tol),
              floquet_tol=float(floquet_tol), fold_tol=float(fold_tol))
     if not callable(f):
         raise ContinuationError("f must be callable f(x, p)")
-    if direction not in (1, -1):
-        raise ContinuationError("direction must be +1 or -1")
-    B = col.Basis(ncol)  # validates ncol
-    del B
+    if max_newton is None:
+        max_newton = newton_maxiter if newton_maxiter is not None else 10
+    starts_at_bifurcation = orbit is None
+    if direction is None:
+        direction = "forward" if starts_at_bifurcation else "both"
+    order = resolve_direction(direction)
+    if starts_at_bifurcation:
+        order = (1,)
+    col.Basis(ncol)  # validates ncol
 
     def f_scalar(x, p):
         x = np.asarray(x, dtype=float)
         if vectorized:
             return np.asarray(f(x[:, None], p), dtype=float)[:, 0]
         return np.asarray(f(x, p), dtype=float)
+
+    def setup(n, ntst_default, mesh=None):
+        o["ntst"] = ntst_default if ntst is None else ntst
+        _check_opts(o)
+        fun = col.ODEFunction(f, n, vectorized, jac)
+        pb = _PeriodicProblem(fun, n, ncol, col.uniform_mesh(o["ntst"]) if mesh is None else mesh,
+                              o)
+        # max_points counts steps; the driver counts points with the start
+        opts = ContinuationOptions.build(
+            ds=ds, ds_min=ds_min, ds_max=ds_max, max_points=int(max_points) + 1,
+            newton_tol=newton_tol, max_newton=max_newton, direction=direction, cos_min=0.5,
+            max_dist=np.inf)
+        return pb, Driver(pb, opts, events)
 
     # ---------------- starts ------------------------------------------------------
     if isinstance(eq, PeriodicBranch):
@@ -498,11 +652,8 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         s0 = parent._sols[idx]
         n = s0.Xn.shape[1]
         names = parent.state_names
-        o["ntst"] = 2 * (s0.mesh.size - 1) if ntst is None else ntst
-        _check_opts(o)
-        fun = col.ODEFunction(f, n, vectorized, jac)
-        cont = _Continuer(fun, n, ncol, o)
-        r, blocks, *_ = col.assemble(fun, s0.mesh, s0.Xn, s0.T, s0.p, ncol)
+        pb, drv = setup(n, 2 * (s0.mesh.size - 1))
+        r, blocks, *_ = col.assemble(pb.fun, s0.mesh, s0.Xn, s0.T, s0.p, ncol)
         S, P = flq.transfer_matrices(blocks)
         mu_pd, V = flq.eigenfunction(S, P, -1.0)
         if abs(mu_pd + 1.0) > 0.05:
@@ -515,10 +666,10 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
             X2 = col.remesh(mesh2, X2, ncol, new)
             V2 = col.remesh(mesh2, V2, ncol, new)
             mesh2 = new
+        pb.set_mesh(mesh2)
         base = _Sol(mesh2, X2, 2.0 * s0.T, s0.p)
         eps = o["amplitude"] * max(1.0, float(np.max(np.abs(s0.Xn))))
-        br = PeriodicBranch(names, ncol)
-        return _run_from_direction(cont, br, base, V2, eps, phase_src=X2)
+        return _run_from_direction(drv, pb, names, ncol, base, V2, eps, phase_src=X2)
 
     if orbit is not None:
         if eq is not None or hopf is not None:
@@ -537,22 +688,17 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
             raise ContinuationError("orbit times must be finite and increasing, X finite")
         n = X.shape[1]
         names = _names(state_names, n)
-        o["ntst"] = 40 if ntst is None else ntst
-        _check_opts(o)
+        pb, drv = setup(n, 40)
         p0 = float(p0)
         if not (o["p_min"] <= p0 <= o["p_max"]):
             raise ContinuationError(f"p0={p0} outside [p_min, p_max]")
         _check_f(f_scalar, X[0], p0, n)
-        fun = col.ODEFunction(f, n, vectorized, jac)
-        cont = _Continuer(fun, n, ncol, o)
         Test = _estimate_period(t, X)
-        mesh = col.uniform_mesh(o["ntst"])
-        tau = col.node_times(mesh, ncol)
+        tau = col.node_times(pb.mesh, ncol)
         spl = CubicSpline(t, X, axis=0)
         Xn = spl(np.minimum(t[0] + tau * Test, t[-1]))
         Xn[-1] = Xn[0]
-        br = PeriodicBranch(names, ncol)
-        return _run_from_orbit(cont, br, _Sol(mesh, Xn, Test, p0), direction)
+        return _run_from_orbit(drv, pb, names, ncol, _Sol(pb.mesh, Xn, Test, p0), order)
 
     if eq is None or hopf is None:
         raise ContinuationError(
@@ -567,20 +713,15 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         raise ContinuationError("the Hopf row has no 'x'")
     n = xh.size
     names = _names(getattr(eq, "state_names", None) or state_names, n)
-    o["ntst"] = 40 if ntst is None else ntst
-    _check_opts(o)
+    pb, drv = setup(n, 40)
     _check_f(f_scalar, xh, float(row["p"]), n)
     xh, ph, omega, q = _hopf_data(f_scalar, row, n)
-    fun = col.ODEFunction(f, n, vectorized, jac)
-    cont = _Continuer(fun, n, ncol, o)
-    mesh = col.uniform_mesh(o["ntst"])
-    tau = col.node_times(mesh, ncol)
+    tau = col.node_times(pb.mesh, ncol)
     # Re(q e^{i 2 pi tau}): the critical eigen-direction over one period
     D = np.real(q[None, :] * np.exp(2j * np.pi * tau)[:, None])
-    base = _Sol(mesh, np.tile(xh, (tau.size, 1)), 2 * np.pi / omega, ph)
+    base = _Sol(pb.mesh, np.tile(xh, (tau.size, 1)), 2 * np.pi / omega, ph)
     eps = o["amplitude"] * max(1.0, float(np.max(np.abs(xh))))
-    br = PeriodicBranch(names, ncol)
-    return _run_from_direction(cont, br, base, D, eps, phase_src=D)
+    return _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src=D)
 
 
 def _names(names, n):
@@ -604,6 +745,8 @@ def _check_f(f_scalar, x, p, n):
 
 
 def _get_row(special, key, kind):
+    if isinstance(key, SpecialPoint):
+        key = key.to_series()
     if isinstance(key, pd.Series):
         row = key
     else:
@@ -618,221 +761,90 @@ def _get_row(special, key, kind):
     return row
 
 
+
 # ----------------------------------------------------------------------------------
-def _run_from_direction(cont, br, base, D, eps, phase_src):
-    """First point from ``base`` along the node direction ``D`` (Hopf or PD start)."""
-    n = cont.n
-    W = cont.weights(base.mesh)
+def _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src):
+    """First orbit from ``base`` along the node direction ``D`` (Hopf or PD start)."""
     t0 = np.concatenate([D.ravel(), [0.0, 0.0]])
-    t0 /= math.sqrt(t0 @ (W * t0))
+    t0 /= math.sqrt(t0 @ (pb.w * t0))
     y0 = base.y()
     reason = ""
+    A = None
     for _ in range(5):
         # phase fixed against the direction (Hopf: base is constant) or the base orbit
-        A, reason = cont.correct(base.mesh, y0 + eps * t0, phase_src, base.Xn,
-                                 arc_base=y0, arc_tan=t0, ds=eps)
+        pb.set_phase(phase_src, base.Xn)
+        A, reason = drv.correct(y0 + eps * t0, pb.w * t0, 0.0, t_ref=t0)
         if A is not None:
             break
         eps *= 0.5
     if A is None:
-        br._finish(Status.NEWTON_DIVERGED, f"first orbit did not converge: {reason}")
-        return br
-    # the tangent from correct() is oriented along t0 (amplitude increasing)
-    return _loop(cont, br, A)
+        return _branch(names, ncol, {1: Run([], [], Status.NEWTON_DIVERGED,
+                                             f"first orbit did not converge: {reason}")})
+    # the tangent is oriented along t0 (amplitude increasing)
+    P0 = drv.start(A.z, A.t, A.J)
+    return _branch(names, ncol, _runs(drv, P0, (1,)))
 
 
-def _run_from_orbit(cont, br, guess, direction):
-    o = cont.o
+def _run_from_orbit(drv, pb, names, ncol, guess, order):
+    o = pb.o
     y0 = guess.y()
-    A, reason = cont.correct(guess.mesh, y0, guess.Xn, guess.Xn, fix_p=guess.p, maxiter=20)
+    row = np.zeros(y0.size)
+    row[-1] = 1.0  # p fixed at p0
+
+    def fixed_p(y):
+        X = y[:pb.nx].reshape(pb.Nn, pb.n)
+        pb.set_phase(X, X)
+        return drv.correct(y, row, 0.0, t_ref=row, max_newton=20)
+
+    A, reason = fixed_p(y0)
     if A is not None and o["adapt_mesh"]:
         for _ in range(2):
-            R = cont.remesh_step(A)
-            A2, reason = cont.correct(R.sol.mesh, R.sol.y(), R.sol.Xn, R.sol.Xn,
-                                      fix_p=guess.p, maxiter=20)
+            A2, reason = fixed_p(pb.remesh(A).z)
             if A2 is None:
                 break
             A = A2
     if A is None:
-        br._finish(Status.NEWTON_DIVERGED, f"correction of the supplied orbit failed: {reason}")
-        return br
-    # tangent from the fixed-p system has t_p = 1/|.| > 0; orient by `direction`
-    A.tan = direction * A.tan
-    return _loop(cont, br, A)
+        return _branch(names, ncol, {order[0]: Run([], [], Status.NEWTON_DIVERGED,
+                                                   f"correction of the supplied orbit failed: {reason}")})
+    # the tangent of the fixed-p system has t_p > 0: 'forward' is increasing p
+    P0 = drv.start(A.z, A.t, A.J)
+    return _branch(names, ncol, _runs(drv, P0, order))
 
 
-def _record(br, cont, A, kind=""):
-    mu = A.mu
-    nt, terr = _nontrivial(mu)
-    mx, mn = _extrema(A.sol, cont.m)
-    row = ([A.sol.p, A.sol.T, bool(np.all(np.abs(nt) < 1.0)), int(np.sum(np.abs(nt) > 1.0)),
-            float(np.max(mx - mn) / 2.0)] + list(mx) + list(mn)
-           + [mu, float(terr), col.error_estimate(A.sol.mesh, A.sol.Xn, cont.m), kind])
-    br._rows.append(row)
-    br._sols.append(A.sol)
-    return len(br._rows) - 1
+def _runs(drv, P0, order):
+    """One run per direction from the start ``P0`` (each on its own copy of the mesh state)."""
+    pb = drv.pb
+    mesh0 = pb.mesh.copy()
+    runs = {}
+    for d in order:
+        pb.set_mesh(mesh0)
+        runs[d] = drv.run(replace(P0, t=d * P0.t, data=dict(P0.data)))
+    return runs
 
 
-def _locate(cont, A, ds, psi, psiA, psiB, maxit=14):
-    """Illinois regula falsi on the arclength from A for a zero of ``psi(step)``."""
-    lo, hi, flo, fhi = 0.0, ds, psiA, psiB
-    best = None
-    side = 0
-    for _ in range(maxit):
-        s = hi - fhi * (hi - lo) / (fhi - flo) if fhi != flo else 0.5 * (lo + hi)
-        if not (min(lo, hi) < s < max(lo, hi)):
-            s = 0.5 * (lo + hi)
-        Z, _ = cont.step(A, s)
-        if Z is None:
-            return best
-        fz = psi(Z)
-        best = (Z, fz, s)
-        if abs(hi - lo) < 1e-10 * (1 + abs(ds)) or fz == 0:
-            break
-        if np.sign(fz) == np.sign(fhi):
-            hi, fhi = s, fz
-            if side == -1:
-                flo *= 0.5
-            side = -1
-        else:
-            lo, flo = s, fz
-            if side == 1:
-                fhi *= 0.5
-            side = 1
-        if abs(fz) < 1e-10:
-            break
-    return best
-
-
-def _bisect_sign(cont, A, ds, sgn, sA, maxit=30):
-    """Bisection on a sign-valued test (BP: sign of the augmented determinant)."""
-    lo, hi = 0.0, ds
-    best = None
-    for _ in range(maxit):
-        s = 0.5 * (lo + hi)
-        Z, _ = cont.step(A, s)
-        if Z is None:
-            break
-        best = (Z, 0.0, s)
-        if sgn(Z) == sA:
-            lo = s
-        else:
-            hi = s
-        if abs(hi - lo) < 1e-9 * (1 + abs(ds)):
-            break
-    return best
-
-
-def _loop(cont, br, A):
-    """Pseudo-arclength stepping with detection, mesh adaptation and stop criteria."""
-    o = cont.o
-    _record(br, cont, A)
-    ds = o["ds"]
-    steps = 0
-    since_adapt = 0
-    if not (o["p_min"] <= A.sol.p <= o["p_max"]):
-        br._finish(Status.RANGE_LEFT, f"first orbit at p={A.sol.p:.6g} outside the window")
-        return br
-    while True:
-        if steps >= o["max_points"]:
-            br._finish(Status.POINT_LIMIT, f"max_points={o['max_points']} reached at "
-                                           f"p={A.sol.p:.8g}, T={A.sol.T:.6g}")
-            return br
-        Bp, reason = cont.step(A, ds)
-        if Bp is not None:
-            cosang = Bp.tan @ (cont.weights(Bp.sol.mesh) * A.tan)
-            if cosang < 0.5 and abs(ds) > 4 * o["ds_min"]:
-                Bp, reason = None, f"tangent turned too fast (cos={cosang:.2f})"
-        if Bp is None:
-            ds *= 0.5
-            if abs(ds) < o["ds_min"]:
-                coarse = br._rows[-1][-2] > 0.1 * o["mesh_tol"]
-                br._finish(Status.MESH_TOO_COARSE if coarse else Status.STEP_COLLAPSED
-                           if "diverg" not in reason else Status.NEWTON_DIVERGED,
-                           f"step collapsed below ds_min={o['ds_min']:g} at p={A.sol.p:.8g}, "
-                           f"T={A.sol.T:.6g}: {reason}")
-                return br
-            continue
-        steps += 1
-        # ---- window: locate the boundary and stop
-        for bound in (o["p_min"], o["p_max"]):
-            if np.isfinite(bound) and (A.sol.p - bound) * (Bp.sol.p - bound) < 0:
-                Z = _locate(cont, A, ds, lambda Z: Z.sol.p - bound, A.sol.p - bound,
-                            Bp.sol.p - bound)
-                if o["detect"] and Z is not None:
-                    _detect(cont, br, A, Z[0], Z[2])
-                if Z is not None:
-                    _record(br, cont, Z[0])
-                br._finish(Status.RANGE_LEFT, f"parameter left [{o['p_min']:g}, {o['p_max']:g}]"
-                                              f" at p={bound:.8g}")
-                return br
-        if o["detect"]:
-            _detect(cont, br, A, Bp, ds)
-        _record(br, cont, Bp)
-        est = br._rows[-1][-2]
-        # a branch that grew from a Hopf point and shrinks back to zero amplitude has reached a
-        # (possibly other) Hopf point; continuing would retrace the same orbits backwards
-        amps = [r[4] for r in br._rows]
-        # back at the Hopf level, or past it: a local amplitude minimum far below the maximum
-        back = amps[-1] < 4 * amps[0] or (amps[-1] > amps[-2] and amps[-2] < 0.1 * max(amps))
-        if o["stop_at_hopf"] and len(amps) > 3 and max(amps) > 40 * amps[0] and back:
-            br._finish(Status.HOPF_REACHED, f"amplitude {amps[-1]:.3g} back to the Hopf level at "
-                                            f"p={Bp.sol.p:.10g}: the branch ends on a Hopf point")
-            return br
-        if Bp.sol.T > o["period_max"]:
-            br._finish(Status.PERIOD_LIMIT, f"period {Bp.sol.T:.6g} > period_max="
-                                            f"{o['period_max']:g} at p={Bp.sol.p:.10g}: "
-                                            f"approaching a homoclinic orbit")
-            return br
-        if est > o["mesh_tol"]:
-            br._finish(Status.MESH_TOO_COARSE,
-                       f"estimated discretisation error {est:.1e} > mesh_tol={o['mesh_tol']:g}"
-                       f" at p={Bp.sol.p:.8g} (T={Bp.sol.T:.6g}): increase ntst")
-            return br
-        # ---- step size control (AUTO-like: by Newton iteration count)
-        if Bp.iters <= 3:
-            ds = math.copysign(min(abs(ds) * 1.5, o["ds_max"]), ds)
-        elif Bp.iters >= 6:
-            ds = math.copysign(max(abs(ds) * 0.6, o["ds_min"]), ds)
-        A = Bp
-        since_adapt += 1
-        if o["adapt_mesh"] and since_adapt >= o["adapt_every"]:
-            since_adapt = 0
-            A = cont.remesh_step(A)
-
-
-def _detect(cont, br, A, Bp, ds):
-    """Check the test functions between A and Bp; locate and record special points."""
-    events = []
-    pA, pB = A.tan[-1], Bp.tan[-1]
-    # a sign change of dp/ds at noise level (|t_p| ~ 1e-10 on the almost vertical branch
-    # near a homoclinic orbit) is not a fold
-    fold = pA * pB < 0 and max(abs(pA), abs(pB)) > cont.o["fold_tol"]
-    if fold:
-        Z = _locate(cont, A, ds, lambda Z: Z.tan[-1], pA, pB)
-        if Z:
-            events.append(("LPC", Z))
-    # Multiplier-based tests only where the multipliers can be trusted: near a
-    # homoclinic orbit the discrete monodromy matrix spans 1e+-60 and its middle
-    # multipliers are noise (the trivial one shows it), which would give false PD/NS.
-    trust = max(_nontrivial(A.mu)[1], _nontrivial(Bp.mu)[1]) <= cont.o["floquet_tol"]
-    if trust and not fold and A.det_sign != Bp.det_sign:
-        Z = _bisect_sign(cont, A, ds, lambda Z: Z.det_sign, A.det_sign)
-        if Z:
-            events.append(("BP", Z))
-    for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
-        a, b = psi(A.mu), psi(Bp.mu)
-        if trust and a * b < 0:
-            Z = _locate(cont, A, ds, lambda Z, psi=psi: psi(Z.mu), a, b)
-            # a genuine zero, not a jump of the test function (multiplier reordering)
-            if not Z or abs(Z[1]) > 1e-3 * max(abs(a), abs(b)):
-                continue
-            crit = _critical_multiplier(kind, Z[0].mu)
-            if kind == "NS" and abs(crit.imag) < 1e-6:
-                continue  # neutral saddle (real mu1*mu2 = 1): not a bifurcation
-            events.append((kind, Z))
-    order = sorted(events, key=lambda e: abs(e[1][2]))
-    for kind, (Z, res, _) in order:
-        idx = _record(br, cont, Z, kind)
-        crit = _critical_multiplier(kind, Z.mu)
-        br._special.append([kind, Z.sol.p, Z.sol.T, idx, complex(crit), float(res)])
+def _branch(names, ncol, runs):
+    br = PeriodicBranch(names, ncol)
+    if len(runs) == 1:
+        # one direction: the points in the order they were computed, from the start on
+        (r,) = runs.values()
+        pts, sps = r.points, r.special
+    else:
+        pts, sps, _ = join_runs(runs)
+    for P in pts:
+        br._rows.append(P.data["row"])
+        br._sols.append(P.data["sol"])
+    counts = {}
+    for s in sps:
+        counts[s.type] = counts.get(s.type, 0) + 1
+        s.label = f"{s.type}{counts[s.type]}"
+    br.special_points = sps
+    order = list(runs)
+    names_ = {1: "forward", -1: "backward"}
+    br.statuses = {names_[d]: runs[d].status for d in order}
+    if len(order) == 1:
+        message = runs[order[0]].message
+    else:
+        message = "; ".join(f"{names_[d]}: {runs[d].status.value} ({runs[d].message})"
+                            for d in order)
+    br._finish(runs[order[0]].status, message)
+    return br

@@ -16,13 +16,14 @@ Govaerts, W. (2000). *Numerical Methods for Bifurcations of Dynamical Equilibria
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
 
 from ._common import ContinuationError, Status
-from .equilibria import Curve, CurveRun
+from .driver import ContinuationOptions, Crossing, DenseProblem, Driver, Run, join_runs, resolve_direction
+from .results import BranchResult, SpecialPoint
 from .normal_forms import MultilinearForms, lyapunov_from_system
 from .testfunctions import (FunctionSystem, critical_pair, fold_bordered, fold_borders,
                             fold_system, hopf_normalise, hopf_system, newton_square)
@@ -31,7 +32,7 @@ __all__ = ["fold_curve", "hopf_curve", "TwoParameterCurve"]
 
 
 @dataclass
-class TwoParameterCurve:
+class TwoParameterCurve(BranchResult):
     """A curve of codimension-one points in the ``(p1, p2)`` plane.
 
     Attributes
@@ -49,17 +50,17 @@ class TwoParameterCurve:
     """
 
     kind: str
-    points: pd.DataFrame
-    special: pd.DataFrame
-    status: Status
-    statuses: dict
-    message: str
     x: np.ndarray
     p1: np.ndarray
     p2: np.ndarray
     state_names: list
     omega: np.ndarray = None
     warnings: list = field(default_factory=list)
+    special_points: list = field(default_factory=list)
+
+    def to_pandas(self):
+        """The special points as a DataFrame (the same table as :attr:`special`)."""
+        return self.special
 
     def __len__(self):
         return self.p1.size
@@ -95,10 +96,6 @@ def _check_common(p1, p2, p1_range, p2_range, ds, ds_min, ds_max, directions, sc
         raise ContinuationError(f"p1={p1:g} lies outside p1_range={tuple(p1_range)}")
     if not (p2_range[0] <= p2 <= p2_range[1]):
         raise ContinuationError(f"p2={p2:g} lies outside p2_range={tuple(p2_range)}")
-    if not (0 < ds_min <= ds <= ds_max):
-        raise ContinuationError("need 0 < ds_min <= ds <= ds_max")
-    if directions not in ("both", "forward", "backward"):
-        raise ContinuationError(f"directions must be 'both', 'forward' or 'backward', got {directions!r}")
     if scale is None:
         return np.ones(n + 2)
     sc = np.asarray(scale, dtype=float).reshape(-1)
@@ -107,27 +104,88 @@ def _check_common(p1, p2, p1_range, p2_range, ds, ds_min, ds_max, directions, sc
     return sc
 
 
-def _run_both(curve, z0, t0, J0, directions):
-    order = {"both": ("forward", "backward"), "forward": ("forward",),
-             "backward": ("backward",)}[directions]
+class _CurveProblem(DenseProblem):
+    """A codimension-one curve in ``(x, p1, p2, ...)`` whose defining system has auxiliary data
+    (borders, a normalising vector) refreshed at every accepted point and restored from the
+    point a correction starts at, so that stepping and locating use the same system."""
+
+    def __init__(self, res, jac, weights, bounds, n, refresh, restore, label):
+        super().__init__(res, jac, weights, bounds, p_index=n + 1)
+        self.n = n
+        self._refresh, self._restore, self._label = refresh, restore, label
+
+    def accept(self, P):
+        z, aux = self._refresh(P.z)
+        P.z, P.J = z, None  # J=None: the driver re-linearises with the refreshed system
+        P.data["aux"] = aux
+        return P
+
+    def prepare(self, P):
+        if "aux" in P.data:
+            self._restore(P.data["aux"])
+
+    def event_args(self, P):
+        n = self.n
+        return P.z[:n].copy(), (float(P.z[n]), float(P.z[n + 1]))
+
+    def special_point(self, kind, P, **kw):
+        n = self.n
+        return SpecialPoint(type=kind, p=float(P.z[n]), p2=float(P.z[n + 1]), x=P.z[:n].copy(),
+                            z=P.z.copy(), **kw)
+
+    def label(self, z):
+        return self._label(z)
+
+
+def _run_both(drv, pb, z0, direction):
+    """Start point (auxiliary data refreshed), the runs ``direction`` asks for, joined."""
+    z, aux = pb._refresh(z0)
+    J0 = pb.jacobian(z)
+    P0 = drv.start(z, _orient_forward(pb.null_tangent(J0), pb.n + 1), J0)
+    P0.data["aux"] = aux
     runs = {}
+    order = resolve_direction(direction)
     for d in order:
-        if d == "backward" and "forward" in runs and runs["forward"].closed:
-            runs[d] = CurveRun([z0], [-t0], [J0], [0], Status.LOOP_CLOSED,
-                               "not needed: curve closed in the forward direction")
+        if d == -1 and 1 in runs and runs[1].closed:
+            runs[d] = Run([P0], [], Status.LOOP_CLOSED,
+                          "not needed: curve closed in the forward direction")
             continue
-        runs[d] = curve.run(z0, t0 if d == "forward" else -t0, J0)
-    zs, ts, Js = [], [], []
-    if "backward" in runs:
-        rb = runs["backward"]
-        zs += rb.z[::-1]; Js += rb.J[::-1]; ts += [-t for t in rb.t[::-1]]
-    if "forward" in runs:
-        rf = runs["forward"]
-        s = 1 if zs else 0
-        zs += rf.z[s:]; Js += rf.J[s:]; ts += rf.t[s:]
-    statuses = {d: runs[d].status for d in order}
-    message = "; ".join(f"{d}: {runs[d].status.value} ({runs[d].message})" for d in order)
-    return np.array(zs), np.array(ts), Js, statuses, message, order
+        runs[d] = drv.run(replace(P0, t=d * P0.t, data=dict(P0.data)))
+    pts, sps, _ = join_runs(runs)
+    names = {1: "forward", -1: "backward"}
+    statuses = {names[d]: runs[d].status for d in order}
+    message = "; ".join(f"{names[d]}: {runs[d].status.value} ({runs[d].message})" for d in order)
+    return pts, sps, statuses, message, [names[d] for d in order]
+
+
+def _options(ds, ds_min, ds_max, max_points, newton_tol, max_newton, direction, directions):
+    if direction is None:
+        direction = directions if directions is not None else "both"
+    return ContinuationOptions.build(ds=ds, ds_min=ds_min, ds_max=ds_max, max_points=max_points,
+                                     newton_tol=newton_tol, max_newton=max_newton,
+                                     direction=direction)
+
+
+def _arclength(pb, Z):
+    return np.concatenate([[0.0], np.cumsum(np.sqrt(np.sum(pb.w * np.diff(Z, axis=0) ** 2,
+                                                          axis=1)))])
+
+
+CURVE_COLUMNS = ["type", "p1", "p2", "x", "residual", "test_value", "refined", "index"]
+
+
+def _result(kind, sps, points, statuses, message, order, Z, n, names, omega=None):
+    sps = sorted(sps, key=lambda s: s.index)
+    for s in sps:
+        s.p2 = float(s.z[n + 1]) if s.z is not None else s.p2
+    rows = [dict(type=s.type, p1=s.p, p2=s.p2, x=s.x, residual=s.residual,
+                 test_value=s.test_value, refined=s.refined, index=s.index) for s in sps]
+    df = pd.DataFrame(rows, columns=CURVE_COLUMNS).astype(
+        {"p1": float, "p2": float, "residual": float, "test_value": float})
+    return TwoParameterCurve(points=points, special=df, status=statuses[order[0]],
+                             statuses=statuses, message=message, kind=kind, x=Z[:, :n].copy(),
+                             p1=Z[:, n].copy(), p2=Z[:, n + 1].copy(), state_names=names,
+                             omega=omega, special_points=sps)
 
 
 def _orient_forward(t0, k):
@@ -135,31 +193,24 @@ def _orient_forward(t0, k):
     return -t0 if ref < 0 else t0
 
 
-def _special_frame(rows):
-    cols = ["type", "p1", "p2", "x", "residual", "test_value", "refined", "index"]
-    df = pd.DataFrame([{c: r.get(c) for c in cols} for r in rows], columns=cols)
-    return df.astype({"p1": float, "p2": float, "residual": float, "test_value": float})
+def _scan(drv, pts, psis, name, residual_fn, n):
+    """Locate every sign change of the sampled test function ``psis(z, J, i)`` with the driver.
 
-
-def _scan(curve, Z, T, Js, psis, name, residual_fn, n, prepare=None):
-    """Locate every sign change of the sampled test function ``psis(z, J, i)``.
-
-    ``prepare(i)`` restores interval-local auxiliary data (borders, normalising vectors) so the
-    defining system used while locating is the one that was used while stepping there.
+    Each location starts from ``pts[i]``, whose auxiliary data (borders, normalising vector) the
+    problem restores, so the defining system used while locating is the one used while stepping.
     """
-    rows = []
-    vals = np.array([psis(Z[i], Js[i], i) for i in range(len(Z))])
-    for i in range(len(Z) - 1):
+    out = []
+    vals = np.array([psis(P.z, P.J, i) for i, P in enumerate(pts)])
+    for i in range(len(pts) - 1):
         if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
-            if prepare is not None:
-                prepare(i)
-            fun = lambda z, J: psis(z, J, i)
-            zl, Jl, val = curve.locate(Z[i], T[i], Js[i], Z[i + 1], fun, vals[i], vals[i + 1],
-                                       rel_tol=1e-9)
-            rows.append(dict(type=name, p1=float(zl[n]), p2=float(zl[n + 1]), x=zl[:n].copy(),
-                             residual=residual_fn(zl), test_value=float(val), refined=True,
-                             index=i))
-    return rows
+            c = Crossing(name, lambda Z, i=i: psis(Z.z, Z.J, i), vals[i], vals[i + 1], tol=1e-9)
+            loc = drv.locate(pts[i], pts[i + 1], c)
+            if loc is None:
+                continue
+            Z, val, _ = loc
+            out.append(drv.pb.special_point(name, Z, residual=residual_fn(Z.z),
+                                            test_value=float(val), refined=True, index=i))
+    return out
 
 
 # ------------------------------------------------------------------------------ fold curves
@@ -184,7 +235,7 @@ def _start(f2, start, p2_0, p1_range, p2_range, jac, state_names, vectorized, ds
 def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, np.inf),
                jac=None, state_names=None, *, vectorized=False, ds=0.01, ds_min=1e-8,
                ds_max=0.5, max_points=2000, newton_tol=1e-10, max_newton=12,
-               directions="both", scale=None, detect=("CP", "BT")):
+               direction=None, directions=None, scale=None, detect=("CP", "BT"), events=None):
     """Continue a fold (limit point) of equilibria in two parameters.
 
     Parameters
@@ -204,10 +255,18 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         Names of the states (columns of ``points``).
     vectorized : bool
         ``f2`` accepts ``X`` of shape ``(n, k)`` (finite-difference Jacobians in one call).
-    ds, ds_min, ds_max, max_points, newton_tol, max_newton, directions, scale
-        As in :func:`~b1ctrl.continuation.equilibria`; 'forward' is increasing ``p2``;
-        ``scale`` has ``n + 2`` entries ``(x, p1, p2)``.
+    ds, ds_min, ds_max, max_points, newton_tol, max_newton, scale
+        As in :func:`~b1ctrl.continuation.equilibria`; ``scale`` has ``n + 2`` entries
+        ``(x, p1, p2)``.
+    direction : {'both', 'forward', 'backward', 1, -1}
+        Default 'both'; 'forward' is increasing ``p2``.
+    directions : str, optional
+        Alias of ``direction``.
     detect : sequence of {'CP', 'BT'}
+        Codimension-two points to locate.
+    events : sequence of Event or dict, optional
+        User events ``fun(x, (p1, p2)) -> float``, located along the curve and reported in
+        ``special`` with ``type`` the label; terminal ones end the curve.
 
     Returns
     -------
@@ -233,22 +292,23 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     def jacz(z):
         return fold_system(sys, z[:n], z[n:], bord["b"], bord["c"])[1]
 
-    def accept(z):
+    def refresh(z):
         A = sys.jac(z[:n], z[n:])[:, :n]
         v, w, _ = fold_bordered(A, bord["b"], bord["c"])
         bord["b"], bord["c"] = w / np.linalg.norm(w), v / np.linalg.norm(v)
-        return z, True
+        return z, (bord["b"], bord["c"])
 
-    curve = Curve(res, jacz, 1.0 / sc**2, [(n, *p1_range), (n + 1, *p2_range)], ds=ds,
-                  ds_min=ds_min, ds_max=ds_max, max_points=max_points, newton_tol=newton_tol,
-                  max_newton=max_newton, accept=accept,
-                  label=lambda z: f"(p1, p2)=({z[n]:.8g}, {z[n + 1]:.8g})")
-    z0 = np.concatenate([y, [p2_0]])
-    accept(z0)
-    J0 = jacz(z0)
-    t0 = _orient_forward(curve.tangent(J0), n + 1)
-    Z, T, Js, statuses, message, order = _run_both(curve, z0, t0, J0, directions)
+    def restore(aux):
+        bord["b"], bord["c"] = aux
 
+    pb = _CurveProblem(res, jacz, 1.0 / sc**2, [(n, *p1_range), (n + 1, *p2_range)], n, refresh,
+                       restore, lambda z: f"(p1, p2)=({z[n]:.8g}, {z[n + 1]:.8g})")
+    drv = Driver(pb, _options(ds, ds_min, ds_max, max_points, newton_tol, max_newton,
+                              direction, directions), events)
+    pts, events_found, statuses, message, order = _run_both(drv, pb, np.concatenate([y, [p2_0]]),
+                                                            drv.o.direction)
+    Z = np.array([P.z for P in pts])
+    Js = [P.J for P in pts]
     residual_fn = lambda z: float(np.max(np.abs(res(z))))
     resid = np.empty(len(Z))
     for i, z in enumerate(Z):
@@ -258,8 +318,7 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     points = pd.DataFrame({"p1": Z[:, n], "p2": Z[:, n + 1]})
     for i, nm in enumerate(names):
         points[nm] = Z[:, i]
-    points["arclength"] = np.concatenate(
-        [[0.0], np.cumsum([curve.wnorm(Z[i + 1] - Z[i]) for i in range(len(Z) - 1)])])
+    points["arclength"] = _arclength(pb, Z)
     points["residual"] = resid
 
     # Null vectors oriented continuously along the curve, for the codimension-two tests.
@@ -286,25 +345,21 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         v, w = nullvecs(z, J, i)
         return float(w @ MultilinearForms(sys, z[:n], z[n:]).B2(v)[0])
 
-    def prepare(i):
-        bord["b"], bord["c"] = W[i].copy(), V[i].copy()
-
     rows = []
     detect = tuple(d.upper() for d in detect)
     if "BT" in detect:
-        rows += _scan(curve, Z, T, Js, psi_bt, "BT", residual_fn, n, prepare)
+        rows += _scan(drv, pts, psi_bt, "BT", residual_fn, n)
     if "CP" in detect:
-        rows += _scan(curve, Z, T, Js, psi_cp, "CP", residual_fn, n, prepare)
-    special = _special_frame(sorted(rows, key=lambda r: r["index"]))
-    return TwoParameterCurve("LP", points, special, statuses[order[0]], statuses, message,
-                             Z[:, :n].copy(), Z[:, n].copy(), Z[:, n + 1].copy(), names)
+        rows += _scan(drv, pts, psi_cp, "CP", residual_fn, n)
+    return _result("LP", rows + events_found, points, statuses, message, order, Z, n, names)
 
 
 # ------------------------------------------------------------------------------ Hopf curves
 def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, np.inf),
                jac=None, state_names=None, *, vectorized=False, ds=0.01, ds_min=1e-8,
                ds_max=0.5, max_points=2000, newton_tol=1e-10, max_newton=12,
-               directions="both", scale=None, lyapunov=True, detect=("GH",)):
+               direction=None, directions=None, scale=None, lyapunov=True, detect=("GH",),
+               events=None):
     """Continue a Hopf point of equilibria in two parameters.
 
     Parameters
@@ -316,8 +371,8 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         and ``eigenvector``) or ``(x, p1)`` near a Hopf point at ``p2 = p2_0``.
     p2_0 : float
         Value of the second parameter at the start.
-    p1_range, p2_range, jac, state_names, vectorized, ds, ds_min, ds_max, max_points, newton_tol,
-    max_newton, directions, scale
+    p1_range, p2_range, jac, state_names, vectorized, ds, ds_min, ds_max, max_points,
+    newton_tol, max_newton, direction, directions, scale, events
         As in :func:`fold_curve`.
     lyapunov : bool
         Compute the first Lyapunov coefficient at every point (column ``l1``) and locate
@@ -355,13 +410,16 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         x, pr, om, qr, qi = unpack(z)
         return hopf_system(sys, x, pr, om, qr, qi, nrm["c"])[1]
 
-    def accept(z):
+    def refresh(z):
         x, pr, om, qr, qi = unpack(z)
         q = hopf_normalise(qr + 1j * qi)
         nrm["c"] = q.real / (q.real @ q.real)
         z = z.copy()
         z[n + 3:2 * n + 3], z[2 * n + 3:] = q.real, q.imag
-        return z, True
+        return z, nrm["c"]
+
+    def restore(c):
+        nrm["c"] = c
 
     def rj_fixed(y):  # drop the p2 column: square start problem at fixed p2
         z = np.concatenate([y[:n + 1], [p2_0], y[n + 1:]])
@@ -377,14 +435,12 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     w = np.zeros(M)
     w[:n + 2] = 1.0 / sc**2
     w[n + 2] = 1.0  # omega counts in the arclength; the eigenvector does not
-    curve = Curve(res, jacz, w, [(n, *p1_range), (n + 1, *p2_range)], ds=ds, ds_min=ds_min,
-                  ds_max=ds_max, max_points=max_points, newton_tol=newton_tol,
-                  max_newton=max_newton, accept=accept,
-                  label=lambda z: f"(p1, p2)=({z[n]:.8g}, {z[n + 1]:.8g}), omega={z[n + 2]:.6g}")
-    z0, _ = accept(z0)
-    J0 = jacz(z0)
-    t0 = _orient_forward(curve.tangent(J0), n + 1)
-    Z, T, Js, statuses, message, order = _run_both(curve, z0, t0, J0, directions)
+    pb = _CurveProblem(res, jacz, w, [(n, *p1_range), (n + 1, *p2_range)], n, refresh, restore,
+                       lambda z: f"(p1, p2)=({z[n]:.8g}, {z[n + 1]:.8g}), omega={z[n + 2]:.6g}")
+    drv = Driver(pb, _options(ds, ds_min, ds_max, max_points, newton_tol, max_newton,
+                              direction, directions), events)
+    pts, events_found, statuses, message, order = _run_both(drv, pb, z0, drv.o.direction)
+    Z = np.array([P.z for P in pts])
 
     def residual_fn(z):
         qr = z[n + 3:2 * n + 3]
@@ -397,8 +453,7 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         points[nm] = Z[:, i]
     points["omega"] = om
     points["period"] = 2 * np.pi / om
-    points["arclength"] = np.concatenate(
-        [[0.0], np.cumsum([curve.wnorm(Z[i + 1] - Z[i]) for i in range(len(Z) - 1)])])
+    points["arclength"] = _arclength(pb, Z)
     points["residual"] = [residual_fn(z) for z in Z]
 
     def l1_at(z, J=None, i=None):
@@ -412,12 +467,6 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     if lyapunov:
         points["l1"] = [l1_at(z) for z in Z]
         if "GH" in tuple(d.upper() for d in detect):
-            def prepare(i):
-                qr = Z[i, n + 3:2 * n + 3]
-                nrm["c"] = qr / (qr @ qr)
-
-            rows = _scan(curve, Z, T, Js, l1_at, "GH", residual_fn, n, prepare)
-    special = _special_frame(rows)
-    return TwoParameterCurve("HB", points, special, statuses[order[0]], statuses, message,
-                             Z[:, :n].copy(), Z[:, n].copy(), Z[:, n + 1].copy(), names,
-                             omega=om.copy())
+            rows = _scan(drv, pts, l1_at, "GH", residual_fn, n)
+    return _result("HB", rows + events_found, points, statuses, message, order, Z, n, names,
+                   omega=om.copy())

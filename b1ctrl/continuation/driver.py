@@ -1,0 +1,754 @@
+"""The one pseudo-arclength driver of the engine: predictor, corrector, step control, events.
+
+Equilibria, periodic orbits and two-parameter curves are all curves ``G(z) = 0`` with
+``G: R^{N+1} -> R^N``. A *problem* (:class:`Problem`) knows its curve: the residual, its
+Jacobian, how to solve the bordered linear system, the arclength metric, its test functions
+and how to refine a located special point. The :class:`Driver` owns everything else, in the
+manner of scipy's ``OdeSolver``: the tangent predictor, the Newton corrector on the
+pseudo-arclength hyperplane (Keller 1977), step-size control with retries of a failed step at
+half the step before giving up, exact stops on parameter bounds, location of every sign change
+of a test function or user event by regula falsi along the branch, loop closure, status and
+message.
+
+References
+----------
+Allgower, E. L. & Georg, K. (1990). *Numerical Continuation Methods*. Springer, ch. 2, 9.
+Doedel, E. J. et al. *AUTO-07p: Continuation and bifurcation software for ODEs* (manual).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from ._common import ContinuationError, Status
+from .results import SpecialPoint, as_events
+
+__all__ = ["ContinuationOptions", "Problem", "DenseProblem", "Driver", "Point", "Crossing",
+           "Run", "join_runs", "resolve_direction"]
+
+
+# =============================================================================== options
+@dataclass
+class ContinuationOptions:
+    """Options of the arclength driver (one vocabulary for every branch type).
+
+    Attributes
+    ----------
+    ds, ds_min, ds_max : float
+        Initial, smallest and largest pseudo-arclength step (in the problem's metric).
+    max_newton : int
+        Newton iterations per corrector call (alias ``newton_maxiter``).
+    newton_tol : float
+        Newton converges when ``max|dz| <= newton_tol * (1 + max|z|)``.
+    max_points : int
+        Points per direction, the start included.
+    direction : {'both', 'forward', 'backward', 1, -1}
+        'forward' (or 1) starts towards increasing parameter, 'backward' (-1) towards
+        decreasing; 'both' runs both and joins them into one branch (start point once).
+    cos_min : float
+        A step is retried smaller when the cosine between consecutive tangents falls below this
+        (guards against jumping between branches).
+    max_dist : float
+        A step is retried smaller when the corrector moved more than ``max_dist * ds``.
+    """
+
+    ds: float = 0.01
+    ds_min: float = 1e-8
+    ds_max: float = 0.5
+    max_newton: int = 12
+    newton_tol: float = 1e-10
+    max_points: int = 2000
+    direction: object = "both"
+    cos_min: float = 0.9
+    max_dist: float = 2.0
+
+    ALIASES = {"newton_maxiter": "max_newton", "directions": "direction"}
+
+    @classmethod
+    def build(cls, defaults=None, **kw):
+        """Options from keyword arguments, with aliases and validation.
+
+        Parameters
+        ----------
+        defaults : dict, optional
+            Branch-type defaults, overridden by ``kw``.
+        **kw
+            Option values; ``None`` means "the default"; ``newton_maxiter`` and ``directions``
+            are accepted as aliases of ``max_newton`` and ``direction``.
+
+        Returns
+        -------
+        ContinuationOptions
+
+        Raises
+        ------
+        ContinuationError
+            Unknown option or inconsistent step sizes.
+        """
+        vals = dict(defaults or {})
+        names = {f.name for f in fields(cls)}
+        for k, v in kw.items():
+            k = cls.ALIASES.get(k, k)
+            if k not in names:
+                raise ContinuationError(f"unknown continuation option {k!r}")
+            if v is not None:
+                vals[k] = v
+        o = cls(**vals)
+        o.ds, o.ds_min, o.ds_max = float(o.ds), float(o.ds_min), float(o.ds_max)
+        if not (0 < o.ds_min <= abs(o.ds) <= o.ds_max):
+            raise ContinuationError("need 0 < ds_min <= ds <= ds_max")
+        if not (o.newton_tol > 0):
+            raise ContinuationError("newton_tol must be positive")
+        if not (isinstance(o.max_points, (int, np.integer)) and o.max_points >= 1):
+            raise ContinuationError(f"max_points must be a positive integer, got {o.max_points!r}")
+        o.max_newton = int(o.max_newton)
+        resolve_direction(o.direction)
+        return o
+
+
+def resolve_direction(direction):
+    """The runs a ``direction`` asks for: a tuple of +1 (increasing parameter) and/or -1.
+
+    Parameters
+    ----------
+    direction : {'both', 'forward', 'backward', 1, -1}
+
+    Returns
+    -------
+    tuple of int
+        ``(1, -1)`` for 'both' (forward first), ``(1,)`` or ``(-1,)``.
+    """
+    table = {"both": (1, -1), "forward": (1,), "backward": (-1,), 1: (1,), -1: (-1,)}
+    try:
+        return table[direction]
+    except (KeyError, TypeError):
+        raise ContinuationError(
+            "direction must be 'both', 'forward', 'backward', +1 or -1 "
+            f"(directions= is an alias), got {direction!r}") from None
+
+
+# =============================================================================== problem
+@dataclass
+class Point:
+    """A converged point of the curve: ``z``, unit tangent ``t``, Jacobian ``J``, extras."""
+
+    z: np.ndarray
+    t: np.ndarray
+    J: object
+    iters: int = 0
+    data: dict = field(default_factory=dict)
+    kind: str = ""
+
+
+@dataclass
+class Crossing:
+    """A test function that changes sign between two points, to be located by the driver.
+
+    ``psi(point) -> float``; ``a, b`` its values at the ends; ``sign_only``: only the sign of
+    ``psi`` is meaningful (bisection instead of regula falsi); ``tol``: relative arclength
+    tolerance of the location.
+    """
+
+    kind: str
+    psi: object
+    a: float
+    b: float
+    tol: float = 1e-10
+    sign_only: bool = False
+
+
+class Problem:
+    """Interface between a curve and the :class:`Driver` (override what the curve needs).
+
+    Required: :meth:`residual`, :meth:`jacobian`, :meth:`factor`, :meth:`weights`.
+    Optional hooks have do-nothing defaults.
+
+    Attributes
+    ----------
+    chord : bool
+        Reuse the Jacobian of the previous iterate while Newton converges fast (dense problems);
+        ``False``: a fresh Jacobian at every iterate (it comes with the residual anyway).
+    bounds : list of (index, lo, hi)
+        The branch stops exactly on ``z[index] = lo`` or ``hi``.
+    p_index : int
+        Index of the continuation parameter in ``z`` ('forward' means it increases).
+    insert_special : bool
+        Record located special points as points of the branch (periodic orbits do).
+    closure : bool
+        Check whether the branch closes on itself (isolas).
+    """
+
+    chord = True
+    bounds = ()
+    p_index = -1
+    insert_special = False
+    closure = True
+
+    # ---- required ------------------------------------------------------------------
+    def residual(self, z):
+        """``G(z)``, shape (N,)."""
+        raise NotImplementedError
+
+    def jacobian(self, z):
+        """``dG/dz`` at ``z`` in the problem's own representation (dense: (N, N+1))."""
+        raise NotImplementedError
+
+    def linearize(self, z):
+        """``(G(z), dG/dz)`` together (override when they share work)."""
+        return self.residual(z), self.jacobian(z)
+
+    def factor(self, J, row):
+        """A solver for ``[J; row] dz = rhs``: an object with ``solve(rhs)``, or None if singular."""
+        raise NotImplementedError
+
+    def weights(self, z):
+        """Arclength metric ``|dz|^2 = sum(w dz^2)``, shape (N+1,)."""
+        raise NotImplementedError
+
+    # ---- optional hooks --------------------------------------------------------------
+    def check(self, z):
+        """Reason why a converged ``z`` is unacceptable (e.g. period <= 0), or None."""
+        return None
+
+    def finish(self, point, factor):
+        """Fill ``point.data`` at a converged point (``factor`` solves its bordered system)."""
+
+    def describe(self, point):
+        """Compute what is recorded about a point of the branch (called once per point)."""
+
+    def prepare(self, point):
+        """Set the references a correction from ``point`` uses (e.g. the phase condition)."""
+
+    def adapt(self, point, steps):
+        """Before the next step from ``point``: return it, possibly on a new mesh."""
+        return point
+
+    def accept(self, point):
+        """After a step is accepted (and its crossings located): return the point to keep."""
+        return point
+
+    def crossings(self, A, B, first):
+        """Test functions that change sign between consecutive points A and B (list of Crossing).
+
+        ``first`` is True on the first step of a run.
+        """
+        return []
+
+    def refine(self, crossing, located, A, B):
+        """A :class:`SpecialPoint` from a located zero of ``crossing.psi``, or None to drop it."""
+        return None
+
+    def stop(self, point, points):
+        """``(Status, message)`` to end the run after ``point``, or None to go on."""
+        return None
+
+    def failure(self, point, reason):
+        """Status for a run whose step collapsed at ``point`` for ``reason``."""
+        return Status.STEP_COLLAPSED
+
+    def event_args(self, point):
+        """The arguments ``(x, p)`` a user event function receives at ``point``."""
+        raise NotImplementedError
+
+    def special_point(self, kind, point, **kw):
+        """A :class:`SpecialPoint` at a located (unrefined) point."""
+        x, p = self.event_args(point)
+        return SpecialPoint(type=kind, p=float(np.atleast_1d(p)[0]), x=np.array(x), z=point.z.copy(), **kw)
+
+    def label(self, z):
+        """Short text locating ``z`` in messages."""
+        return f"p={z[self.p_index]:.8g}"
+
+
+class _DenseFactor:
+    def __init__(self, M):
+        self.M = M
+
+    def solve(self, rhs):
+        return np.linalg.solve(self.M, rhs)
+
+
+class DenseProblem(Problem):
+    """A curve with a small dense Jacobian ``(N, N+1)`` given by two callables.
+
+    Parameters
+    ----------
+    res : callable
+        ``z -> G(z)``.
+    jac : callable
+        ``z -> dG/dz``.
+    weights : ndarray (N+1,)
+        Arclength metric (zero weights exclude auxiliary unknowns such as eigenvectors).
+    bounds : list of (index, lo, hi)
+    p_index : int
+        Which component of ``z`` 'forward' increases.
+    """
+
+    def __init__(self, res, jac, weights, bounds=(), p_index=-1):
+        self.res = res
+        self.jac = jac
+        self.w = np.asarray(weights, dtype=float)
+        self.bounds = list(bounds)
+        self.p_index = p_index
+
+    def residual(self, z):
+        return self.res(z)
+
+    def jacobian(self, z):
+        return self.jac(z)
+
+    def factor(self, J, row):
+        M = np.vstack([J, row])
+        return _DenseFactor(M) if np.all(np.isfinite(M)) else None
+
+    def weights(self, z):
+        return self.w
+
+    def null_tangent(self, J):
+        """Unit null vector of ``J`` (for a start without a reference direction)."""
+        return np.linalg.svd(J)[2][-1]
+
+
+# =============================================================================== runs
+@dataclass
+class Run:
+    """One direction of a branch: its points, located special points, status and message."""
+
+    points: list
+    special: list
+    status: Status
+    message: str
+    closed: bool = False
+
+
+def join_runs(runs):
+    """Join a backward and a forward run into one branch (start point once).
+
+    Parameters
+    ----------
+    runs : dict {+1: Run, -1: Run}, either key optional
+
+    Returns
+    -------
+    points : list of Point
+        Backward run reversed (tangents re-oriented along the joined branch), then forward.
+    special : list of SpecialPoint
+        With ``index`` remapped to the joined list, in branch order.
+    istart : int
+        Position of the start point.
+    """
+    points, special = [], []
+    istart = 0
+    if -1 in runs:
+        rb = runs[-1]
+        L = len(rb.points)
+        for P in rb.points[::-1]:
+            points.append(replace(P, t=-P.t))
+        istart = L - 1
+        for s in sorted(rb.special, key=lambda s: -s.index):
+            # inserted points keep their row; others mark the start of their (reversed) step
+            s.index = L - 1 - s.index if s.inserted else L - 2 - s.index
+            special.append(s)
+    if 1 in runs:
+        rf = runs[1]
+        off = len(points) - 1 if points else 0
+        points += rf.points[1:] if points else rf.points
+        for s in rf.special:
+            s.index += off
+            special.append(s)
+    return points, special, istart
+
+
+# =============================================================================== driver
+class Driver:
+    """Pseudo-arclength continuation of a :class:`Problem`.
+
+    Parameters
+    ----------
+    problem : Problem
+    options : ContinuationOptions
+    events : sequence of Event or dict, optional
+        User events located along the branch (see :class:`~b1ctrl.continuation.results.Event`).
+    """
+
+    def __init__(self, problem, options, events=None):
+        self.pb = problem
+        self.o = options
+        self.events = as_events(events)
+
+    # ---------------------------------------------------------------- linear algebra
+    def wdot(self, a, b, w=None):
+        w = self.pb.weights(a) if w is None else w
+        return float(np.sum(w * a * b))
+
+    def wnorm(self, a, w=None):
+        return math.sqrt(max(self.wdot(a, a, w), 0.0))
+
+    def correct(self, zp, row, target=0.0, t_ref=None, J0=None, max_newton=None):
+        """Newton on ``[G(z); row.(z - zp) - target] = 0`` from ``zp``.
+
+        Parameters
+        ----------
+        zp : ndarray
+            Predictor.
+        row : ndarray
+            The scalar constraint added to ``G``: pseudo-arclength ``w * t``, or a unit vector
+            to fix one component.
+        target : float
+        t_ref : ndarray, optional
+            Orientation of the tangent at the solution (default: ``row``).
+        J0 : optional
+            Jacobian to start a chord iteration with (dense problems).
+        max_newton : int, optional
+
+        Returns
+        -------
+        (Point, None) or (None, reason)
+        """
+        pb = self.pb
+        tol = self.o.newton_tol
+        maxit = self.o.max_newton if max_newton is None else max_newton
+        z = np.array(zp, dtype=float)
+        J = J0 if pb.chord else None
+        fresh = J is None
+        last = np.inf
+        for it in range(1, maxit + 1):
+            try:
+                if J is None or not pb.chord:
+                    G, J = pb.linearize(z)
+                    fresh = True
+                else:
+                    G = pb.residual(z)
+            except FloatingPointError as exc:
+                return None, str(exc)
+            if not np.all(np.isfinite(G)):
+                return None, "Newton did not converge (non-finite residual)"
+            F = pb.factor(J, row)
+            if F is None:
+                return None, "singular Jacobian"
+            try:
+                dz = -F.solve(np.concatenate([G, [row @ (z - zp) - target]]))
+            except (np.linalg.LinAlgError, RuntimeError):
+                return None, "singular Jacobian"
+            if not np.all(np.isfinite(dz)):
+                return None, "non-finite Newton update"
+            z = z + dz
+            step = float(np.max(np.abs(dz)))
+            if step <= tol * (1.0 + float(np.max(np.abs(z)))):
+                bad = pb.check(z)
+                if bad:
+                    return None, bad
+                return self.finish(z, J if not pb.chord else None, t_ref if t_ref is not None else row,
+                                   it, factor=None if pb.chord else F)
+            if step > 0.5 * last:
+                if pb.chord and not fresh:
+                    J = None  # chord convergence too slow: refresh the Jacobian
+                elif it > 2 and step > 2.0 * last:
+                    return None, f"Newton diverging (update {step:.1e})"
+            elif pb.chord:
+                fresh = False
+            last = step
+        return None, f"Newton did not converge in {maxit} iterations"
+
+    def finish(self, z, J, t_ref, iters=0, factor=None):
+        """A :class:`Point` at a converged ``z``: Jacobian, unit tangent oriented along
+        ``t_ref`` (the null vector of ``J`` from ``[J; w t_ref] t = e_last``), problem data."""
+        pb = self.pb
+        w = pb.weights(z)
+        if J is None:
+            try:
+                J = pb.jacobian(z)
+            except FloatingPointError as exc:
+                return None, str(exc)
+        if t_ref is None:
+            t_ref = pb.null_tangent(J)
+        if factor is None:
+            factor = pb.factor(J, w * t_ref)
+        t = None
+        if factor is not None:
+            e = np.zeros(z.size)
+            e[-1] = 1.0
+            try:
+                t = factor.solve(e)
+            except (np.linalg.LinAlgError, RuntimeError):
+                t = None
+        if t is None or not np.all(np.isfinite(t)):
+            if not hasattr(pb, "null_tangent"):
+                return None, "singular Jacobian at the converged point"
+            t = pb.null_tangent(J)
+            factor = pb.factor(J, w * t)
+        nt = self.wnorm(t, w) or float(np.linalg.norm(t))
+        t = t / nt
+        if t_ref is not None and np.sum(w * t * t_ref) < 0:
+            t = -t
+        P = Point(z, t, J, iters)
+        pb.finish(P, factor)
+        return P, None
+
+    def start(self, z, t_guess, J=None):
+        """The start point of a run: ``z`` converged, its tangent along ``t_guess``.
+
+        The problem data at the start are computed with the same arclength border as every
+        later point, so that a test function built from them (e.g. the sign of a determinant)
+        does not change sign spuriously on the first step.
+        """
+        P, reason = self.finish(np.asarray(z, dtype=float), J, t_guess)
+        if P is None:
+            raise ContinuationError(f"cannot start: {reason}")
+        P, reason = self.finish(P.z, P.J, P.t)
+        if P is None:
+            raise ContinuationError(f"cannot start: {reason}")
+        self.pb.describe(P)
+        return P
+
+    def step(self, A, ds):
+        """Pseudo-arclength step of length ``ds`` from ``A`` (a :class:`Point`)."""
+        # A fresh Jacobian at the predictor: quadratic convergence makes the iteration count a
+        # reliable step-size signal, and at a branch point A's Jacobian is singular on the
+        # hyperplane of the second branch.
+        self.pb.prepare(A)
+        return self.correct(A.z + ds * A.t, self.pb.weights(A.z) * A.t, 0.0, t_ref=A.t)
+
+    # ---------------------------------------------------------------- location
+    def locate(self, A, B, c):
+        """Zero of ``c.psi`` on the branch between ``A`` and ``B`` (a :class:`Crossing`).
+
+        Illinois regula falsi in the arclength ``s`` measured along ``A``'s tangent, each
+        trial point corrected onto the branch; bisection for sign-only test functions.
+        Returns the best point found, or None.
+        """
+        sa, sb = 0.0, self.wdot(A.t, B.z - A.z)
+        fa, fb = c.a, c.b
+        best = None
+        side = 0
+        for _ in range(60 if c.sign_only else 40):
+            if c.sign_only or fb == fa:
+                s = 0.5 * (sa + sb)
+            else:
+                s = sb - fb * (sb - sa) / (fb - fa)
+                if not (min(sa, sb) < s < max(sa, sb)):
+                    s = 0.5 * (sa + sb)
+            Z, _ = self.step(A, s)
+            if Z is None:
+                s = 0.5 * (sa + sb)
+                Z, _ = self.step(A, s)
+                if Z is None:
+                    break
+            fs = c.psi(Z)
+            if not np.isfinite(fs):
+                break
+            best = (Z, fs, s)
+            if fs == 0.0 or abs(sb - sa) < c.tol * (abs(sb) + abs(sa) + 1e-300):
+                break
+            if np.sign(fs) == np.sign(fb):
+                sb, fb = s, fs
+                if side == -1:
+                    fa *= 0.5
+                side = -1
+            else:
+                sa, fa = s, fs
+                if side == 1:
+                    fb *= 0.5
+                side = 1
+        return best
+
+    def _event_crossings(self, A, B):
+        out = []
+        for ev in self.events:
+            a, b = self._event_value(A, ev), self._event_value(B, ev)
+            if np.isfinite(a) and np.isfinite(b) and a * b < 0:
+                out.append(Crossing(ev.label, lambda P, ev=ev: self._event_value(P, ev), a, b,
+                                    tol=1e-12))
+        return out
+
+    def _event_value(self, P, ev):
+        cache = P.data.setdefault("events", {})
+        if ev.label not in cache:
+            x, p = self.pb.event_args(P)
+            try:
+                cache[ev.label] = float(ev.fun(x, p))
+            except Exception as exc:  # the user's function failed: an argument error
+                raise ContinuationError(
+                    f"event {ev.label!r} raised {type(exc).__name__}: {exc}") from exc
+        return cache[ev.label]
+
+    def detect(self, A, B, first):
+        """Locate and refine the special points between ``A`` and ``B``.
+
+        Returns a list of ``(SpecialPoint, located Point, terminal)`` in branch order. No point
+        is reported at ``A`` when ``A`` is the start of the run: a located zero closer to it
+        than the location tolerance is dropped.
+        """
+        found = []
+        user = {e.label: e for e in self.events}
+        for c in list(self.pb.crossings(A, B, first)) + self._event_crossings(A, B):
+            loc = self.locate(A, B, c)
+            if loc is None:
+                continue
+            Z, val, s = loc
+            if first and abs(s) <= 1e-9 * max(abs(self.wdot(A.t, B.z - A.z)), 1e-300):
+                continue
+            if c.kind in user:
+                sp = self.pb.special_point(c.kind, Z, residual=abs(val), test_value=val)
+            else:
+                sp = self.pb.refine(c, Z, A, B)
+            if sp is None:
+                continue
+            sp.test_value = float(val) if not np.isfinite(sp.test_value) else sp.test_value
+            found.append((s, sp, Z, c.kind in user and user[c.kind].terminal))
+        found.sort(key=lambda e: abs(e[0]))
+        return [(sp, Z, term) for _, sp, Z, term in found]
+
+    # ---------------------------------------------------------------- the loop
+    def _clip(self, A, B, k, bound):
+        """Point of the branch on ``z[k] = bound`` from the linear interpolant of A and B."""
+        lam = (bound - A.z[k]) / (B.z[k] - A.z[k])
+        zi = A.z + lam * (B.z - A.z)
+        zi[k] = bound
+        row = np.zeros_like(zi)
+        row[k] = 1.0
+        self.pb.prepare(A)
+        C, _ = self.correct(zi, row, 0.0, t_ref=A.t, J0=A.J)
+        if C is not None:
+            C.z[k] = bound
+        return C
+
+    def run(self, P0, free_first=False):
+        """Follow the branch from the start point ``P0`` along ``P0.t``.
+
+        Parameters
+        ----------
+        P0 : Point
+        free_first : bool
+            At a branch point ``P0.t`` is only a direction into the new branch: the first step
+            is allowed to move further and turn.
+
+        Returns
+        -------
+        Run
+        """
+        o, pb = self.o, self.pb
+        pts, special = [P0], []  # P0 was described by start()
+        P = P0
+        ds = abs(o.ds)
+        travelled = 0.0
+        steps = 0
+        status, message, closed = Status.POINT_LIMIT, "", False
+
+        while True:
+            if len(pts) >= o.max_points:
+                status = Status.POINT_LIMIT
+                message = f"point limit max_points={o.max_points} reached at {pb.label(P.z)}"
+                break
+            P = pb.adapt(P, steps)
+            Q, reason = self.step(P, ds)
+            if Q is not None:
+                w = pb.weights(Q.z)
+                dist = self.wnorm(Q.z - P.z, w)
+                cosang = float(np.sum(w * Q.t * P.t))
+                if free_first and steps == 0:
+                    if dist == 0.0 or dist > 10.0 * ds:
+                        Q, reason = None, "corrector moved too far"
+                elif dist > o.max_dist * ds or dist == 0.0:
+                    Q, reason = None, "corrector moved too far"
+                elif cosang < o.cos_min and ds > 10 * o.ds_min:
+                    Q, reason = None, f"tangent turned too fast (cos={cosang:.2f})"
+            if Q is None:
+                ds *= 0.5  # retry the step at half the length before giving up
+                if ds < o.ds_min:
+                    status = pb.failure(P, reason)
+                    message = (f"step size fell below ds_min={o.ds_min:g} at {pb.label(P.z)} "
+                               f"({reason})")
+                    break
+                continue
+            steps += 1
+            first = steps == 1
+            pb.describe(Q)
+            # ---- parameter bounds: stop exactly on the boundary
+            out = next(((k, lo if Q.z[k] < lo else hi) for k, lo, hi in pb.bounds
+                        if Q.z[k] < lo or Q.z[k] > hi), None)
+            if out is not None:
+                C = self._clip(P, Q, *out)
+                if C is None and ds > 2 * o.ds_min:
+                    ds *= 0.5  # the boundary correction failed from a long step: go slower
+                    continue
+                if C is not None and self.wnorm(C.z - P.z) > 1e-12 * (1 + self.wnorm(P.z)):
+                    pb.describe(C)
+                    stop = self._events_between(P, C, first, pts, special)
+                    if stop:
+                        status, message = stop
+                        break
+                    C = self._accept(C)
+                    if C is not None:
+                        pts.append(C)
+                status = Status.RANGE_LEFT
+                message = f"left the range at {pb.label(pts[-1].z)}"
+                break
+            stop = self._events_between(P, Q, first, pts, special)
+            if stop:
+                status, message = stop
+                break
+            dist = self.wnorm(Q.z - P.z)
+            travelled += dist
+            if pb.closure and travelled > 3.0 * ds and len(pts) > 3:
+                d = Q.z - P.z
+                lam = self.wdot(P0.z - P.z, d) / max(self.wdot(d, d), 1e-300)
+                if 0.0 <= lam <= 1.0:
+                    perp = self.wnorm(P.z + lam * d - P0.z)
+                    if perp < 0.1 * dist + 1e-9 and self.wdot(Q.t, P0.t) > 0.5:
+                        pts.append(replace(P0, iters=Q.iters))
+                        status = Status.LOOP_CLOSED
+                        message = f"branch closed on itself after {len(pts)} points"
+                        closed = True
+                        break
+            Q = self._accept(Q)
+            if Q is None:
+                status, message = pb.failure(P, "re-linearisation failed"), (
+                    f"the accepted point after {pb.label(P.z)} could not be re-linearised")
+                break
+            pts.append(Q)
+            P = Q
+            end = pb.stop(Q, pts)
+            if end is not None:
+                status, message = end
+                break
+            if Q.iters <= 3:
+                ds = min(ds * 1.5, o.ds_max)
+            elif Q.iters > o.max_newton // 2:
+                ds = max(ds * 0.6, o.ds_min)
+        return Run(pts, special, status, message, closed)
+
+    def _accept(self, Q):
+        """The problem's accept hook; a returned point with ``J=None`` is re-linearised."""
+        Q = self.pb.accept(Q)
+        if Q.J is None:
+            R, _ = self.finish(Q.z, None, Q.t, Q.iters)
+            if R is None:
+                return None
+            R.data.update(Q.data)
+            R.kind = Q.kind
+            Q = R
+            self.pb.describe(Q)
+        return Q
+
+    def _events_between(self, A, B, first, pts, special):
+        """Detect between ``A = pts[-1]`` and ``B``; record what was found in ``special`` (and,
+        where the problem inserts them or the event is terminal, the located point in ``pts``).
+        Returns ``(status, message)`` at a terminal event, else None."""
+        pb = self.pb
+        ia = len(pts) - 1
+        for sp, Z, terminal in self.detect(A, B, first):
+            sp.inserted = bool(pb.insert_special or terminal)
+            if sp.inserted:
+                Z.kind = sp.type
+                pb.describe(Z)
+                pts.append(Z)
+                sp.index = len(pts) - 1
+            else:
+                sp.index = ia
+            special.append(sp)
+            if terminal:
+                return Status.TERMINAL_EVENT, f"terminal event {sp.type!r} at {pb.label(Z.z)}"
+        return None
