@@ -386,7 +386,8 @@ class Driver:
     def wnorm(self, a, w=None):
         return math.sqrt(max(self.wdot(a, a, w), 0.0))
 
-    def correct(self, zp, row, target=0.0, t_ref=None, J0=None, max_newton=None):
+    def correct(self, zp, row, target=0.0, t_ref=None, J0=None, max_newton=None,
+                border_is_tangent=False):
         """Newton on ``[G(z); row.(z - zp) - target] = 0`` from ``zp``.
 
         Parameters
@@ -402,6 +403,10 @@ class Driver:
         J0 : optional
             Jacobian to start a chord iteration with (dense problems).
         max_newton : int, optional
+        border_is_tangent : bool
+            ``row`` is ``w * t_ref``: the last factorisation also serves for the tangent and the
+            problem data at the solution (otherwise they are computed from ``[J; w t]``, so that
+            data such as a determinant sign always refer to the same kind of bordered matrix).
 
         Returns
         -------
@@ -440,8 +445,10 @@ class Driver:
                 bad = pb.check(z)
                 if bad:
                     return None, bad
-                return self.finish(z, J if not pb.chord else None, t_ref if t_ref is not None else row,
-                                   it, factor=None if pb.chord else F)
+                reuse = border_is_tangent and not pb.chord
+                return self.finish(z, None if pb.chord else J,
+                                   t_ref if t_ref is not None else row, it,
+                                   factor=F if reuse else None)
             if step > 0.5 * last:
                 if pb.chord and not fresh:
                     J = None  # chord convergence too slow: refresh the Jacobian
@@ -509,7 +516,8 @@ class Driver:
         # reliable step-size signal, and at a branch point A's Jacobian is singular on the
         # hyperplane of the second branch.
         self.pb.prepare(A)
-        return self.correct(A.z + ds * A.t, self.pb.weights(A.z) * A.t, 0.0, t_ref=A.t)
+        return self.correct(A.z + ds * A.t, self.pb.weights(A.z) * A.t, 0.0, t_ref=A.t,
+                            border_is_tangent=True)
 
     # ---------------------------------------------------------------- location
     def locate(self, A, B, c):

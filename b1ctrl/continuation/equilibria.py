@@ -16,6 +16,7 @@ Allgower, E. L. & Georg, K. (1990). *Numerical Continuation Methods*. Springer.
 """
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import asdict, dataclass, field, replace
 
@@ -338,10 +339,11 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         raise ContinuationError(f"p_min={p_min} must not exceed p_max={p_max}")
     if not (p_min <= p0 <= p_max):
         raise ContinuationError(f"p0={p0:g} lies outside [p_min, p_max]=[{p_min:g}, {p_max:g}]")
-    base = {} if options is None else asdict(options)
-    o = ContinuationOptions.build(base, ds=ds, ds_min=ds_min, ds_max=ds_max,
-                                  max_points=max_points, newton_tol=newton_tol,
-                                  max_newton=max_newton, direction=direction)
+    o = ContinuationOptions.build(
+        None if options is None else asdict(options),
+        **_explicit(equilibria, options, ds=ds, ds_min=ds_min, ds_max=ds_max,
+                    max_points=max_points, newton_tol=newton_tol, max_newton=max_newton,
+                    direction=None if direction == "both" and directions is None else direction))
     order = resolve_direction(o.direction)
     detect = tuple(d.upper() for d in detect)
     bad = set(detect) - {"LP", "HB", "BP"}
@@ -437,6 +439,16 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
 
 
 _DIRNAME = {1: "forward", -1: "backward"}
+
+
+def _explicit(fun, options, **kw):
+    """The keywords to lay over ``options``: all of them without an options object, else only
+    those given a value other than ``fun``'s default (an options object is not overridden by
+    defaults)."""
+    if options is None:
+        return kw
+    sig = inspect.signature(fun).parameters
+    return {k: v for k, v in kw.items() if v is not None and v != sig[k].default}
 
 
 def _label(sps):

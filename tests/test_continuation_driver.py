@@ -1,0 +1,161 @@
+"""The shared arclength driver: option vocabulary, typed special points, user events, both
+directions from an orbit start (:mod:`b1ctrl.continuation.driver`, :mod:`.results`).
+
+Reference values are closed-form (normal forms) or, for the Lorenz period doubling at
+rho = 229.407, the value AUTO-07p's demo 'lor' reports (and the issue that asked for it).
+"""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from b1ctrl import continuation as cn
+from b1ctrl.continuation import ContinuationError, ContinuationOptions, Event, SpecialPoint, Status
+from b1ctrl.errors import B1ctrlError
+
+
+def fold(x, p):
+    return np.array([p - x[0] ** 2])
+
+
+def hopf_nf(X, p):
+    r2 = X[0] ** 2 + X[1] ** 2
+    return np.array([p * X[0] - X[1] - X[0] * r2, X[0] + p * X[1] - X[1] * r2])
+
+
+def lorenz(X, rho, s=10.0, b=8.0 / 3.0):
+    return np.array([s * (X[1] - X[0]), rho * X[0] - X[1] - X[0] * X[2], X[0] * X[1] - b * X[2]])
+
+
+@pytest.fixture(scope="module")
+def hopf_eq():
+    return cn.equilibria(hopf_nf, [0.0, 0.0], -0.5, p_min=-1, p_max=1)
+
+
+# ------------------------------------------------------------------------------ options
+def test_error_family_and_options():
+    """ContinuationError belongs to the package's error family; options are one vocabulary."""
+    assert issubclass(ContinuationError, B1ctrlError)
+    with pytest.raises(ContinuationError, match="unknown continuation option"):
+        ContinuationOptions.build(step=0.1)
+    o = ContinuationOptions.build(newton_maxiter=7, directions="forward")
+    assert o.max_newton == 7 and o.direction == "forward"
+    with pytest.raises(ContinuationError, match="direction"):
+        cn.equilibria(fold, [1.0], 1.0, p_min=0, p_max=2, direction="sideways")
+    a = cn.equilibria(fold, [1.0], 1.0, p_min=0.0, p_max=3.0, direction="forward")
+    b = cn.equilibria(fold, [1.0], 1.0, p_min=0.0, p_max=3.0, directions="forward")
+    c = cn.equilibria(fold, [1.0], 1.0, p_min=0.0, p_max=3.0, direction=1)
+    assert np.array_equal(a.p, b.p) and np.array_equal(a.p, c.p) and a.p.min() == 1.0
+    d = cn.equilibria(fold, [1.0], 1.0, p_min=0.0, p_max=3.0,
+                      options=ContinuationOptions(ds=0.05, ds_max=0.05, direction="forward"))
+    assert d.p.min() == 1.0 and np.diff(d.points.arclength).max() <= 0.05 * (1 + 1e-4)
+    assert np.diff(a.points.arclength).max() > 0.05  # the keyword default ds_max=0.5
+
+
+# ------------------------------------------------------------------------------ typed results
+def test_special_points_are_typed_and_tabulated(hopf_eq):
+    """special_points holds SpecialPoint objects; .special/to_pandas() is the same table."""
+    sps = hopf_eq.special_points
+    assert [type(s) for s in sps] == [SpecialPoint] and sps[0].type == "HB"
+    assert sps[0].label == "HB1" and sps[0].eigenvalues.shape == (2,)
+    assert abs(sps[0].p) < 1e-10 and abs(sps[0].period - 2 * np.pi) < 1e-9
+    df = hopf_eq.to_pandas()
+    assert list(df.columns) == list(hopf_eq.special.columns)
+    assert {"type", "p", "x", "period", "index", "l1", "residual"} <= set(df.columns)
+    # a SpecialPoint starts a periodic branch exactly as its row does
+    kw = dict(p_min=-1, p_max=0.3, ntst=12, vectorized=True)
+    a = cn.periodic(hopf_nf, hopf_eq, sps[0], **kw)
+    b = cn.periodic(hopf_nf, hopf_eq, hopf_eq.special.iloc[0], **kw)
+    assert np.allclose(a.points.p, b.points.p) and len(a.points) == len(b.points)
+
+
+def test_branch_switch_accepts_special_point():
+    """Lorenz: switching at the pitchfork rho = 1 from its SpecialPoint gives the Hopf points
+    at rho = 470/19 (Sparrow 1982)."""
+    triv = cn.equilibria(lorenz, [0.0, 0.0, 0.0], 0.5, p_min=0.0, p_max=30.0, ds=0.1,
+                         ds_max=2.0)
+    bp = next(s for s in triv.special_points if s.type == "BP")
+    other = triv.switch(bp)
+    hb = other.special[other.special.type == "HB"]
+    assert len(hb) == 2 and np.allclose(hb.p, 470 / 19, rtol=1e-8)
+
+
+# ------------------------------------------------------------------------------ user events
+def test_events_on_equilibria():
+    """x' = p - x^2 from (1, 1): the event x = 1.5 is at p = 2.25 exactly; a terminal event
+    ends the branch there with its status."""
+    ev = [{"label": "x15", "fun": lambda x, p: x[0] - 1.5}]
+    eq = cn.equilibria(fold, [1.0], 1.0, p_min=-1.0, p_max=3.0, events=ev)
+    r = eq.special[eq.special.type == "x15"]
+    assert len(r) == 1
+    assert abs(r.p.iloc[0] - 2.25) < 1e-9 and abs(r.x.iloc[0][0] - 1.5) < 1e-9
+    assert list(eq.special.type) == ["LP", "x15"]
+    stop = cn.equilibria(fold, [1.0], 1.0, p_min=-1.0, p_max=3.0, direction="forward",
+                         events=[Event("x15", lambda x, p: x[0] - 1.5, terminal=True)])
+    assert stop.status == Status.TERMINAL_EVENT and "x15" in stop.message
+    assert abs(stop.p[-1] - 2.25) < 1e-9 and stop.p.max() <= 2.25 + 1e-9
+    with pytest.raises(ContinuationError, match="label"):
+        cn.equilibria(fold, [1.0], 1.0, events=[{"fun": lambda x, p: 1.0}])
+
+
+def test_events_on_periodic_orbits(hopf_eq):
+    """Hopf normal form: the orbit's mean r^2 equals p; the event r^2 = 1/4 is at p = 1/4,
+    located and reported with the orbit; terminal, it ends the branch there."""
+    fun = lambda X, p: np.mean(X[:, 0] ** 2 + X[:, 1] ** 2) - 0.25
+    kw = dict(p_min=-1, p_max=0.6, ntst=16, vectorized=True)
+    po = cn.periodic(hopf_nf, hopf_eq, hopf_eq.special.iloc[0],
+                     events=[{"label": "r_half", "fun": fun}], **kw)
+    r = po.special[po.special.type == "r_half"]
+    assert len(r) == 1 and abs(r.p.iloc[0] - 0.25) < 1e-8
+    i = int(r["index"].iloc[0])
+    assert po.points.type.iloc[i] == "r_half" and abs(po.points.p.iloc[i] - 0.25) < 1e-8
+    assert r.x.iloc[0].shape[1] == 2 and po.status == Status.RANGE_LEFT
+    po = cn.periodic(hopf_nf, hopf_eq, hopf_eq.special.iloc[0],
+                     events=[Event("r_half", fun, terminal=True)], **kw)
+    assert po.status == Status.TERMINAL_EVENT and abs(po.points.p.iloc[-1] - 0.25) < 1e-8
+
+
+def test_events_on_fold_curve():
+    """Cusp x' = a + b x - x^3: on the fold curve b = 3 x^2, so the event b = 0.75 is at
+    x = -1/2, a = -2 x^3 = 1/4 (Kuznetsov 2004, sec. 8.2)."""
+    cusp = lambda x, a, b: np.array([a + b * x[0] - x[0] ** 3])
+    eq = cn.equilibria(lambda x, a: cusp(x, a, 3.0), [-2.0], -2.0, p_min=-3.0, p_max=3.0)
+    lp = eq.special[eq.special.type == "LP"].iloc[0]
+    fc = cn.fold_curve(cusp, lp, 3.0, p1_range=(-3.0, 3.0), p2_range=(-1.0, 4.0),
+                       events=[{"label": "b34", "fun": lambda x, p: p[1] - 0.75}])
+    ev = fc.special[fc.special.type == "b34"]
+    assert len(ev) == 2
+    assert np.allclose(sorted(ev.p1), [-0.25, 0.25], atol=1e-8)
+    assert np.allclose(ev.p2, 0.75, atol=1e-10)
+
+
+# ------------------------------------------------------------------------------ directions
+def test_orbit_start_both_directions_hopf_nf():
+    """Orbit start at p = 0.25 with the default direction covers [0.2, 0.3] on both sides,
+    with the start once and no special point anywhere (exact: r = sqrt(p))."""
+    t = np.linspace(0.0, 2 * np.pi * 1.05, 200)
+    X = 0.5 * np.c_[np.cos(t), np.sin(t)]
+    po = cn.periodic(hopf_nf, orbit=(t, X), p0=0.25, p_min=0.2, p_max=0.3, ntst=16, ds=0.02,
+                     ds_max=0.05)
+    P = po.points
+    assert P.p.iloc[0] == pytest.approx(0.2, abs=1e-10)
+    assert P.p.iloc[-1] == pytest.approx(0.3, abs=1e-10)
+    assert np.all(np.diff(P.p) > 0) and np.sum(np.abs(P.p - 0.25) < 1e-12) == 1
+    assert np.allclose(P.amplitude, np.sqrt(P.p), atol=1e-8)
+    assert po.special.empty
+    assert po.statuses == {"forward": Status.RANGE_LEFT, "backward": Status.RANGE_LEFT}
+
+
+def test_lorenz_orbit_start_reaches_period_doubling():
+    """Lorenz at rho = 280 from a simulated orbit: with the default direction the branch is
+    followed down to the period doubling at rho = 229.407 (AUTO-07p demo 'lor'), and no
+    special point is reported at the start."""
+    s = solve_ivp(lambda t, x: lorenz(x, 280.0), [0, 60], [1.0, 1.0, 250.0], rtol=1e-10,
+                  atol=1e-10, dense_output=True)
+    t = np.linspace(50.0, 52.0, 2000)
+    po = cn.periodic(lorenz, orbit=(t, s.sol(t).T), p0=280.0, p_min=200.0, p_max=290.0,
+                     vectorized=True)
+    sp = po.special
+    assert list(sp.type) == ["PD"]
+    assert abs(sp.p.iloc[0] - 229.407) < 2e-3
+    assert abs(sp.multiplier.iloc[0] + 1) < 1e-6
+    assert po.points.p.min() == pytest.approx(200.0) and po.points.p.max() == pytest.approx(290.0)
