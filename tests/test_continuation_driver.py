@@ -159,3 +159,30 @@ def test_lorenz_orbit_start_reaches_period_doubling():
     assert abs(sp.p.iloc[0] - 229.407) < 2e-3
     assert abs(sp.multiplier.iloc[0] + 1) < 1e-6
     assert po.points.p.min() == pytest.approx(200.0) and po.points.p.max() == pytest.approx(290.0)
+
+
+# ------------------------------------------------------------------------------ location
+def ns_bp(X, p):
+    """Hopf normal form times a focus (u, v) and a pitchfork in w: on the orbit the Floquet
+    multipliers are exp(2 pi (p - 1/2 +- i sqrt 2)) (NS at p = 1/2) and exp(2 pi (p - 0.7))
+    (BP at p = 0.7); exact by construction."""
+    x, y, u, v, w = X
+    r2 = x * x + y * y
+    s, w2 = p - 0.5, np.sqrt(2.0)
+    return np.array([p * x - y - x * r2, x + p * y - y * r2,
+                     s * u - w2 * v, w2 * u + s * v, (p - 0.7) * w - w ** 3])
+
+
+@pytest.mark.parametrize("ds_max", [0.05, 0.5])
+def test_periodic_points_located_independently_of_steps(ds_max):
+    """NS and BP on a periodic branch are located on their test functions, not at a step end:
+    the same values (exact 0.5 and 0.7) whatever ds_max, with the collocation residual there."""
+    eq = cn.equilibria(ns_bp, np.zeros(5), -0.5, p_min=-1, p_max=0.2)
+    po = cn.periodic(ns_bp, eq, eq.special_points[0], p_min=-1, p_max=1.0, ntst=20,
+                     vectorized=True, ds=0.05, ds_max=ds_max)
+    sp = po.special.set_index("type")
+    assert abs(sp.loc["NS", "p"] - 0.5) < 1e-9 and abs(sp.loc["BP", "p"] - 0.7) < 1e-8
+    assert (po.special.residual < 1e-10).all()
+    for s in po.special_points:
+        i = s.index
+        assert po.points.type.iloc[i] == s.type and po.points.p.iloc[i] == s.p
