@@ -186,3 +186,46 @@ def test_periodic_points_located_independently_of_steps(ds_max):
     for s in po.special_points:
         i = s.index
         assert po.points.type.iloc[i] == s.type and po.points.p.iloc[i] == s.p
+
+
+# ------------------------------------------------------------------------------ vectorisation
+def _ab(u, p1, p2=14.0, p3=2.0):
+    e = np.exp(u[1])
+    return np.array([-u[0] + p1 * (1 - u[0]) * e, -u[1] + p1 * p2 * (1 - u[0]) * e - p3 * u[1]])
+
+
+def _ab_scalar(u, p1, p2=14.0, p3=2.0):
+    """The same field written for one state only (float() fails on a block of states)."""
+    import math
+    u1, u2 = float(u[0]), float(u[1])
+    e = math.exp(u2)
+    return np.array([-u1 + p1 * (1 - u1) * e, -u2 + p1 * p2 * (1 - u1) * e - p3 * u2])
+
+
+def test_broadcasting_detected_and_fallback_gives_same_branch():
+    """An f that broadcasts over (n, k) is evaluated in blocks without being declared
+    vectorized; one that does not falls back silently to point-wise calls; both give the same
+    equilibrium and periodic branches (AUTO demo 'ab': HB at p1 = 0.1309)."""
+    calls = {"block": 0, "scalar": 0}
+
+    def counted(f, key):
+        def g(u, p):
+            calls[key] += 1
+            return f(u, p)
+        return g
+
+    fb, fs = counted(_ab, "block"), counted(_ab_scalar, "scalar")
+    eqb = cn.equilibria(fb, [0.0, 0.0], 0.0, p_min=0.0, p_max=0.2)
+    eqs = cn.equilibria(fs, [0.0, 0.0], 0.0, p_min=0.0, p_max=0.2)
+    assert np.allclose(eqb.p, eqs.p, atol=1e-10) and list(eqb.special.type) == ["LP", "LP", "HB"]
+    assert np.allclose(eqb.special.p, eqs.special.p, atol=1e-10)
+    hb_b, hb_s = eqb.special.iloc[2], eqs.special.iloc[2]
+    calls.update(block=0, scalar=0)
+    kw = dict(p_min=0.0, p_max=0.3, ntst=20, ds=0.05, period_max=4.0)
+    pb = cn.periodic(fb, eqb, hb_b, **kw)
+    ps = cn.periodic(fs, eqs, hb_s, **kw)
+    assert len(pb.points) == len(ps.points) and pb.status == ps.status
+    assert np.allclose(pb.points.p, ps.points.p, atol=1e-9)
+    assert np.allclose(pb.points.period, ps.points.period, atol=1e-8)
+    # the block version calls f about once per block, the point-wise one once per state
+    assert calls["block"] * 20 < calls["scalar"]

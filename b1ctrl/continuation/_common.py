@@ -10,7 +10,7 @@ import numpy as np
 
 from b1ctrl.errors import B1ctrlError
 
-__all__ = ["Status", "ContinuationError", "fd_jacobian"]
+__all__ = ["Status", "ContinuationError", "fd_jacobian", "broadcasts"]
 
 
 class ContinuationError(B1ctrlError, ValueError):
@@ -67,3 +67,47 @@ def fd_jacobian(f, x, p, fx=None, rel_step=1e-7):
         xp[j] += h
         J[:, j] = (np.asarray(f(xp, p), dtype=float) - fx) / h
     return J
+
+
+def broadcasts(f, X, args, n):
+    """Whether ``f(X, *args)`` on a block of states ``X`` (n, k) gives the point-wise values.
+
+    Called once per problem on a few columns of a real evaluation block, so that a user ``f``
+    written with array operations is evaluated for all collocation points (or finite-difference
+    columns) in one call without the user declaring it. The block has ``k != n`` columns, so an
+    ``f`` that would mix up the two axes fails loudly here instead of silently later. Any
+    exception, a wrong shape or values different from point-wise calls means "no"; the caller
+    then falls back silently to point-wise calls.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, *args)``.
+    X : ndarray (n, k)
+        Sample states; up to ``n + 1`` (at least 2) distinct columns are used.
+    args : tuple
+        The remaining arguments (parameters).
+    n : int
+        State dimension.
+
+    Returns
+    -------
+    bool
+    """
+    k = min(X.shape[1], n + 1)
+    if k < 2 or k == n:
+        return False
+    B = np.array(X[:, :k], dtype=float)
+    try:
+        with np.errstate(all="ignore"):
+            Fb = np.asarray(f(B, *args), dtype=float)
+            if Fb.shape != (n, k):
+                return False
+            Fp = np.stack([np.asarray(f(B[:, j].copy(), *args), dtype=float).reshape(-1)
+                           for j in range(k)], axis=1)
+    except Exception:  # the user's f does not accept a block: evaluate point-wise
+        return False
+    if Fp.shape != (n, k) or not np.all(np.isfinite(Fp)):
+        return False
+    scale = max(1.0, float(np.max(np.abs(Fp))))
+    return bool(np.allclose(Fb, Fp, rtol=1e-10, atol=1e-12 * scale))

@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ._common import ContinuationError
+from ._common import ContinuationError, broadcasts
 
 __all__ = [
     "Basis",
@@ -105,8 +105,11 @@ class ODEFunction:
     n : int
         State dimension.
     vectorized : bool
+        ``f`` accepts a block of states. When False, the first block evaluation checks
+        whether ``f`` broadcasts anyway (:func:`broadcasts`) and then uses block calls.
     jac : callable, optional
-        ``jac(x, p) -> (n, n)``, or with ``vectorized=True`` ``jac(X, p) -> (k, n, n)``.
+        ``jac(x, p) -> (n, n)``, or with ``vectorized=True`` ``jac(X, p) -> (k, n, n)`` (a
+        user Jacobian is only called on blocks when ``vectorized=True`` is declared).
         Without it, central finite differences are used (central rather than forward
         because the Floquet multipliers are computed from this Jacobian, and forward
         differences would limit the trivial multiplier to ~1e-7).
@@ -120,6 +123,9 @@ class ODEFunction:
         self.f = f
         self.n = int(n)
         self.vectorized = bool(vectorized)
+        self.jac_vectorized = bool(vectorized)
+        self._probed = self.vectorized
+        self._auto = False  # vectorized by detection, not by declaration
         self.jac_user = jac
         self.nfev = 0
 
@@ -128,8 +134,14 @@ class ODEFunction:
         X = np.asarray(X, dtype=float)
         k = X.shape[1]
         self.nfev += k
+        if not self._probed and k > 1:
+            self._probed = True
+            self.vectorized = self._auto = broadcasts(self.f, X, (p,), self.n)
         if self.vectorized:
             F = np.asarray(self.f(X, p), dtype=float)
+            if F.shape != X.shape and self._auto:
+                self.vectorized = False  # broadcast on the probe but not here: point-wise
+                return self(X, p)
             if F.shape != X.shape:
                 raise ContinuationError(
                     f"vectorized f returned shape {F.shape}, expected {X.shape}")
@@ -145,7 +157,7 @@ class ODEFunction:
         X = np.asarray(X, dtype=float)
         n, k = X.shape
         if self.jac_user is not None:
-            if self.vectorized:
+            if self.jac_vectorized:
                 J = np.asarray(self.jac_user(X, p), dtype=float)
             else:
                 J = np.array([np.asarray(self.jac_user(X[:, j], p), dtype=float)

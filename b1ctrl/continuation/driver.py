@@ -226,7 +226,8 @@ class Problem:
         return point
 
     def accept(self, point):
-        """After a step is accepted (and its crossings located): return the point to keep."""
+        """After a step is accepted (and its crossings located): return the point to keep; set
+        ``point.data["stale"] = True`` if the defining system changed (borders refreshed)."""
         return point
 
     def crossings(self, A, B, first):
@@ -539,16 +540,17 @@ class Driver:
                 if not (min(sa, sb) < s < max(sa, sb)):
                     s = 0.5 * (sa + sb)
             Z, _ = self.step(A, s)
-            if Z is None:
-                s = 0.5 * (sa + sb)
+            if Z is None and best is None:
+                s = 0.5 * (sa + sb)  # one retry at the midpoint before giving up
                 Z, _ = self.step(A, s)
-                if Z is None:
-                    break
+            if Z is None:
+                break
             fs = c.psi(Z)
             if not np.isfinite(fs):
                 break
             best = (Z, fs, s)
-            if fs == 0.0 or abs(sb - sa) < c.tol * (abs(sb) + abs(sa) + 1e-300):
+            if (fs == 0.0 or abs(sb - sa) < c.tol * (abs(sb) + abs(sa) + 1e-300)
+                    or (not c.sign_only and abs(fs) <= 1e-10 * max(abs(c.a), abs(c.b)))):
                 break
             if np.sign(fs) == np.sign(fb):
                 sb, fb = s, fs
@@ -729,9 +731,10 @@ class Driver:
         return Run(pts, special, status, message, closed)
 
     def _accept(self, Q):
-        """The problem's accept hook; a returned point with ``J=None`` is re-linearised."""
+        """The problem's accept hook; a point returned with ``data["stale"]`` set (its defining
+        system changed) is re-linearised."""
         Q = self.pb.accept(Q)
-        if Q.J is None:
+        if Q.data.pop("stale", False):
             R, _ = self.finish(Q.z, None, Q.t, Q.iters)
             if R is None:
                 return None

@@ -162,16 +162,17 @@ class _SparseFactor:
 
 
 def _cycle_count(perm):
-    seen = np.zeros(perm.size, bool)
-    ncyc = 0
-    for i in range(perm.size):  # O(size), once per converged point
-        if not seen[i]:
-            ncyc += 1
-            j = i
-            while not seen[j]:
-                seen[j] = True
-                j = perm[j]
-    return ncyc
+    """Number of cycles of a permutation, by pointer doubling (vectorised, O(n log n)).
+
+    After k rounds ``lab[i]`` is the smallest index among the first 2**k successors of i, so
+    after ceil(log2 n) rounds it is the smallest index of i's cycle: one label per cycle.
+    """
+    lab = np.arange(perm.size)
+    p = np.asarray(perm)
+    for _ in range(max(1, int(np.ceil(np.log2(max(perm.size, 2)))) + 1)):
+        lab = np.minimum(lab, lab[p])
+        p = p[p]
+    return int(np.count_nonzero(lab == np.arange(perm.size)))
 
 
 class _PeriodicProblem(Problem):
@@ -255,9 +256,9 @@ class _PeriodicProblem(Problem):
     def factor(self, J, row):
         blocks, dT, dp = J
         n = self.n
-        rows, cols, shape = self._pattern
+        order, indices, indptr, shape = self._pattern
         d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
-        A = sp.csc_matrix((d, (rows, cols)), shape=shape)
+        A = sp.csc_matrix((d[order], indices, indptr), shape=shape)
         try:
             # threshold pivoting (0.1, as UMFPACK's default) keeps the fill-reducing column
             # order largely intact: half the fill and time of strict pivoting
@@ -272,14 +273,25 @@ class _PeriodicProblem(Problem):
         return "period became non-positive" if z[self.nx] <= 0 else None
 
     def finish(self, P, factor):
-        _, P_ = flq.transfer_matrices(P.J[0])
-        P.data["mu"] = flq.multipliers(P_)
+        # the multipliers are computed when a test or the record asks for them (mu()): the
+        # trial points of a fold or user-event location never need them
+        P.data["blocks"] = P.J[0]
         P.data["det_sign"] = factor.det_sign()
+
+    @staticmethod
+    def mu(P):
+        """Floquet multipliers of the orbit at ``P`` (computed once, on demand)."""
+        d = P.data
+        if "mu" not in d:
+            _, Pj = flq.transfer_matrices(d.pop("blocks"))
+            d["mu"] = flq.multipliers(Pj)
+        return d["mu"]
 
     def describe(self, P):
         Xn, T, p = self._split(P.z)
         sol = _Sol(self.mesh.copy(), Xn.copy(), float(T), float(p))
-        mu = P.data["mu"]
+        mu = self.mu(P)
+        P.J = None  # not needed any more (full Newton): keep long branches small in memory
         nt, terr = _nontrivial(mu)
         mx, mn = _extrema(sol, self.m)
         P.data["sol"] = sol
@@ -309,8 +321,8 @@ class _PeriodicProblem(Problem):
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
         # (the trivial one shows it), which would give false PD/NS.
-        trust = max(_nontrivial(A.data["mu"])[1],
-                    _nontrivial(B.data["mu"])[1]) <= self.o["floquet_tol"]
+        trust = max(_nontrivial(self.mu(A))[1],
+                    _nontrivial(self.mu(B))[1]) <= self.o["floquet_tol"]
         if not trust:
             return out
         sa, sb = A.data["det_sign"], B.data["det_sign"]
@@ -318,9 +330,9 @@ class _PeriodicProblem(Problem):
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
         for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
-            a, b = psi(A.data["mu"]), psi(B.data["mu"])
+            a, b = psi(self.mu(A)), psi(self.mu(B))
             if a * b < 0:
-                out.append(Crossing(kind, lambda Z, psi=psi: psi(Z.data["mu"]), a, b))
+                out.append(Crossing(kind, lambda Z, psi=psi: psi(self.mu(Z)), a, b))
         return out
 
     def refine(self, c, Z, A, B):
@@ -329,7 +341,7 @@ class _PeriodicProblem(Problem):
             # a genuine zero, not a jump of the test function (multiplier reordering)
             if abs(val) > 1e-3 * max(abs(c.a), abs(c.b)):
                 return None
-        mu = Z.data["mu"]
+        mu = self.mu(Z)
         crit = complex(_critical_multiplier(c.kind, mu))
         if c.kind == "NS" and abs(crit.imag) < 1e-6:
             return None  # neutral saddle (real mu1*mu2 = 1): not a bifurcation
@@ -342,7 +354,7 @@ class _PeriodicProblem(Problem):
     def special_point(self, kind, P, **kw):
         Xn, T, p = self._split(P.z)
         return SpecialPoint(type=kind, p=float(p), x=Xn.copy(), period=float(T),
-                            eigenvalues=P.data.get("mu"), z=P.z.copy(), **kw)
+                            eigenvalues=self.mu(P), z=P.z.copy(), **kw)
 
     # ---- stops ------------------------------------------------------------------------
     def stop(self, Q, pts):
@@ -374,8 +386,12 @@ class _PeriodicProblem(Problem):
 
 @lru_cache(maxsize=16)
 def _pattern(N, m, n):
-    """Row and column indices of the bordered collocation matrix (fixed for a mesh size):
-    blocks, the T and p columns, periodicity, phase and the border row."""
+    """Compressed-column pattern of the bordered collocation matrix (fixed for a mesh size).
+
+    The entries come in the order blocks, T column, p column, periodicity, phase row, border
+    row; ``order`` sorts them by column then row, so a matrix is ``csc_matrix((d[order],
+    indices, indptr))`` without a COO-to-CSC conversion at every Newton iteration.
+    """
     nx = (N * m + 1) * n
     nc = N * m * n
     brows, bcols = col.block_indices(N, m, n)
@@ -386,7 +402,13 @@ def _pattern(N, m, n):
                         np.full(nx + 2, nc + n + 1)])
     c = np.concatenate([bcols, np.full(nc, nx), np.full(nc, nx + 1), nx - n + np.arange(n),
                         np.arange(n), allx, np.arange(nx + 2)])
-    return r, c, (nx + 2, nx + 2)
+    order = np.lexsort((r, c))
+    indices = r[order].astype(np.int32)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(c, minlength=nx + 2))]).astype(np.int32)
+    key = c[order].astype(np.int64) * (nx + 2) + indices
+    if np.any(np.diff(key) == 0):  # pragma: no cover - a structural invariant
+        raise AssertionError("duplicate entries in the collocation pattern")
+    return order, indices, indptr, (nx + 2, nx + 2)
 
 
 # ----------------------------------------------------------------------------------

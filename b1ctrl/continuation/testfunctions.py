@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import ContinuationError
+from ._common import ContinuationError, broadcasts
 
 __all__ = [
     "FunctionSystem",
@@ -59,7 +59,8 @@ class FunctionSystem:
     dfdp : callable, optional
         Only for ``m == 1``: ``dfdp(x, p) -> (n,)``.
     vectorized : bool
-        Whether ``f`` accepts a matrix of states.
+        Whether ``f`` accepts a matrix of states; when False, the first batched evaluation
+        checks whether it broadcasts anyway and then uses block calls (silent fallback).
     """
 
     def __init__(self, f, n, m=1, jac=None, dfdp=None, vectorized=False):
@@ -69,6 +70,8 @@ class FunctionSystem:
         self.user_jac = jac
         self.user_dfdp = dfdp if m == 1 else None
         self.vectorized = bool(vectorized)
+        self._probed = self.vectorized
+        self._auto = False  # vectorized by detection, not by declaration
         self.nfev = 0
 
     # ------------------------------------------------------------------ evaluation
@@ -97,10 +100,19 @@ class FunctionSystem:
         out = np.empty((self.n, k))
         for idx, pv in groups:
             args = [float(v) for v in pv]
+            if not self._probed and idx.size > 1:
+                # does f broadcast over a block although not declared vectorized?
+                self._probed = True
+                self.vectorized = self._auto = broadcasts(self.f, X[:, idx], tuple(args), self.n)
+            Y = None
             if self.vectorized:
                 self.nfev += idx.size
-                out[:, idx] = np.asarray(self.f(X[:, idx], *args), dtype=float).reshape(
-                    self.n, idx.size)
+                Y = np.asarray(self.f(X[:, idx], *args), dtype=float)
+                if Y.size != self.n * idx.size and self._auto:
+                    # an f that broadcast on the probe but not here: point-wise from now on
+                    self.vectorized, Y = False, None
+            if Y is not None:
+                out[:, idx] = Y.reshape(self.n, idx.size)
             else:
                 for j in idx:
                     out[:, j] = self.F(X[:, j], args)

@@ -116,8 +116,8 @@ class _CurveProblem(DenseProblem):
 
     def accept(self, P):
         z, aux = self._refresh(P.z)
-        P.z, P.J = z, None  # J=None: the driver re-linearises with the refreshed system
-        P.data["aux"] = aux
+        P.z = z
+        P.data.update(aux=aux, stale=True)  # the driver re-linearises with the refreshed system
         return P
 
     def prepare(self, P):
