@@ -229,3 +229,33 @@ def test_broadcasting_detected_and_fallback_gives_same_branch():
     assert np.allclose(pb.points.period, ps.points.period, atol=1e-8)
     # the block version calls f about once per block, the point-wise one once per state
     assert calls["block"] * 20 < calls["scalar"]
+
+
+# ------------------------------------------------------------------------------ robust defaults
+def _readme_ab(x, p):
+    u1, u2 = x
+    e = np.exp(u2)
+    return np.array([-u1 + p * (1 - u1) * e, -u2 + p * 14 * (1 - u1) * e - 2 * u2])
+
+
+def test_readme_ab_snippet_reaches_period_limit():
+    """README's 'ab' snippet (ntst=40, period_max=20, no other option) runs to T = 20 near the
+    homoclinic end p1 = 0.105507 (AUTO-07p demo 'ab'), refining the mesh where the error
+    estimate asks for it, instead of stopping with 'mesh too coarse' at T = 6.3."""
+    eq = cn.equilibria(_readme_ab, [0.0, 0.0], 0.0, p_min=0.0, p_max=0.2, ds_max=0.05)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    po = cn.periodic(_readme_ab, eq, hb, p_min=0.0, p_max=0.2, ntst=40, ncol=4, period_max=20)
+    assert po.status == Status.PERIOD_LIMIT and po.points.period.iloc[-1] > 20
+    assert abs(po.points.p.iloc[-1] - 0.105507) < 2e-5
+    assert po.refinements and po.ntst == 80
+
+
+def test_lorenz_default_options_reach_homoclinic():
+    """Lorenz from its subcritical Hopf point with default options: the unstable orbits end
+    at the homoclinic orbit rho = 13.9266 (Sparrow 1982), reported as a period limit."""
+    xe = np.sqrt(8.0 / 3.0 * 19)
+    eq = cn.equilibria(lorenz, [xe, xe, 19.0], 20.0, p_min=1.5, p_max=30)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    po = cn.periodic(lorenz, eq, hb, p_min=5, p_max=30)
+    assert po.status == Status.PERIOD_LIMIT and "homoclinic" in po.message
+    assert abs(po.points.p.iloc[-1] - 13.9266) < 1e-3

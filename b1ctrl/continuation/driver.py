@@ -245,6 +245,11 @@ class Problem:
         """``(Status, message)`` to end the run after ``point``, or None to go on."""
         return None
 
+    def rescue(self, point, reason):
+        """A step collapsed at ``point``: a point to start again from (e.g. on a finer mesh,
+        marked ``data["uncorrected"]``), or None to end the run."""
+        return None
+
     def failure(self, point, reason):
         """Status for a run whose step collapsed at ``point`` for ``reason``."""
         return Status.STEP_COLLAPSED
@@ -652,7 +657,7 @@ class Driver:
                 status = Status.POINT_LIMIT
                 message = f"point limit max_points={o.max_points} reached at {pb.label(P.z)}"
                 break
-            P = pb.adapt(P, steps)
+            P = self._adapt(P, steps)
             Q, reason = self.step(P, ds)
             if Q is not None:
                 w = pb.weights(Q.z)
@@ -668,6 +673,10 @@ class Driver:
             if Q is None:
                 ds *= 0.5  # retry the step at half the length before giving up
                 if ds < o.ds_min:
+                    R = pb.rescue(P, reason)
+                    if R is not None:  # e.g. the same point on a finer mesh: start again
+                        P, ds = self._recorrect(R), abs(o.ds)
+                        continue
                     status = pb.failure(P, reason)
                     message = (f"step size fell below ds_min={o.ds_min:g} at {pb.label(P.z)} "
                                f"({reason})")
@@ -729,6 +738,24 @@ class Driver:
             elif Q.iters > o.max_newton // 2:
                 ds = max(ds * 0.6, o.ds_min)
         return Run(pts, special, status, message, closed)
+
+    def _adapt(self, P, steps):
+        """The problem's adapt hook; a point returned with ``data["uncorrected"]`` (moved to a
+        new mesh) is corrected there before it serves as the base of the next step."""
+        P = self.pb.adapt(P, steps)
+        return self._recorrect(P) if P.data.pop("uncorrected", False) else P
+
+    def _recorrect(self, P):
+        """Newton on the branch through an interpolated point (zero-length step along its
+        tangent); the point itself if that fails."""
+        P.data.pop("uncorrected", None)
+        self.pb.prepare(P)
+        R, _ = self.correct(P.z, self.pb.weights(P.z) * P.t, 0.0, t_ref=P.t,
+                            border_is_tangent=True)
+        if R is None:
+            return P
+        self.pb.describe(R)
+        return R
 
     def _accept(self, Q):
         """The problem's accept hook; a point returned with ``data["stale"]`` set (its defining

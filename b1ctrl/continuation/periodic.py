@@ -76,6 +76,8 @@ class PeriodicBranch:
         Status of the first direction (``statuses`` holds one per direction).
     statuses : dict
         ``{'forward': Status, 'backward': Status}`` for the directions that were run.
+    refinements : list of (float, int)
+        Parameter value and new ``ntst`` of each mesh refinement (see ``mesh_tol``).
     message : str
     state_names : list of str
     ntst, ncol : int
@@ -87,6 +89,7 @@ class PeriodicBranch:
         self._rows = []
         self._sols = []
         self.special_points = []
+        self.refinements = []
         self.statuses = {}
         self.status = None
         self.message = ""
@@ -192,6 +195,8 @@ class _PeriodicProblem(Problem):
         self.set_mesh(mesh)
         self.bounds = [(-1, o["p_min"], o["p_max"])]
         self._phase_of = None
+        self._refine = False
+        self.refinements = []  # (p, new ntst) of every mesh refinement
 
     # ---- mesh and phase ---------------------------------------------------------------
     def set_mesh(self, mesh):
@@ -217,15 +222,37 @@ class _PeriodicProblem(Problem):
 
     def adapt(self, P, steps):
         o = self.o
+        if self._refine:
+            # the last orbit's error estimate exceeded mesh_tol: twice the intervals
+            self._refine = False
+            return self.refined(P)
         if not (o["adapt_mesh"] and steps > 0 and steps % o["adapt_every"] == 0):
             return P
         return self.remesh(P)
 
-    def remesh(self, P):
-        """Equidistribute the mesh of ``P``; interpolate its orbit and tangent onto it."""
+    def can_refine(self):
+        return 2 * (self.mesh.size - 1) <= self.o["ntst_max"]
+
+    def refined(self, P):
+        """``P`` on an equidistributed mesh of twice the intervals, to be corrected there."""
+        Q = self.remesh(P, 2 * (self.mesh.size - 1))
+        Q.data["uncorrected"] = True
+        self.refinements.append((float(P.z[-1]), self.mesh.size - 1))
+        return Q
+
+    def rescue(self, P, reason):
+        """A step collapsed at ``P``: refine the mesh if the orbit is under-resolved there."""
+        row = P.data.get("row")
+        if row is not None and row[-2] > 0.1 * self.o["mesh_tol"] and self.can_refine():
+            return self.refined(P)
+        return None
+
+    def remesh(self, P, ntst=None):
+        """Equidistribute the mesh of ``P`` (with ``ntst`` intervals, default unchanged);
+        interpolate its orbit and tangent onto it."""
         n, m = self.n, self.m
         X = P.z[:self.nx].reshape(self.Nn, n)
-        new = col.adapt_mesh(self.mesh, X, m)
+        new = col.adapt_mesh(self.mesh, X, m, ntst)
         Xn = col.remesh(self.mesh, X, m, new)
         tx = col.remesh(self.mesh, P.t[:self.nx].reshape(self.Nn, n), m, new)
         self.set_mesh(new)
@@ -368,14 +395,20 @@ class _PeriodicProblem(Problem):
         if o["stop_at_hopf"] and len(amps) > 3 and max(amps) > 40 * amps[0] and back:
             return Status.HOPF_REACHED, (f"amplitude {amps[-1]:.3g} back to the Hopf level at "
                                          f"p={p:.10g}: the branch ends on a Hopf point")
-        if T > o["period_max"]:
-            return Status.PERIOD_LIMIT, (f"period {T:.6g} > period_max={o['period_max']:g} at "
+        tmax = o["period_max"]
+        if tmax is None:
+            tmax = 100.0 * pts[0].data["sol"].T
+        if T > tmax:
+            return Status.PERIOD_LIMIT, (f"period {T:.6g} > period_max={tmax:g} at "
                                          f"p={p:.10g}: approaching a homoclinic orbit")
         est = Q.data["row"][-2]
-        if est > o["mesh_tol"]:
+        if est > o["mesh_tol"] and self.can_refine():
+            self._refine = True  # go on with a finer mesh (adapt() before the next step)
+        elif est > o["mesh_tol"]:
             return Status.MESH_TOO_COARSE, (
                 f"estimated discretisation error {est:.1e} > mesh_tol={o['mesh_tol']:g} at "
-                f"p={p:.8g} (T={T:.6g}): increase ntst")
+                f"p={p:.8g} (T={T:.6g}) with ntst={self.mesh.size - 1} = ntst_max: increase ntst "
+                "or ntst_max")
         return None
 
     def failure(self, P, reason):
@@ -538,10 +571,10 @@ def _check_opts(o):
 
 def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max=np.inf,
              ntst=None, ncol=4, ds=0.05, ds_min=1e-7, ds_max=1.0, max_points=300,
-             amplitude=1e-3, period_max=np.inf, adapt_mesh=True, adapt_every=3,
+             amplitude=1e-3, period_max=None, adapt_mesh=True, adapt_every=3,
              state_names=None, newton_tol=1e-9, max_newton=None, newton_maxiter=None,
              vectorized=False, jac=None, direction=None, detect=True, mesh_tol=0.1,
-             floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None):
+             floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None, ntst_max=None):
     """Continue a branch of periodic orbits of ``dx/dt = f(x, p)``.
 
     Three ways to start:
@@ -581,8 +614,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         Maximum number of continuation steps per direction (Status.POINT_LIMIT).
     amplitude : float
         Initial amplitude of the Hopf / PD predictor relative to ``max(1, |x|_inf)``.
-    period_max : float
-        Stop when the period exceeds this (Status.PERIOD_LIMIT: homoclinic approach).
+    period_max : float, optional
+        Stop when the period exceeds this (Status.PERIOD_LIMIT: homoclinic approach); default
+        100 times the period of the first orbit (``np.inf``: no limit).
     adapt_mesh : bool
         Re-equidistribute the mesh every ``adapt_every`` steps.
     adapt_every : int
@@ -606,8 +640,11 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     detect : bool
         Detect and locate LPC/PD/NS/BP.
     mesh_tol : float
-        Stop with Status.MESH_TOO_COARSE when the estimated relative discretisation
-        error (:func:`collocation.error_estimate`) exceeds this. (The trivial multiplier
+        When the estimated relative discretisation error (:func:`collocation.error_estimate`)
+        of an orbit exceeds this, the mesh is refined to twice the intervals (equidistributed)
+        and the branch goes on; with ``ntst_max`` reached it stops with
+        Status.MESH_TOO_COARSE. A step that collapses on an orbit whose estimate exceeds
+        ``mesh_tol / 10`` is likewise retried on a refined mesh. (The trivial multiplier
         error is reported, not used: near a homoclinic orbit it is amplified by the huge
         unstable multiplier even when the orbit itself is accurate.)
     floquet_tol : float
@@ -619,6 +656,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     stop_at_hopf : bool
         Stop with Status.HOPF_REACHED when a branch that grew from a Hopf point shrinks back to
         the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
+    ntst_max : int, optional
+        Largest number of mesh intervals refinement may reach (default ``4 * ntst``; ``ntst``
+        disables refinement).
     events : sequence of Event or dict, optional
         User events ``fun(X, p) -> float`` where ``X`` is the orbit, the node values
         ``(k, n)`` on the collocation mesh (e.g. ``lambda X, p: X[:, 0].max() - 0.3``); sign
@@ -631,7 +671,8 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     """
     o = dict(p_min=float(p_min), p_max=float(p_max), ncol=ncol, ds=float(ds),
              ds_min=float(ds_min), ds_max=float(ds_max), max_points=max_points,
-             amplitude=float(amplitude), period_max=float(period_max), stop_at_hopf=bool(stop_at_hopf),
+             amplitude=float(amplitude), period_max=None if period_max is None else float(period_max),
+             stop_at_hopf=bool(stop_at_hopf),
              adapt_mesh=bool(adapt_mesh), adapt_every=adapt_every,
              newton_tol=float(newton_tol), detect=bool(detect), mesh_tol=float(mesh_tol),
              floquet_tol=float(floquet_tol), fold_tol=float(fold_tol))
@@ -655,6 +696,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
 
     def setup(n, ntst_default, mesh=None):
         o["ntst"] = ntst_default if ntst is None else ntst
+        o["ntst_max"] = 4 * o["ntst"] if ntst_max is None else int(ntst_max)
         _check_opts(o)
         fun = col.ODEFunction(f, n, vectorized, jac)
         pb = _PeriodicProblem(fun, n, ncol, col.uniform_mesh(o["ntst"]) if mesh is None else mesh,
@@ -804,7 +846,7 @@ def _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src):
                                              f"first orbit did not converge: {reason}")})
     # the tangent is oriented along t0 (amplitude increasing)
     P0 = drv.start(A.z, A.t, A.J)
-    return _branch(names, ncol, _runs(drv, P0, (1,)))
+    return _branch(names, ncol, _runs(drv, P0, (1,)), pb.refinements)
 
 
 def _run_from_orbit(drv, pb, names, ncol, guess, order):
@@ -830,7 +872,7 @@ def _run_from_orbit(drv, pb, names, ncol, guess, order):
                                                    f"correction of the supplied orbit failed: {reason}")})
     # the tangent of the fixed-p system has t_p > 0: 'forward' is increasing p
     P0 = drv.start(A.z, A.t, A.J)
-    return _branch(names, ncol, _runs(drv, P0, order))
+    return _branch(names, ncol, _runs(drv, P0, order), pb.refinements)
 
 
 def _runs(drv, P0, order):
@@ -844,7 +886,7 @@ def _runs(drv, P0, order):
     return runs
 
 
-def _branch(names, ncol, runs):
+def _branch(names, ncol, runs, refinements=()):
     br = PeriodicBranch(names, ncol)
     if len(runs) == 1:
         # one direction: the points in the order they were computed, from the start on
@@ -860,6 +902,7 @@ def _branch(names, ncol, runs):
         counts[s.type] = counts.get(s.type, 0) + 1
         s.label = f"{s.type}{counts[s.type]}"
     br.special_points = sps
+    br.refinements = list(refinements)
     order = list(runs)
     names_ = {1: "forward", -1: "backward"}
     br.statuses = {names_[d]: runs[d].status for d in order}
