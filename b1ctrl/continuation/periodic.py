@@ -287,9 +287,12 @@ class _PeriodicProblem(Problem):
         d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
         A = sp.csc_matrix((d[order], indices, indptr), shape=shape)
         try:
-            # threshold pivoting (0.1, as UMFPACK's default) keeps the fill-reducing column
-            # order largely intact: half the fill and time of strict pivoting
-            return _SparseFactor(splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.1))
+            # Minimum degree on A^T + A suits this almost structurally symmetric matrix (block
+            # bidiagonal plus borders): measured 2-9x faster and 1/4-1/10 of the fill of COLAMD
+            # on the validation problems and the aircraft closed loop, same residuals.
+            # Threshold pivoting (0.1, as UMFPACK's default) keeps that order largely intact;
+            # 0.01 lost accuracy (residual 1e-9 instead of 1e-13).
+            return _SparseFactor(splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1))
         except RuntimeError:
             return None
 
