@@ -3,7 +3,8 @@
 Generic (knows nothing about aircraft; imports nothing from b1ctrl but :mod:`b1ctrl.errors`).
 One pseudo-arclength driver (:mod:`.driver`) serves every branch type. Equilibrium branches with LP/HB/BP detection,
 periodic orbits by orthogonal collocation with Floquet multipliers and LPC/PD/NS/BP
-detection, branch switching, and two-parameter continuation of LP and HB points.
+detection, branch switching, and two-parameter continuation of LP and HB points and of
+LPC and PD points of periodic orbits.
 
 Example
 -------
@@ -20,6 +21,7 @@ from .equilibria import EquilibriumBranch, equilibria
 from .results import Event, SpecialPoint
 from .periodic import PeriodicBranch, periodic
 from .twopar import fold_curve, hopf_curve
+from .twopar_periodic import PeriodicCurve, lpc_curve, pd_curve
 from .diagram import Diagram, diagram
 
 __all__ = [
@@ -29,6 +31,9 @@ __all__ = [
     "PeriodicBranch",
     "fold_curve",
     "hopf_curve",
+    "lpc_curve",
+    "pd_curve",
+    "PeriodicCurve",
     "diagram",
     "Diagram",
     "ContinuationError",

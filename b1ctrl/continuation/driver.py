@@ -178,9 +178,12 @@ class Problem:
         Record located special points as points of the branch (periodic orbits do).
     closure : bool
         Check whether the branch closes on itself (isolas).
+    terminal_kinds : collection of str
+        Built-in special points that end the run (as a terminal user event does).
     """
 
     chord = True
+    terminal_kinds = ()
     bounds = ()
     p_index = -1
     insert_special = False
@@ -612,7 +615,9 @@ class Driver:
             if sp is None:
                 continue
             sp.test_value = float(val) if not np.isfinite(sp.test_value) else sp.test_value
-            found.append((s, sp, Z, c.kind in user and user[c.kind].terminal))
+            terminal = (user[c.kind].terminal if c.kind in user
+                        else c.kind in self.pb.terminal_kinds)
+            found.append((s, sp, Z, terminal))
         found.sort(key=lambda e: abs(e[0]))
         return [(sp, Z, term) for _, sp, Z, term in found]
 
