@@ -81,6 +81,11 @@ def _balanced(P):
 
 def _grouped_products(P, cond_max=1e6):
     """Products of consecutive ``P_j`` kept while their condition number < cond_max."""
+    # Most orbits are not strongly unstable: when the whole product is well conditioned it
+    # is the only group, found with one condition number instead of one per interval.
+    M = monodromy(P)
+    if np.all(np.isfinite(M)) and np.linalg.cond(M) <= cond_max:
+        return [M]
     groups = []
     Q = None
     for Pj in P:
