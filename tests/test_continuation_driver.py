@@ -259,3 +259,18 @@ def test_lorenz_default_options_reach_homoclinic():
     po = cn.periodic(lorenz, eq, hb, p_min=5, p_max=30)
     assert po.status == Status.PERIOD_LIMIT and "homoclinic" in po.message
     assert abs(po.points.p.iloc[-1] - 13.9266) < 1e-3
+
+
+def test_period_weight_lets_the_period_grow_faster():
+    """period_weight=0 (AUTO's THL for the period) leaves T out of the arclength: with the same
+    number of steps the 'ab' family gets closer to its homoclinic end (p1 = 0.105507)."""
+    eq = cn.equilibria(_readme_ab, [0.0, 0.0], 0.0, p_min=0.0, p_max=0.2, ds_max=0.05)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    kw = dict(p_min=0.0, p_max=0.2, ntst=40, max_points=30, period_max=1000)
+    a = cn.periodic(_readme_ab, eq, hb, **kw)
+    b = cn.periodic(_readme_ab, eq, hb, period_weight=0.0, **kw)
+    assert a.status == b.status == Status.POINT_LIMIT
+    assert b.points.period.iloc[-1] > 1.5 * a.points.period.iloc[-1]
+    assert b.points.p.iloc[-1] < a.points.p.iloc[-1]
+    with pytest.raises(ContinuationError, match="period_weight"):
+        cn.periodic(_readme_ab, eq, hb, period_weight=-1.0, **kw)

@@ -205,7 +205,7 @@ class _PeriodicProblem(Problem):
         self.Nn = N * self.m + 1
         self.nx = self.Nn * self.n
         W = col.node_weights(self.mesh, self.m)
-        self.w = np.concatenate([np.repeat(W, self.n), [1.0, 1.0]])
+        self.w = np.concatenate([np.repeat(W, self.n), [self.o["period_weight"], 1.0]])
         self._pattern = _pattern(N, self.m, self.n)
 
     def set_phase(self, src, base):
@@ -257,7 +257,7 @@ class _PeriodicProblem(Problem):
         tx = col.remesh(self.mesh, P.t[:self.nx].reshape(self.Nn, n), m, new)
         self.set_mesh(new)
         t = np.concatenate([tx.ravel(), P.t[-2:]])
-        t /= math.sqrt(t @ (self.w * t))
+        t /= math.sqrt(t @ (self.w * t)) or float(np.linalg.norm(t))
         return Point(np.concatenate([Xn.ravel(), P.z[-2:]]), t, None, P.iters, dict(P.data))
 
     # ---- the curve --------------------------------------------------------------------
@@ -567,6 +567,8 @@ def _check_opts(o):
         raise ContinuationError("need 0 < ds_min <= |ds| <= ds_max")
     if not (o["newton_tol"] > 0):
         raise ContinuationError("newton_tol must be positive")
+    if not (o["period_weight"] >= 0):
+        raise ContinuationError("period_weight must be >= 0")
     if not (o["amplitude"] > 0):
         raise ContinuationError("amplitude must be positive")
 
@@ -577,7 +579,8 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              amplitude=1e-3, period_max=None, adapt_mesh=True, adapt_every=3,
              state_names=None, newton_tol=1e-9, max_newton=None, newton_maxiter=None,
              vectorized=False, jac=None, direction=None, detect=True, mesh_tol=0.1,
-             floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None, ntst_max=None):
+             floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None, ntst_max=None,
+             period_weight=1.0):
     """Continue a branch of periodic orbits of ``dx/dt = f(x, p)``.
 
     Three ways to start:
@@ -612,7 +615,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         Mesh intervals (default 40, or twice the parent's for PD switching) and
         collocation points per interval (2..7).
     ds, ds_min, ds_max : float
-        Pseudo-arclength step in the norm ``sqrt(int |x|^2 dtau + T^2 + p^2)``.
+        Pseudo-arclength step in the norm ``sqrt(int |x|^2 dtau + period_weight T^2 + p^2)``.
     max_points : int
         Maximum number of continuation steps per direction (Status.POINT_LIMIT).
     amplitude : float
@@ -659,6 +662,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     stop_at_hopf : bool
         Stop with Status.HOPF_REACHED when a branch that grew from a Hopf point shrinks back to
         the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
+    period_weight : float
+        Weight of the period in the arclength metric (AUTO's THL for the period; 0 lets
+        branches whose period grows fast, e.g. towards a homoclinic orbit, take long steps).
     ntst_max : int, optional
         Largest number of mesh intervals refinement may reach (default ``4 * ntst``; ``ntst``
         disables refinement).
@@ -678,7 +684,8 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              stop_at_hopf=bool(stop_at_hopf),
              adapt_mesh=bool(adapt_mesh), adapt_every=adapt_every,
              newton_tol=float(newton_tol), detect=bool(detect), mesh_tol=float(mesh_tol),
-             floquet_tol=float(floquet_tol), fold_tol=float(fold_tol))
+             floquet_tol=float(floquet_tol), fold_tol=float(fold_tol),
+             period_weight=float(period_weight))
     if not callable(f):
         raise ContinuationError("f must be callable f(x, p)")
     if max_newton is None:

@@ -239,7 +239,7 @@ class _Tracer:
         o = dict(p_min=self.p1_range[0], p_max=self.p1_range[1], adapt_mesh=False,
                  adapt_every=3, detect=True, mesh_tol=self.o["mesh_tol"], floquet_tol=1e-3,
                  fold_tol=1e-9, stop_at_hopf=False, period_max=np.inf,
-                 ntst_max=mesh.size - 1)
+                 ntst_max=mesh.size - 1, period_weight=1.0)
         pb = _PeriodicProblem(fun, self.n, self.ncol, mesh, o)
         pb.terminal_kinds = (self.kind,)
         opts = ContinuationOptions.build(ds=self.o["ds"], ds_min=1e-9, ds_max=self.o["ds_max"],
