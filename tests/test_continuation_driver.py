@@ -274,3 +274,26 @@ def test_period_weight_lets_the_period_grow_faster():
     assert b.points.p.iloc[-1] < a.points.p.iloc[-1]
     with pytest.raises(ContinuationError, match="period_weight"):
         cn.periodic(_readme_ab, eq, hb, period_weight=-1.0, **kw)
+
+
+@pytest.mark.slow
+def test_abc_families_with_default_options():
+    """AUTO-07p demo 'abc' (alpha=1, beta=1.55, B=8, s=0.04): with default options every family
+    from the four Hopf points runs to the Hopf point at its other end, with the folds of cycles
+    AUTO reports (0.21369736, 0.21190327, 0.22496206) and no point at the Hopf ends."""
+    def f(X, d, alpha=1.0, beta=1.55, B=8.0, s=0.04):
+        e, c = np.exp(X[2]), 1 - X[0]
+        return np.array([-X[0] + d * c * e, -X[1] + d * e * (c - s * X[1]),
+                         -X[2] - beta * X[2] + d * B * e * (c + alpha * s * X[1])])
+
+    eq = cn.equilibria(f, [0.0, 0.0, 0.0], 0.0, p_min=0.0, p_max=0.4)
+    hbs = [s for s in eq.special_points if s.type == "HB"]
+    assert len(hbs) == 4
+    lpcs = []
+    for hb in hbs:
+        po = cn.periodic(f, eq, hb, p_min=0.0, p_max=0.4)
+        assert po.status == Status.HOPF_REACHED
+        assert set(po.special.type) <= {"LPC"}
+        lpcs += list(po.special.p)
+    for ref in (0.21369736, 0.21190327, 0.22496206):
+        assert min(abs(np.array(lpcs) - ref)) < 1e-7

@@ -197,6 +197,8 @@ class _PeriodicProblem(Problem):
         self._phase_of = None
         self._refine = False
         self.refinements = []  # (p, new ntst) of every mesh refinement
+        self.hopf_level = None  # amplitude of the first orbit of a branch from a Hopf point
+        self.max_amplitude = 0.0  # largest amplitude recorded so far
 
     # ---- mesh and phase ---------------------------------------------------------------
     def set_mesh(self, mesh):
@@ -325,6 +327,7 @@ class _PeriodicProblem(Problem):
         nt, terr = _nontrivial(mu)
         mx, mn = _extrema(sol, self.m)
         P.data["sol"] = sol
+        self.max_amplitude = max(self.max_amplitude, float(np.max(mx - mn) / 2.0))
         P.data["row"] = ([sol.p, sol.T, bool(np.all(np.abs(nt) < 1.0)),
                           int(np.sum(np.abs(nt) > 1.0)), float(np.max(mx - mn) / 2.0)]
                          + list(mx) + list(mn)
@@ -370,6 +373,12 @@ class _PeriodicProblem(Problem):
             val = c.psi(Z)
             # a genuine zero, not a jump of the test function (multiplier reordering)
             if abs(val) > 1e-3 * max(abs(c.a), abs(c.b)):
+                return None
+        if self.hopf_level is not None:
+            mx, mn = _extrema(_Sol(self.mesh, *self._split(Z.z)), self.m)
+            if np.max(mx - mn) / 2.0 < max(4.0 * self.hopf_level, 0.1 * self.max_amplitude):
+                # the branch passing through a Hopf point at its end (amplitude back near the
+                # level of the first orbit): neither a fold of cycles nor a branch point
                 return None
         mu = self.mu(Z)
         crit = complex(_critical_multiplier(c.kind, mu))
@@ -795,7 +804,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     D = np.real(q[None, :] * np.exp(2j * np.pi * tau)[:, None])
     base = _Sol(pb.mesh, np.tile(xh, (tau.size, 1)), 2 * np.pi / omega, ph)
     eps = o["amplitude"] * max(1.0, float(np.max(np.abs(xh))))
-    return _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src=D)
+    return _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src=D, from_hopf=True)
 
 
 def _names(names, n):
@@ -837,7 +846,7 @@ def _get_row(special, key, kind):
 
 
 # ----------------------------------------------------------------------------------
-def _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src):
+def _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src, from_hopf=False):
     """First orbit from ``base`` along the node direction ``D`` (Hopf or PD start)."""
     t0 = np.concatenate([D.ravel(), [0.0, 0.0]])
     t0 /= math.sqrt(t0 @ (pb.w * t0))
@@ -856,6 +865,8 @@ def _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src):
                                              f"first orbit did not converge: {reason}")})
     # the tangent is oriented along t0 (amplitude increasing)
     P0 = drv.start(A.z, A.t, A.J)
+    if from_hopf:
+        pb.hopf_level = P0.data["row"][4]
     return _branch(names, ncol, _runs(drv, P0, (1,)), pb.refinements)
 
 
