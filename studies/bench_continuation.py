@@ -2,7 +2,9 @@
 
 Times the equilibrium branch of AUTO-07p's demo 'ab' and each periodic branch of the
 validation set (Hopf normal form, 'ab', Lorenz to the homoclinic orbit, Rossler with
-period-doubling switching), printing seconds per branch and points per second.
+period-doubling switching), printing seconds per branch and points per second. Two rows
+show the defaults: README's 'ab' snippet with an f that broadcasts but is not declared
+vectorized (the engine detects it), and the same f written for one state only (point-wise).
 Reference: AUTO-07p computes each periodic branch of its 'ab' demo in 0.05-0.45 s.
 
 Usage::
@@ -79,6 +81,17 @@ def main(argv=None):
                                            vectorized=True, ds=0.05, ds_max=1.0,
                                            period_max=Tmax, mesh_tol=1.0), a.repeat)
         record(f"ab periodic (ntst={N}, T<{Tmax:g})", t, po)
+
+    def ab_one_state(X, p1):
+        """'ab' for one state only: float() fails on a block, so f is called point by point."""
+        u1, u2 = float(X[0]), float(X[1])
+        e = np.exp(u2)
+        return np.array([-u1 + p1 * (1 - u1) * e, -u2 + p1 * 14.0 * (1 - u1) * e - 2.0 * u2])
+
+    for name, fab in (("broadcasts, not declared", ab), ("one state only", ab_one_state)):
+        t, po = _timed(lambda: cn.periodic(fab, eq_ab, hb, p_min=0.0, p_max=0.3, ntst=40,
+                                           period_max=20), a.repeat)
+        record(f"ab README defaults ({name})", t, po)
 
     eq_l = cn.equilibria(lorenz, [np.sqrt(8 / 3 * 19), np.sqrt(8 / 3 * 19), 19.0], 20.0,
                          p_min=1.5, p_max=30)

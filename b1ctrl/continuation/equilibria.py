@@ -161,7 +161,8 @@ class _EquilibriumProblem(DenseProblem):
 
     def describe(self, P):
         n = self.n
-        lam = _sorted_eigs(P.J[None, :, :n])[0]
+        lam = np.linalg.eigvals(P.J[:, :n])
+        lam = lam[np.lexsort((-lam.imag, -lam.real))]  # by real part, then imaginary, descending
         anorm = float(np.max(np.sum(np.abs(P.J[:, :n]), axis=1)))
         rtol = self.stability_tol * max(1.0, anorm)
         itol = 1e-8 * max(1.0, anorm)
@@ -401,7 +402,6 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
 
     Z = np.array([P.z for P in pts])
     T = np.array([P.t for P in pts])
-    JJ = np.array([P.J for P in pts])
     N = Z.shape[0]
     if switching and N > 1:
         # The start direction of a switched branch is not its tangent: report the chord.

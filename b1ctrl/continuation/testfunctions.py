@@ -93,6 +93,10 @@ class FunctionSystem:
         PR = np.asarray(PR, dtype=float)
         if PR.ndim == 1:
             groups = [(np.arange(k), PR)]
+        elif PR.shape[0] == 1:
+            # one parameter (the usual case): a plain 1-D unique, far cheaper than axis=0
+            uniq, inv = np.unique(PR[0], return_inverse=True)
+            groups = [(np.flatnonzero(inv == g), uniq[g:g + 1]) for g in range(uniq.size)]
         else:
             uniq, inv = np.unique(PR.T, axis=0, return_inverse=True)
             inv = np.asarray(inv).reshape(-1)

@@ -91,7 +91,7 @@ def _parse_start(start, n_hint=None):
     return x, float(p1), row
 
 
-def _check_common(p1, p2, p1_range, p2_range, ds, ds_min, ds_max, directions, scale, n):
+def _check_common(p1, p2, p1_range, p2_range, scale, n):
     if not (p1_range[0] <= p1 <= p1_range[1]):
         raise ContinuationError(f"p1={p1:g} lies outside p1_range={tuple(p1_range)}")
     if not (p2_range[0] <= p2 <= p2_range[1]):
@@ -214,13 +214,12 @@ def _scan(drv, pts, psis, name, residual_fn, n):
 
 
 # ------------------------------------------------------------------------------ fold curves
-def _start(f2, start, p2_0, p1_range, p2_range, jac, state_names, vectorized, ds, ds_min, ds_max,
-           directions, scale):
+def _start(f2, start, p2_0, p1_range, p2_range, jac, state_names, vectorized, scale):
     """Shared start of fold and Hopf curves: parse, check, build the system, check f and f_x there."""
     x0, p1, row = _parse_start(start)
     n = x0.size
     p2_0 = float(p2_0)
-    sc = _check_common(p1, p2_0, p1_range, p2_range, ds, ds_min, ds_max, directions, scale, n)
+    sc = _check_common(p1, p2_0, p1_range, p2_range, scale, n)
     names = list(state_names) if state_names is not None else [f"x{i}" for i in range(n)]
     sys = FunctionSystem(f2, n, 2, jac=jac, vectorized=vectorized)
     f0 = sys.F(x0, [p1, p2_0])
@@ -273,7 +272,7 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     TwoParameterCurve
     """
     x0, p1, row, n, p2_0, sc, names, sys, A0 = _start(f2, start, p2_0, p1_range, p2_range, jac, state_names,
-                                                      vectorized, ds, ds_min, ds_max, directions, scale)
+                                                      vectorized, scale)
     bord = dict(zip("bc", fold_borders(A0)))
 
     def rj_fixed(y):  # (x, p1) at fixed p2: square start problem
@@ -385,7 +384,7 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         ``points`` has ``omega`` (rad per time unit) and ``period = 2 pi / omega``.
     """
     x0, p1, row, n, p2_0, sc, names, sys, A0 = _start(f2, start, p2_0, p1_range, p2_range, jac, state_names,
-                                                      vectorized, ds, ds_min, ds_max, directions, scale)
+                                                      vectorized, scale)
     lam, Vec = np.linalg.eig(A0)
     itol = 1e-8 * max(1.0, np.linalg.norm(A0, np.inf))
     k = critical_pair(lam, itol)

@@ -159,7 +159,7 @@ def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
                           search=False)
     if start is None:
         raise ContinuationError(f"the {kind} point could not be refined at p2={p2_0:g}")
-    rows, orbits, statuses, messages = {}, {}, {}, []
+    rows, statuses, messages = {}, {}, []
     names = {1: "forward", -1: "backward"}
     for d in resolve_direction(o["direction"]):
         pts, status, msg = _follow(tracer, start, d, p2_range, h0, h_min, h_max, o["max_points"])
