@@ -198,7 +198,6 @@ class _PeriodicProblem(Problem):
         self._refine = False
         self.refinements = []  # (p, new ntst) of every mesh refinement
         self.hopf_level = None  # amplitude of the first orbit of a branch from a Hopf point
-        self.max_amplitude = 0.0  # largest amplitude recorded so far
 
     # ---- mesh and phase ---------------------------------------------------------------
     def set_mesh(self, mesh):
@@ -230,7 +229,15 @@ class _PeriodicProblem(Problem):
             return self.refined(P)
         if not (o["adapt_mesh"] and steps > 0 and steps % o["adapt_every"] == 0):
             return P
-        return self.remesh(P)
+        Q = self.remesh(P)
+        # The branch-point test compares determinant signs of bordered matrices of one size
+        # and mesh: the sign carried over from the old mesh would show a spurious BP on the
+        # next step (located at its start). One factorisation on the new mesh renews it.
+        self.prepare(Q)
+        F = self.factor(self.jacobian(Q.z), self.w * Q.t)
+        if F is not None:
+            Q.data["det_sign"] = F.det_sign()
+        return Q
 
     def can_refine(self):
         return 2 * (self.mesh.size - 1) <= self.o["ntst_max"]
@@ -327,7 +334,6 @@ class _PeriodicProblem(Problem):
         nt, terr = _nontrivial(mu)
         mx, mn = _extrema(sol, self.m)
         P.data["sol"] = sol
-        self.max_amplitude = max(self.max_amplitude, float(np.max(mx - mn) / 2.0))
         P.data["row"] = ([sol.p, sol.T, bool(np.all(np.abs(nt) < 1.0)),
                           int(np.sum(np.abs(nt) > 1.0)), float(np.max(mx - mn) / 2.0)]
                          + list(mx) + list(mn)
@@ -376,9 +382,12 @@ class _PeriodicProblem(Problem):
                 return None
         if self.hopf_level is not None:
             mx, mn = _extrema(_Sol(self.mesh, *self._split(Z.z)), self.m)
-            if np.max(mx - mn) / 2.0 < max(4.0 * self.hopf_level, 0.1 * self.max_amplitude):
-                # the branch passing through a Hopf point at its end (amplitude back near the
-                # level of the first orbit): neither a fold of cycles nor a branch point
+            amp = np.max(mx - mn) / 2.0
+            ends = max(A.data["row"][4], B.data["row"][4])
+            if amp < 4.0 * self.hopf_level or amp < 0.5 * ends:
+                # the branch passing through a Hopf point at its end: the amplitude is back at
+                # the level of the first orbit, or dips towards zero within the step (a genuine
+                # fold or branch point lies between the two amplitudes, which differ little)
                 return None
         mu = self.mu(Z)
         crit = complex(_critical_multiplier(c.kind, mu))
