@@ -459,12 +459,11 @@ class Driver:
                                    t_ref if t_ref is not None else row, it,
                                    factor=F if reuse else None)
             if step > 0.5 * last:
-                if pb.chord and not fresh:
-                    J = None  # chord convergence too slow: refresh the Jacobian
+                if pb.chord:
+                    if not fresh:
+                        J = None  # chord convergence too slow: refresh the Jacobian (once)
                 elif it > 2 and step > 2.0 * last:
                     return None, f"Newton diverging (update {step:.1e})"
-            elif pb.chord:
-                fresh = False
             last = step
         return None, f"Newton did not converge in {maxit} iterations"
 
