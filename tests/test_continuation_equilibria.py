@@ -5,7 +5,6 @@ from closed-form analysis of the Lorenz system (Lorenz 1963; Sparrow 1982), of t
 (Lefever & Nicolis 1971; Kuznetsov 2004, ex. 3.5 style computation) and of normal forms
 (Kuznetsov 2004, Elements of Applied Bifurcation Theory, 3rd ed., ch. 3).
 """
-import time
 
 import numpy as np
 import pytest
@@ -265,12 +264,16 @@ def test_scale_and_exact_jacobian_give_same_points():
     assert np.allclose(eq.special["p"], [0.105739, 0.0889318, 0.130900], rtol=1e-5)
 
 
-def test_speed_vectorized_n15():
-    """A 15-state chain with a fold (x0' = p - x0^2 coupled into a stable chain): a few hundred
-    points must take well under a second with a vectorized f."""
+def test_vectorized_n15_uses_block_calls():
+    """A 15-state chain with a fold (x0' = p - x0^2 coupled into a stable chain) with a vectorized f:
+    the finite-difference Jacobians take all 15 columns in one call, so the number of calls of f per
+    branch point stays far below the 16 a point-wise Jacobian alone would need (speed itself is
+    measured in studies/bench_continuation.py, not in a timed test)."""
     n = 15
+    calls = {"n": 0}
 
     def f(X, p):
+        calls["n"] += 1
         Y = -X.copy()
         Y[0] = p - X[0] ** 2
         Y[1:] += 0.5 * X[:-1] + 0.1 * X[:-1] ** 2
@@ -280,13 +283,11 @@ def test_speed_vectorized_n15():
     x0[0] = 2.0
     for i in range(1, n):
         x0[i] = 0.5 * x0[i - 1] + 0.1 * x0[i - 1] ** 2
-    f(x0[:, None], 4.0)
-    t = time.perf_counter()
     eq = cn.equilibria(f, x0, 4.0, p_min=-1.0, p_max=9.0, vectorized=True, ds=0.02, ds_max=0.05)
-    dt = time.perf_counter() - t
     assert len(eq) > 200
     assert eq.special["type"].tolist() == ["LP"] and abs(eq.special["p"][0]) < 1e-9
-    assert dt < 1.0, f"{len(eq)} points took {dt:.2f} s"
+    per_point = calls["n"] / len(eq)
+    assert per_point < 12, f"{calls['n']} calls of f for {len(eq)} points"
 
 
 # ----------------------------------------------------------------------------- errors
