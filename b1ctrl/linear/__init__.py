@@ -5,14 +5,19 @@
 * :func:`modes` — modal table (eigenvalue, w_n, zeta, period, mode identity from participation);
 * :class:`ModeTracker` / :func:`eigenvalue_migration` — labels kept consistent along a branch by
   eigenvector correlation (MAC), so they do not swap where modes cross (Fig. 7);
-* :func:`bode`, :func:`root_locus` — frequency response and root locus (Fig. 11).
+* :func:`bode`, :func:`root_locus` — frequency response and root locus (Fig. 11);
+* :mod:`~b1ctrl.linear.margins` — loop margins (gain, phase, delay, disk) of a closed loop split into
+  plant and controller; :mod:`~b1ctrl.linear.hq` — short-period tracking and MIL-F-8785C levels.
 """
 from b1ctrl.linear.frequency import BodeResult, bode, frequency_grid, root_locus
+from b1ctrl.linear import hq, margins
+from b1ctrl.linear.hq import hq_table
+from b1ctrl.linear.margins import loop_margins, margins_table
 from b1ctrl.linear.modal import ModeTracker, eigenvalue_migration, mode_groups, modes
 from b1ctrl.linear.protocol import ParametrizedSystem
 
-__all__ = ["ParametrizedSystem", "linearize", "modes", "mode_groups", "ModeTracker", "eigenvalue_migration", "bode", "frequency_grid",
-           "root_locus", "BodeResult"]
+__all__ = ["ParametrizedSystem", "linearize", "modes", "mode_groups", "ModeTracker", "eigenvalue_migration", "bode",
+           "frequency_grid", "root_locus", "BodeResult", "hq", "margins", "hq_table", "loop_margins", "margins_table"]
 
 
 def linearize(model, point, **options):

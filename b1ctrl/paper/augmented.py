@@ -13,14 +13,14 @@ from b1ctrl.analysis.crosscheck import crosscheck_table
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
 from b1ctrl.laws import closed_loop, design_schedule
 from b1ctrl.linear import eigenvalue_migration, modes
+from b1ctrl.linear.hq import hq_table
 from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
 from b1ctrl.paper.results import (FlexibilityMarginResult, ScasC0StudyResult, ScasC1StudyResult, SofterC2Result,
                                   TimeHistoryResult)
 from b1ctrl.report.figures import plot_branch, study_figure, styled
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
-           "flexibility_margin_study", "TABLE5",
-           "mil_f_8785c_level"]
+           "flexibility_margin_study", "TABLE5"]
 
 
 
@@ -32,22 +32,6 @@ BEYOND_ENVELOPE_DEG = 5.0
 def _closed_loop_window(fleet):
     lo, hi = fleet.alpha_valid_deg
     return (lo, hi + BEYOND_ENVELOPE_DEG)
-
-
-def mil_f_8785c_level(zeta, wn, n_alpha):
-    """Short-period level, MIL-F-8785C Cat. A: damping (Table IV) and CAP = wn^2/(n/alpha) (Fig. 1).
-
-    Level 1: 0.35 <= zeta <= 1.30 and 0.28 <= CAP <= 3.6 (wn >= 1 rad/s); Level 2: 0.25 <= zeta <= 2.0
-    and 0.16 <= CAP <= 10; Level 3: zeta >= 0.15; otherwise 4 (worse than Level 3).
-    """
-    cap = wn ** 2 / n_alpha
-    if 0.35 <= zeta <= 1.30 and 0.28 <= cap <= 3.6 and wn >= 1.0:
-        return 1
-    if 0.25 <= zeta <= 2.0 and 0.16 <= cap <= 10.0:
-        return 2
-    if zeta >= 0.15:
-        return 3
-    return 4
 
 
 def _gain_figure(sched, title):
@@ -340,24 +324,15 @@ def scas_c1_study(report=None, data=None, quick=False):
         ac = fleet[cfg]
         cl = closed_loop(ac, "scas-c1", schedule=sched)
         studies[cfg] = run_bifurcation(closed_loop_problem(cl, label=f"{cfg}+SCAS-C1"))
-        # n/alpha (g per rad) at the trim, for the CAP criterion
-        for a in fleet.alpha_grid_deg(2.5 if quick else 1.0):
-            sysl = cl.linearize(float(a))
-            mt = modes(sysl)
-            sp = mt[mt["name"] == "short period"]
-            if not len(sp):
-                continue
-            r = sp.iloc[0]
-            tp = ac.trim(alpha_deg=float(a))
-            A, _ = ac.jacobian(tp.x, tp.u)
-            n_alpha = -A[0, 0] * ac.V / 9.80665  # (qbar S CL_alpha / M) / g, per rad
-            e1 = mt[mt["name"] == "elastic 3"]
-            hq.append({"config": cfg, "alpha_com_deg": float(a), "sp_real": r["real"], "sp_imag": r["imag"],
-                       "sp_wn": r["wn"], "sp_zeta": r["zeta"], "CAP": r["wn"] ** 2 / n_alpha,
-                       "level": mil_f_8785c_level(r["zeta"], r["wn"], n_alpha),
-                       "elastic3_zeta": float(e1["zeta"].iloc[0]) if len(e1) else np.nan,
-                       "max_real_part": float(np.max(np.linalg.eigvals(np.asarray(sysl.A)).real))})
-    hq = pd.DataFrame(hq)
+        # short period tracked along alpha_com (participation anchor + subspace MAC), MIL-F-8785C
+        # Class III, Category A (terrain following at cruise): b1ctrl.linear.hq
+        h = hq_table(cl, fleet.alpha_grid_deg(2.5 if quick else 1.0), category="A", aircraft_class="III")
+        h.insert(0, "config", cfg)
+        h["max_real_part"] = [float(np.max(np.linalg.eigvals(np.asarray(cl.linearize(float(a)).A)).real))
+                              for a in h["alpha_com_deg"]]
+        hq.append(h[["config", "alpha_com_deg", "sp_real", "sp_imag", "sp_wn_radps", "sp_zeta", "sp_kind",
+                     "n_alpha_g_per_rad", "cap", "level", "limiting_criterion", "max_real_part"]])
+    hq = pd.concat(hq, ignore_index=True)
     stab = {c: bool(st.equilibrium_points()["stable"].all()) for c, st in studies.items()}
     out = ScasC1StudyResult(schedule=sched, studies=studies, hq=hq, stable_everywhere=stab, schedule_seconds=t_sched)
     if report is not None:
@@ -366,7 +341,9 @@ def scas_c1_study(report=None, data=None, quick=False):
             "Gains by eigenstructure assignment on C1 (Table 4 eigenvalues; elastic eigenvectors with zero pitch-rate "
             f"component; short-period eigenvector with least elastic content), {t_sched:.1f} s for the schedule. "
             "Stable over the whole alpha_com range: " + ", ".join(f"{c}: {'yes' if v else 'NO'}" for c, v in stab.items())
-            + ". Handling qualities: short-period damping and CAP against MIL-F-8785C Category A levels.")
+            + ". Handling qualities: short period identified by participation and tracked along alpha_com by "
+            "subspace MAC (b1ctrl.linear.hq); damping, CAP and frequency floor against MIL-F-8785C Class III, "
+            "Category A; the level column is the worst criterion, limiting_criterion names it.")
         report.figure(_gain_figure(sched, "Fig. 21: SCAS-C1 gains vs alpha_com"), "Fig. 21 analogue: SCAS-C1 gains")
         fig, axs = plt.subplots(1, 2, figsize=(11, 4))
         for k, (cfg, st) in enumerate(studies.items()):
