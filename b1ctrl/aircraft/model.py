@@ -432,6 +432,42 @@ class Aircraft:
                           inputs=list(self.inputs), outputs=list(self.states), name=control_name(self.config))
 
 
+    def to_nlsys(self, name=None):
+        """The model as a python-control ``NonlinearIOSystem`` (Eqs. 1-6, SI).
+
+        States ``self.states``, inputs ``delta_sht, delta_cv`` (rad), outputs = the states, so
+        ``control.find_operating_point``, ``control.linearize``, ``control.input_output_response``
+        and ``control.interconnect`` work on it.
+
+        Parameters
+        ----------
+        name : str, optional
+            System name (default: :func:`control_name` of the configuration).
+
+        Returns
+        -------
+        control.NonlinearIOSystem
+
+        Examples
+        --------
+        >>> import b1ctrl, control
+        >>> sys = b1ctrl.aircraft("C0").to_nlsys()
+        >>> sys.state_labels, sys.input_labels
+        (['alpha', 'q'], ['delta_sht', 'delta_cv'])
+        """
+        import control
+
+        def updfcn(t, x, u, params):
+            return self.rhs(np.asarray(x, dtype=float), np.asarray(u, dtype=float))
+
+        def outfcn(t, x, u, params):
+            return np.asarray(x, dtype=float)
+
+        nm = name or control_name(self.config)
+        return control.nlsys(updfcn, outfcn, states=list(self.states), inputs=list(self.inputs),
+                             outputs=list(self.states), name=nm)
+
+
 def aircraft(config: str | None = None, *, stiffness: float | None = None, data=None, thrust_moment_Nm: float = 0.0,
              extrapolate: bool = True) -> Aircraft:
     """Build the model of a configuration.

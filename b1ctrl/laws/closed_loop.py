@@ -343,6 +343,34 @@ class ClosedLoop:
         return control.ss(A, B, np.eye(self.n), np.zeros((self.n, 1)), states=list(self.states),
                           inputs=["alpha_com"], outputs=list(self.states), name=control_name(self.name))
 
+    def to_nlsys(self, name=None):
+        """The closed loop as a python-control ``NonlinearIOSystem``.
+
+        States ``self.states`` (SI), input ``alpha_com`` (**rad**), outputs the states followed by
+        the actuator commands ``<actuator>_cmd`` (rad, before any washout).
+
+        Parameters
+        ----------
+        name : str, optional
+            System name (default: :func:`~b1ctrl.aircraft.model.control_name` of ``self.name``).
+
+        Returns
+        -------
+        control.NonlinearIOSystem
+        """
+        import control
+
+        def updfcn(t, x, u, params):
+            return self.rhs(np.asarray(x, dtype=float), float(np.asarray(u, dtype=float).reshape(-1)[0]))
+
+        def outfcn(t, x, u, params):
+            x = np.asarray(x, dtype=float)
+            return np.concatenate([x, self.command(x, float(np.asarray(u, dtype=float).reshape(-1)[0]))])
+
+        nm = name or control_name(self.name)
+        return control.nlsys(updfcn, outfcn, states=list(self.states), inputs=["alpha_com"],
+                             outputs=list(self.states) + list(self.law.commands), name=nm)
+
     def gains(self, alpha_com_deg) -> dict:
         """Named gains ``K[cmd,signal]`` at ``alpha_com`` (deg)."""
         from b1ctrl.laws.schedule import gain_column

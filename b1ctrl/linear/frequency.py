@@ -14,7 +14,7 @@ import pandas as pd
 
 from b1ctrl.errors import InputError
 
-__all__ = ["frequency_grid", "BodeResult", "bode", "root_locus"]
+__all__ = ["frequency_grid", "BodeResult", "bode", "root_locus", "frd"]
 
 
 def frequency_grid(A, w_min=0.01, w_max=None, n=400, refine=60):
@@ -113,6 +113,31 @@ def bode(sys, input="delta_sht", output="q", omega=None, label=None):
     mag = np.abs(H)
     phase = np.degrees(np.unwrap(np.angle(H)))
     return BodeResult(omega, mag, 20 * np.log10(np.maximum(mag, 1e-300)), phase, label or sys.name)
+
+
+def frd(sys, omega=None):
+    """Frequency response of a linear system as a ``control.FrequencyResponseData``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Linear system (e.g. ``ac.linearize(tp)`` or a closed-loop linearization), SI.
+    omega : array_like, optional
+        Frequencies, rad/s (default :func:`frequency_grid` of ``sys.A``: lightly damped peaks
+        resolved).
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        All input/output channels, signal names kept.
+    """
+    import control
+
+    omega = frequency_grid(sys.A) if omega is None else np.asarray(omega, dtype=float)
+    resp = control.frequency_response(sys, omega)
+    return control.FrequencyResponseData(np.asarray(resp.complex).reshape(sys.noutputs, sys.ninputs, -1), omega,
+                                         inputs=list(sys.input_labels), outputs=list(sys.output_labels),
+                                         name=sys.name)
 
 
 #: Most gains :func:`root_locus` accepts in one call.
