@@ -110,10 +110,12 @@ def cmd_simulate(args):
 
 
 def register(sub, add_model_args, finite_float, positive_float):
+    from b1ctrl.laws.definitions import LAWS
+
     register_study(sub)
     s = sub.add_parser("simulate", help="closed-loop time history (solve_ivp)")
     add_model_args(s)
-    s.add_argument("--law", choices=["scas-c0", "scas-c1"], required=True)
+    s.add_argument("--law", choices=list(LAWS), required=True)
     s.add_argument("--schedule", type=Path, default=None, metavar="CSV")
     s.add_argument("--alpha-com", type=bounded_float("angle"), default=None, metavar="DEG",
                    help="constant commanded alpha, deg (-90..90)")
@@ -139,7 +141,7 @@ def register(sub, add_model_args, finite_float, positive_float):
     add_model_args(s)
     s.add_argument("--cp", choices=["delta_sht", "alpha_com"], default="delta_sht",
                    help="continuation parameter (deg); alpha_com needs --law")
-    s.add_argument("--law", choices=["scas-c0", "scas-c1"], default=None)
+    s.add_argument("--law", choices=list(LAWS), default=None)
     s.add_argument("--schedule", type=Path, default=None, metavar="CSV")
     s.add_argument("--cp-min", type=bounded_float("angle"), default=None,
                    help="alpha_com window start, deg (with --law; default -10)")

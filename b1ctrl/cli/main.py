@@ -274,6 +274,12 @@ def cmd_paper(args):
     run_paper(out_dir=args.out, quick=args.quick, data=args.data)
 
 
+def _law_names():
+    from b1ctrl.laws.definitions import LAWS
+
+    return list(LAWS)
+
+
 def build_parser():
     p = _Parser(prog="b1ctrl", description="Control-design and bifurcation workbench for flexible aircraft.")
     from b1ctrl.version import __version__
@@ -295,7 +301,7 @@ def build_parser():
         g.add_argument("--delta-sht", type=ANGLE, metavar="DEG", help="trim tail deflection, deg (-90..90)")
         s.add_argument("--alpha-guess", type=ANGLE, metavar="DEG", help="with --delta-sht: the trim nearest this alpha")
         s.add_argument("--delta-cv", type=ANGLE, default=None, metavar="DEG", help="control vanes, deg (default 0)")
-        s.add_argument("--law", choices=["scas-c0", "scas-c1"], help="close the loop with a control law")
+        s.add_argument("--law", choices=_law_names(), help="close the loop with a control law")
         s.add_argument("--schedule", type=Path, metavar="CSV", help="gain schedule (with --law; default: computed)")
         s.add_argument("--alpha-com", type=ANGLE, metavar="DEG", help="commanded alpha, deg (with --law)")
         s.set_defaults(func=fn)
@@ -353,6 +359,9 @@ def _register_later(sub):
     except ImportError:  # control-law layer not present in this build
         return
     register(sub, _add_model_args, finite_float, positive_float)
+    from b1ctrl.cli.control import register as register_control  # margins, hq
+
+    register_control(sub, _add_model_args, finite_float, positive_float)
 
 
 class _Terminated(BaseException):

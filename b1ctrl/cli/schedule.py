@@ -21,16 +21,16 @@ def register(sub, add_model_args, finite_float, positive_float):
 
 # ---- schedule -----------------------------------------------------------------------------------
 def _register_schedule(sub, add_model_args, finite_float, positive_float):
-    from b1ctrl.laws import DEFAULT_RANGE_DEG, DEFAULT_STEP_DEG, INTEGRATOR_EIG
+    from b1ctrl.laws import DEFAULT_RANGE_DEG, DEFAULT_STEP_DEG, INTEGRATOR_EIG, LAWS
     from b1ctrl.laws.schedule import INTERPOLATIONS
 
     s = sub.add_parser("schedule", help="design a SCAS gain schedule over alpha_com (eigenstructure assignment)",
                        description="Eigenstructure-assignment gains of SCAS-C0 (Sec. V.A) or SCAS-C1 (Sec. V.B) "
                                    "at alpha_com breakpoints, written as a gain-schedule CSV "
                                    "(docs/control_laws.md).")
-    s.add_argument("--law", required=True, choices=["scas-c0", "scas-c1"], help="control law")
+    s.add_argument("--law", required=True, choices=list(LAWS), help="control law")
     s.add_argument("--design", default=None, metavar="CFG",
-                   help="design configuration (default: C0 for scas-c0, C1 for scas-c1)")
+                   help="design configuration (default: the law's, C0 / C1 / C2 / C1 x k_d for scas-rb)")
     s.add_argument("--out", type=Path, default=None, metavar="FILE.csv", help="schedule file to write (atomic)")
     s.add_argument("--alpha-min", type=bounded_float("angle"), default=DEFAULT_RANGE_DEG[0], metavar="DEG",
                    help=f"first alpha_com breakpoint, deg (-90..90, default {DEFAULT_RANGE_DEG[0]:g})")
@@ -63,7 +63,10 @@ def cmd_schedule(args):
     if law.elastic_feedback and cfg == "C0":
         raise InputError(f"{law.name} feeds back the elastic states; design it on a flexible configuration "
                          f"(--design C1 or C2), not C0")
-    ac = aircraft(cfg, stiffness=args.stiffness, data=args.data, extrapolate=args.extrapolate)
+    stiff = args.stiffness
+    if stiff is None and args.design is None:
+        stiff = law.design_stiffness              # SCAS-RB is designed on C1 x k_d
+    ac = aircraft(cfg, stiffness=stiff, data=args.data, extrapolate=args.extrapolate)
     grid = default_grid(args.alpha_min, args.alpha_max, args.step)
     t0 = time.perf_counter()
     sch = design_schedule(law, ac, grid, integrator_eig=args.integrator_eig, interpolation=args.interpolation)

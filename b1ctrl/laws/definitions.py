@@ -70,13 +70,19 @@ import numpy as np
 
 from b1ctrl.errors import InputError
 
-__all__ = ["ControlLaw", "LAWS", "INTEGRATOR_EIG", "VANE_WASHOUT", "SP_TARGET", "FLEX_TARGETS", "DEFAULT_RANGE_DEG",
+__all__ = ["ControlLaw", "LAWS", "INTEGRATOR_EIG", "VANE_WASHOUT", "SP_TARGET", "FLEX_TARGETS", "FLEX_TARGETS_C2", "DEFAULT_RANGE_DEG",
            "DEFAULT_STEP_DEG", "get_law"]
 
 #: Short-period target, Table 4 (Cooper-Harper level 1: w_n = 2.12 rad/s, zeta = 0.70).
 SP_TARGET = complex(-1.50, 1.50)
 #: Elastic-mode targets, Table 4 (modes 1-4 of C1 without SCAS at cruise).
 FLEX_TARGETS = (complex(-0.52, 12.4), complex(-2.67, 17.8), complex(-0.44, 21.2), complex(-0.30, 22.0))
+#: Elastic-mode targets of SCAS-C2 (docs/control_laws.md): the C2 modes without SCAS at the cruise
+#: condition (alpha = 1.15 deg, as Table 4 takes C1's), omega_n kept, damping raised to at least
+#: 0.05 (mode 3, zeta 0.009 open loop, is the one the paper finds under-damped on C2 + SCAS-C1) and
+#: mode 4 to 0.07 so that the two nearly coincident 11.1 rad/s pairs are not assigned one repeated
+#: eigenvalue (which would make the eigenvector matrix ill-conditioned). Mode 2 keeps its 0.22.
+FLEX_TARGETS_C2 = (complex(-0.33, 6.54), complex(-2.36, 10.41), complex(-0.56, 11.10), complex(-0.78, 11.06))
 #: Integrator eigenvalue (1/s). Not given in the paper: chosen slower than the short period
 #: (|Re| 1.5) so that alpha_com tracking is dominated by a first-order lag of ~1 s, and a decade
 #: below the actuators (20 and 50 rad/s) so that the unconstrained actuator roots stay clear.
@@ -106,6 +112,15 @@ class ControlLaw:
     washouts : tuple of (actuator index, w rad/s)
         Command channels with a washout ``s/(s+w)`` (state ``<actuator>_washout``, fed back and its
         mode placed at ``-w``): the channel's surface deflection is zero at every equilibrium.
+    flex_targets : tuple of complex
+        Elastic-mode eigenvalue targets (upper half plane, mode 1..N): Table 4 for SCAS-C1,
+        :data:`FLEX_TARGETS_C2` for SCAS-C2.
+    design_stiffness : float or None
+        Design on ``design_config`` with its modal frequencies scaled by this factor (SCAS-RB:
+        C1 x k_d); None for the configuration itself.
+    elastic_zero_q : bool
+        Whether the elastic eigenvectors are required to have no pitch-rate component (Sec. V.B);
+        without it the two-input freedom goes to conditioning the eigenvector matrix instead.
     trim_feedforward : bool
         Whether the law schedules a trim feed-forward, ``u_cmd = u_trim - K (y - y_trim)`` with the
         design-configuration open-loop trim (``delta_cv = 0``) at ``alpha = alpha_com`` (SCAS-C1),
@@ -118,6 +133,9 @@ class ControlLaw:
     elastic_feedback: bool
     trim_feedforward: bool = False
     washouts: tuple = ()
+    flex_targets: tuple = FLEX_TARGETS
+    design_stiffness: float | None = None
+    elastic_zero_q: bool = True
 
     @property
     def commands(self) -> list:
@@ -137,10 +155,10 @@ class ControlLaw:
         lam = [SP_TARGET, SP_TARGET.conjugate()]
         lab = ["short period", "short period"]
         if self.elastic_feedback:
-            if n_modes != len(FLEX_TARGETS):
-                raise InputError(f"{self.name} places {len(FLEX_TARGETS)} elastic modes (Table 4) but the "
+            if n_modes != len(self.flex_targets):
+                raise InputError(f"{self.name} places {len(self.flex_targets)} elastic modes but the "
                                  f"design configuration has {n_modes}")
-            for i, t in enumerate(FLEX_TARGETS):
+            for i, t in enumerate(self.flex_targets):
                 lam += [t, t.conjugate()]
                 lab += [f"elastic {i + 1}"] * 2
         for j, w in self.washouts:
@@ -155,6 +173,9 @@ LAWS = {
     "scas-c0": ControlLaw("scas-c0", "C0", (("delta_sht", 0, 20.0),), False),
     "scas-c1": ControlLaw("scas-c1", "C1", (("delta_sht", 0, 20.0), ("delta_cv", 1, 50.0)), True, True,
                           ((1, VANE_WASHOUT),)),
+    # the paper's suggested improvement (Sec. V.D, Conclusions): the SCAS-C1 structure designed on C2
+    "scas-c2": ControlLaw("scas-c2", "C2", (("delta_sht", 0, 20.0), ("delta_cv", 1, 50.0)), True, True,
+                          ((1, VANE_WASHOUT),), FLEX_TARGETS_C2),
 }
 
 
@@ -164,7 +185,8 @@ def get_law(law) -> ControlLaw:
     Parameters
     ----------
     law : str or ControlLaw
-        ``"scas-c0"``, ``"scas-c1"`` or a law object (returned unchanged).
+        A key of :data:`LAWS` (``"scas-c0"``, ``"scas-c1"``, ``"scas-c2"``, ...) or a law object
+        (returned unchanged).
     """
     if isinstance(law, ControlLaw):
         return law

@@ -18,7 +18,6 @@ from b1ctrl.laws.closed_loop import ClosedLoop, _ConstantGains
 from b1ctrl.laws.definitions import (
     DEFAULT_RANGE_DEG,
     DEFAULT_STEP_DEG,
-    FLEX_TARGETS,
     INTEGRATOR_EIG,
     ControlLaw,
     get_law,
@@ -80,8 +79,9 @@ def _ea_specs(law: ControlLaw, states: list, k: int):
         return v, w
 
     vectors[0], weights[0] = spec("alpha")          # short period (partner derived)
-    for i in range(2, 2 + 2 * len(FLEX_TARGETS), 2):  # elastic pairs: no pitch rate
-        zero[i] = [states.index("q")]
+    if law.elastic_zero_q:
+        for i in range(2, 2 + 2 * len(law.flex_targets), 2):  # elastic pairs: no pitch rate
+            zero[i] = [states.index("q")]
     vectors[k - 1], weights[k - 1] = spec("integrator")
     return {"vectors": vectors, "weights": weights, "zero_outputs": zero}
 
@@ -227,7 +227,7 @@ def design_schedule(law, ac=None, alpha_com_deg=None, *, integrator_eig: float =
     """
     law = get_law(law)
     if ac is None:
-        ac = aircraft(law.design_config, data=data)
+        ac = aircraft(law.design_config, stiffness=law.design_stiffness, data=data)
     grid = (default_grid(*ac.alpha_valid_deg) if alpha_com_deg is None
             else np.asarray(alpha_com_deg, dtype=float))
     if grid.ndim != 1 or grid.size < 2 or not np.all(np.isfinite(grid)) or not np.all(np.diff(grid) > 0):
@@ -355,9 +355,11 @@ def closed_loop(ac, law, schedule=None, *, design=None, integrator_eig: float = 
     def design_ac():
         if design is not None:
             return design
-        if ac.config == law.design_config and (law.design_config == "C0" or ac.flexible):
+        if law.design_stiffness is None and ac.config == law.design_config and (law.design_config == "C0"
+                                                                                 or ac.flexible):
             return ac
-        return aircraft(law.design_config, data=ac.data_dir, extrapolate=ac.extrapolate)
+        return aircraft(law.design_config, stiffness=law.design_stiffness, data=ac.data_dir,
+                        extrapolate=ac.extrapolate)
 
     if isinstance(schedule, (GainSchedule, OnTheFlyGains, _ConstantGains)):
         prov = schedule
