@@ -94,3 +94,12 @@ def test_mimo_disk_margin_below_each_single_loop(c2_c1):
     for lp in r["loops"]:
         assert d["gain_db"] <= abs(lp["gain_margin_db"]) + 1e-9
         assert d["phase_deg"] <= abs(lp["phase_margin_deg"]) + 1e-9
+
+
+def test_mimo_disk_margin_equals_python_control_on_the_same_grid(c2_c1):
+    from b1ctrl.linear.margins import disk_margin
+
+    lm = loop_model(c2_c1, 5.0)
+    w = lm.frequency_grid()
+    ref = control.disk_margins(lm.loop("input"), w)[0]
+    assert disk_margin(lm, w)["alpha"] == pytest.approx(ref, rel=1e-9)

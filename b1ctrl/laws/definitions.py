@@ -70,7 +70,7 @@ import numpy as np
 
 from b1ctrl.errors import InputError
 
-__all__ = ["ControlLaw", "LAWS", "INTEGRATOR_EIG", "VANE_WASHOUT", "SP_TARGET", "FLEX_TARGETS", "FLEX_TARGETS_C2", "DEFAULT_RANGE_DEG",
+__all__ = ["ControlLaw", "LAWS", "INTEGRATOR_EIG", "VANE_WASHOUT", "SP_TARGET", "FLEX_TARGETS", "FLEX_TARGETS_C2", "FLEX_TARGETS_RB", "RB_DESIGN_STIFFNESS", "DEFAULT_RANGE_DEG",
            "DEFAULT_STEP_DEG", "get_law"]
 
 #: Short-period target, Table 4 (Cooper-Harper level 1: w_n = 2.12 rad/s, zeta = 0.70).
@@ -83,6 +83,13 @@ FLEX_TARGETS = (complex(-0.52, 12.4), complex(-2.67, 17.8), complex(-0.44, 21.2)
 #: mode 4 to 0.07 so that the two nearly coincident 11.1 rad/s pairs are not assigned one repeated
 #: eigenvalue (which would make the eigenvector matrix ill-conditioned). Mode 2 keeps its 0.22.
 FLEX_TARGETS_C2 = (complex(-0.33, 6.54), complex(-2.36, 10.41), complex(-0.56, 11.10), complex(-0.78, 11.06))
+#: SCAS-RB: design stiffness (C1 x k_d) and elastic targets, chosen by ``studies/design_scas_rb.py``
+#: (exhaustive search over k_d, the damping floor, the integrator eigenvalue and the zero-pitch-rate
+#: requirement; score = worst single-loop margin at the actuator inputs over k in [0.4, 1.0] and
+#: alpha_com -10..20 deg relative to 6 dB / 45 deg). Targets: the C1 x 0.5 modes without SCAS at
+#: cruise, omega_n kept, damping raised to at least 0.05. See docs/control_laws.md.
+RB_DESIGN_STIFFNESS = 0.5
+FLEX_TARGETS_RB = (complex(-0.328, 6.552), complex(-2.36, 10.412), complex(-0.556, 11.11), complex(-0.554, 11.072))
 #: Integrator eigenvalue (1/s). Not given in the paper: chosen slower than the short period
 #: (|Re| 1.5) so that alpha_com tracking is dominated by a first-order lag of ~1 s, and a decade
 #: below the actuators (20 and 50 rad/s) so that the unconstrained actuator roots stay clear.
@@ -118,9 +125,12 @@ class ControlLaw:
     design_stiffness : float or None
         Design on ``design_config`` with its modal frequencies scaled by this factor (SCAS-RB:
         C1 x k_d); None for the configuration itself.
-    elastic_zero_q : bool
-        Whether the elastic eigenvectors are required to have no pitch-rate component (Sec. V.B);
-        without it the two-input freedom goes to conditioning the eigenvector matrix instead.
+    elastic_zero : tuple of str
+        States required to be zero in the elastic eigenvectors (Sec. V.B: ``("q",)``, no pitch
+        rate in the elastic modes); empty: the two-input freedom goes to conditioning instead.
+    rigid_zero : tuple of str
+        States required to be zero in the short-period and integrator eigenvectors (e.g.
+        ``("delta_cv",)``: the tail alone flies the rigid body); default none.
     trim_feedforward : bool
         Whether the law schedules a trim feed-forward, ``u_cmd = u_trim - K (y - y_trim)`` with the
         design-configuration open-loop trim (``delta_cv = 0``) at ``alpha = alpha_com`` (SCAS-C1),
@@ -135,7 +145,8 @@ class ControlLaw:
     washouts: tuple = ()
     flex_targets: tuple = FLEX_TARGETS
     design_stiffness: float | None = None
-    elastic_zero_q: bool = True
+    elastic_zero: tuple = ("q",)
+    rigid_zero: tuple = ()
 
     @property
     def commands(self) -> list:
@@ -176,6 +187,10 @@ LAWS = {
     # the paper's suggested improvement (Sec. V.D, Conclusions): the SCAS-C1 structure designed on C2
     "scas-c2": ControlLaw("scas-c2", "C2", (("delta_sht", 0, 20.0), ("delta_cv", 1, 50.0)), True, True,
                           ((1, VANE_WASHOUT),), FLEX_TARGETS_C2),
+    # robust to the stiffness family k in [0.4, 1.0] (issue 12): the same structure, free EA
+    # parameters chosen for the worst-case margins over the family
+    "scas-rb": ControlLaw("scas-rb", "C1", (("delta_sht", 0, 20.0), ("delta_cv", 1, 50.0)), True, True,
+                          ((1, VANE_WASHOUT),), FLEX_TARGETS_RB, RB_DESIGN_STIFFNESS),
 }
 
 

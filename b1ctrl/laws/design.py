@@ -79,10 +79,16 @@ def _ea_specs(law: ControlLaw, states: list, k: int):
         return v, w
 
     vectors[0], weights[0] = spec("alpha")          # short period (partner derived)
-    if law.elastic_zero_q:
-        for i in range(2, 2 + 2 * len(law.flex_targets), 2):  # elastic pairs: no pitch rate
-            zero[i] = [states.index("q")]
+    ez = [s for s in law.elastic_zero if s in states]
+    for i in range(2, 2 + 2 * len(law.flex_targets), 2):  # elastic pairs: no pitch rate (Sec. V.B)
+        if ez:
+            zero[i] = [states.index(s) for s in ez]
     vectors[k - 1], weights[k - 1] = spec("integrator")
+    rz = [s for s in law.rigid_zero if s in states]
+    if rz:
+        # e.g. the vane actuator state zero in the rigid-body modes: they are flown by the tail alone
+        zero[0] = [states.index(s) for s in rz]
+        zero[k - 1] = [states.index(s) for s in rz]
     return {"vectors": vectors, "weights": weights, "zero_outputs": zero}
 
 

@@ -33,7 +33,9 @@ actuator inputs ``(1 + delta_j/2) / (1 - delta_j/2)``, ``|delta_j| < alpha``::
     alpha = 1 / max_w mu(S - I/2) = 2 / max_w mu(S - T),    S = (I + L_i)^-1, T = I - S
 
 with mu over diagonal complex perturbations (slycot ``ab13md`` upper bound, exact for up to three
-blocks, hence for the two effectors of SCAS-C1), computed by :func:`control.disk_margins`. The
+blocks, hence for the two effectors of SCAS-C1), the quantity :func:`control.disk_margins` computes
+(cross-checked in the tests); here mu is evaluated only where its cheap bound ``sigma_max`` says the
+worst case can lie. The
 guaranteed simultaneous gain and phase variations are ``gain_db = 20 log10((2 + alpha)/(2 - alpha))``
 and ``phase_deg = 2 atan(alpha / 2)``. For an unstable nominal closed loop the margin is 0.
 
@@ -319,14 +321,37 @@ def disk_margin(lm: LoopModel, omega=None) -> dict:
         variation tolerated at every input, +-dB), ``phase_deg`` (simultaneous phase variation, +-deg),
         ``frequency_radps`` (where the worst case occurs).
     """
-    import control
-
     omega = lm.frequency_grid() if omega is None else np.asarray(omega, dtype=float)
     if not lm.stable:
         return {"alpha": 0.0, "gain_db": 0.0, "phase_deg": 0.0, "frequency_radps": math.nan}
-    L = lm.loop("input")
-    dm, _, _ = control.disk_margins(L, omega, skew=0.0, returnall=True)
-    dm = np.asarray(dm, dtype=float)
+    H = np.moveaxis(_freqresp(lm.loop("input"), omega), -1, 0)            # (k, m, m)
+    m = H.shape[1]
+    M = np.linalg.inv(np.eye(m)[None] + H) - 0.5 * np.eye(m)[None]       # S - I/2 (skew 0)
+    # mu <= sigma_max, so 1/sigma_max bounds alpha(w) from below: evaluate mu (slycot ab13md, the
+    # same bound python-control's disk_margins uses) in order of that bound and stop once no
+    # remaining frequency can beat the best alpha found -- exact on the grid, ~10x fewer mu calls
+    Ms = M
+    if m == 2:
+        # Osborne-type balancing D M D^-1, D = diag(1, d), |M12| / d = d |M21|: any D gives an
+        # upper bound of mu, this one is close to the infimum (which mu equals for two blocks)
+        d = np.sqrt(np.maximum(np.abs(M[:, 0, 1]), 1e-300) / np.maximum(np.abs(M[:, 1, 0]), 1e-300))
+        Ms = M.copy()
+        Ms[:, 0, 1] = M[:, 0, 1] / d
+        Ms[:, 1, 0] = M[:, 1, 0] * d
+    smax = np.linalg.svd(Ms, compute_uv=False)[:, 0]
+    dm = np.full(len(omega), np.inf)
+    if m == 1:
+        dm = 1.0 / np.abs(M[:, 0, 0])
+    else:
+        from slycot import ab13md
+
+        best = np.inf
+        for i in np.argsort(-smax):
+            if 1.0 / smax[i] >= best:
+                break
+            mu = ab13md(np.asarray(M[i], dtype=complex), np.ones(m, dtype=int), 2 * np.ones(m, dtype=int))[0]
+            dm[i] = 1.0 / mu
+            best = min(best, dm[i])
     i = int(np.argmin(dm))
     alpha = float(dm[i])
     if alpha >= 2.0:
