@@ -98,3 +98,19 @@ def test_flexibility_margin_and_fold_back_structure(paper):
     hb_main = hb[(hb["alpha_com_deg"] > 12) & (hb["alpha_com_deg"] < 20)]
     assert len(hb_main) and (hb_main["l1"].iloc[0] < 0)
     assert (folds["alpha_com_deg"] < hb_main["alpha_com_deg"].iloc[0] - 1.0).any()
+
+
+def test_control_laws_comparison_in_main_job(paper):
+    out, r = paper
+    for f in ("control_laws_margins.csv", "control_laws_hq.csv", "control_laws_flexibility.csv"):
+        assert (out / f).stat().st_size > 100, f
+    c = r.laws
+    fl = c.flexibility.set_index("law")
+    assert list(fl.index) == ["scas-c0", "scas-c1", "scas-c2", "scas-rb"]
+    assert fl.loc["scas-c0", "k_margin"] == r.margin.margin_k
+    # the full-state laws designed soft are Hopf-free over the whole family; SCAS-C1 only above ~0.33
+    assert fl.loc["scas-c1", "k_margin"] < 0.4
+    assert fl.loc["scas-rb", "status"] == "no instability"
+    assert "Control laws compared" in (out / "b1ctrl_report.html").read_text()
+    # every law x configuration has margins and HQ rows
+    assert len(c.margins_summary) == len(c.hq_summary) == 9

@@ -156,7 +156,7 @@ def register(sub, add_model_args, finite_float, positive_float):
     s.set_defaults(func=cmd_bifurcate)
 
 
-STUDIES = ("rigid", "flexible", "scas-c0", "time-histories", "scas-c1")
+STUDIES = ("rigid", "flexible", "scas-c0", "time-histories", "scas-c1", "control-laws")
 
 
 def cmd_study(args):
@@ -186,6 +186,12 @@ def cmd_study(args):
         for k, df in res.runs.items():
             write_atomic(out / f"history_{k.split()[0]}.csv", df.to_csv(index=False))
         write_atomic(out / "history_ramp.csv", res.ramp.to_csv(index=False))
+    elif args.name == "control-laws":
+        from b1ctrl.paper.control_laws_comparison import control_laws_comparison
+
+        res = control_laws_comparison(rep, data=args.data, quick=args.quick)
+        for name in ("margins", "hq", "flexibility"):
+            write_atomic(out / f"control_laws_{name}.csv", getattr(res, name).to_csv(index=False))
     else:
         res = augmented.scas_c1_study(rep, data=args.data, quick=args.quick)
         write_atomic(out / "scas_c1_handling_qualities.csv", res.hq.to_csv(index=False))

@@ -248,7 +248,8 @@ def _margins_rows(law, cfg, cl, alphas):
 
 
 @styled
-def control_laws_comparison(report=None, data=None, quick=False, schedules=None, laws=LAW_NAMES, known=None):
+def control_laws_comparison(report=None, data=None, quick=False, schedules=None, laws=LAW_NAMES, known=None,
+                            c2_studies=None):
     """Compare the SCAS laws on C0/C1/C2 (margins, HQ, flexibility margin, C2 bifurcation diagrams).
 
     Parameters
@@ -268,6 +269,9 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
         Flexibility margins already computed (law -> dict with ``k_margin``, ``curve`` and
         optionally ``status``, ``seconds``), e.g. SCAS-C0's from
         :func:`b1ctrl.paper.augmented.flexibility_margin_study`; not recomputed.
+    c2_studies : dict, optional
+        Law -> :class:`~b1ctrl.analysis.bifurcation.BifurcationStudy` of the law on C2 already run
+        (same schedule), reused for the diagrams.
 
     Returns
     -------
@@ -303,8 +307,10 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
     sec["hq"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     for law in laws:
-        cl = closed_loop(aircraft("C2", data=data), law, sch[law])
-        st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=ENVELOPE_DEG, label=f"C2+{law.upper()}"))
+        st = (c2_studies or {}).get(law)
+        if st is None:
+            cl = closed_loop(aircraft("C2", data=data), law, sch[law])
+            st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=ENVELOPE_DEG, label=f"C2+{law.upper()}"))
         e = st.equilibrium_points()
         diagrams[law] = {"points": e[["cp", "alpha_deg", "stable"]].copy(),
                          "special": pd.DataFrame(st.special_points())}
@@ -379,7 +385,8 @@ def _report(report, res, plt):
     axs[0].set_xlabel("alpha_com, deg")
     axs[0].set_ylabel("stiffness factor k")
     axs[0].set_title("Hopf curves in (alpha_com, k); dashed: k = 0.4 and 1.0")
-    axs[0].legend(fontsize=7)
+    if axs[0].get_legend_handles_labels()[0]:
+        axs[0].legend(fontsize=7)
     for i, (law, d) in enumerate(res.diagrams.items()):
         e = d["points"]
         plot_branch(axs[1], e["cp"], e["alpha_deg"], e["stable"], color=f"C{i}", label=law.upper())

@@ -162,7 +162,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     from b1ctrl.paper.augmented import flexibility_margin_study, ramp_job, simulation_grid, softer_c2_study
 
     fleet = Fleet(data)  # the data directory is read and validated once for every study
-    prog = Progress(10)
+    prog = Progress(11)
     r = PaperResults()
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     pool = ProcessPoolExecutor(max_workers=1)
@@ -180,6 +180,14 @@ def run_paper(out_dir="reports", quick=False, data=None):
                                   t_end=150.0 if quick else 300.0)
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
+    prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin")
+    from b1ctrl.paper.control_laws_comparison import control_laws_comparison
+
+    m0 = r.margin
+    r.laws = control_laws_comparison(
+        rep, data=data, quick=quick, schedules={"scas-c0": r.scas_c0.schedule, "scas-c1": r.scas_c1.schedule},
+        known={"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status, "seconds": m0.seconds}},
+        c2_studies={"scas-c0": r.scas_c0.studies["C2"], "scas-c1": r.scas_c1.studies["C2"]})
     prog.step("grid of constant-alpha_com simulations (efficiency comparison)")
     grid = fleet.alpha_grid_deg(6.0 if quick else 2.0)
     r.grid, t_grid = simulation_grid(fleet, r.scas_c0, grid, t_end=60.0 if quick else 120.0)
@@ -230,6 +238,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
     write_atomic(out / "special_points.csv", r.scas_c0.table5.to_csv(index=False))
     write_atomic(out / "crosscheck.csv", cross.to_csv(index=False))
     write_atomic(out / "paper_vs_workbench.csv", pvw.to_csv(index=False))
+    for name in ("margins", "hq", "flexibility"):
+        write_atomic(out / f"control_laws_{name}.csv", getattr(r.laws, name).to_csv(index=False))
     prog.step("writing reports")
     total = time.perf_counter() - t_start
     rep.subtitle += f"; generated in {total:.0f} s"

@@ -227,6 +227,8 @@ class PaperResults:
     ----------
     rigid, flex, scas_c0, margin, softer, scas_c1, th : study results
         One per study (``softer`` may be None).
+    laws : ComparisonResult or None
+        SCAS-C0/C1/C2/RB compared (:mod:`b1ctrl.paper.control_laws_comparison`).
     grid : DataFrame
         Attractors seen by the grid of constant-alpha_com simulations.
     pages : int
@@ -243,5 +245,6 @@ class PaperResults:
     scas_c1: ScasC1StudyResult | None = None
     grid: pd.DataFrame | None = None
     th: TimeHistoryResult | None = None
+    laws: object = None
     pages: int = 0
     seconds: float = 0.0
