@@ -69,3 +69,20 @@ def test_frd_on_the_peak_resolving_grid():
     i = np.argmax(np.abs(H[2, 0]))
     Hs = control.evalfr(sys, 1j * w[i])
     assert abs(H[2, 0, i] - Hs[2, 0]) < 1e-9 * abs(Hs[2, 0])
+
+
+def test_interconnect_aircraft_with_actuator():
+    # python-control's interconnect on the adapter: aircraft + 20/(s+20) tail actuator, vanes held at 0
+    ac = b1ctrl.aircraft("C1")
+    plant = ac.to_nlsys()
+    act = control.ss([[-20.0]], [[20.0]], [[1.0]], [[0.0]], inputs="delta_sht_cmd", outputs="delta_sht",
+                     states="act", name="act")
+    zero = control.ss([], [], [], [[0.0]], inputs="u0", outputs="delta_cv", name="vanes")
+    sys = control.interconnect([plant, act, zero], inputs=["delta_sht_cmd", "u0"], outputs=list(ac.states))
+    tp = ac.trim(alpha_deg=3.0)
+    x = np.concatenate([tp.x, [tp.u[0]]])
+    dx = sys.dynamics(0.0, x, [tp.u[0], 0.0])
+    assert np.max(np.abs(dx)) < 1e-9          # the trim with the actuator at its command is an equilibrium
+    lin = control.linearize(sys, x, [tp.u[0], 0.0], eps=1e-8)
+    A = np.asarray(ac.linearize(tp).A)
+    assert _rel(np.asarray(lin.A)[:ac.n, :ac.n], A) < 1e-6

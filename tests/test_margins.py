@@ -103,3 +103,17 @@ def test_mimo_disk_margin_equals_python_control_on_the_same_grid(c2_c1):
     w = lm.frequency_grid()
     ref = control.disk_margins(lm.loop("input"), w)[0]
     assert disk_margin(lm, w)["alpha"] == pytest.approx(ref, rel=1e-9)
+
+
+def test_margins_table_over_schedule_breakpoints():
+    from b1ctrl.laws import design_schedule
+    from b1ctrl.linear.margins import margins_table
+
+    s = design_schedule("scas-c0", b1ctrl.aircraft("C0"), np.array([-5.0, 0.0, 5.0]))
+    cl = closed_loop(b1ctrl.aircraft("C0"), "scas-c0", s)
+    t = margins_table(cl, others="open")
+    assert list(t["alpha_com_deg"]) == [-5.0, 0.0, 5.0]
+    assert (t["break"] == "delta_sht").all() and t["closed_loop_stable"].all()
+    # single input: loop-at-a-time and all-open are the same loop
+    t2 = margins_table(cl, others="closed")
+    np.testing.assert_allclose(t["gain_margin_db"], t2["gain_margin_db"], rtol=1e-12)
