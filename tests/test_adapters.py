@@ -29,7 +29,8 @@ def test_aircraft_nlsys_trim_and_linearization(cfg):
                                       root_method="lm", root_kwargs={"tol": 1e-14})
     np.testing.assert_allclose(op.states, tp.x, rtol=0, atol=1e-8)
     np.testing.assert_allclose(op.inputs, tp.u, rtol=0, atol=1e-8)
-    # control.linearize is a forward difference: error ~ eps * curvature, eps = 1e-8 keeps it well below 1e-6 (rounding ~ 1e-16 / eps)
+    # control.linearize is a forward difference: error ~ eps * curvature + 1e-16 / eps; eps = 1e-8
+    # keeps both well below 1e-6
     lin = control.linearize(sys, tp.x, tp.u, eps=1e-8)
     ref = ac.linearize(tp)
     assert _rel(lin.A, ref.A) < 1e-6 and _rel(lin.B, ref.B) < 1e-6

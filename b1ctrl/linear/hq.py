@@ -142,10 +142,10 @@ def track_short_period(A_list, states):
     rows = []
     for i, (lam, _, share, kind) in enumerate(chosen):
         if kind == "complex":
-            l = lam[0]
-            wn = abs(l)
-            rows.append({"sp_real": float(l.real), "sp_imag": float(abs(l.imag)), "sp_real2": float(l.real),
-                         "sp_wn_radps": wn, "sp_zeta": float(-l.real / wn)})
+            lam0 = lam[0]
+            wn = abs(lam0)
+            rows.append({"sp_real": float(lam0.real), "sp_imag": float(abs(lam0.imag)), "sp_real2": float(lam0.real),
+                         "sp_wn_radps": wn, "sp_zeta": float(-lam0.real / wn)})
         else:
             l1, l2 = sorted(lam.real)
             prod = l1 * l2

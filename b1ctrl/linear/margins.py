@@ -391,7 +391,8 @@ def loop_margins(cl, alpha_com_deg, *, at=("input", "output"), others: str = "cl
     for where in at:
         for name, frd in loop_frd(lm, where, others, omega).items():
             m = single_loop_margins(frd)
-            ok = (abs(m["gain_margin_db"]) >= MIL_F_9490D_GAIN_DB and abs(m["phase_margin_deg"]) >= MIL_F_9490D_PHASE_DEG)
+            ok = (abs(m["gain_margin_db"]) >= MIL_F_9490D_GAIN_DB
+                  and abs(m["phase_margin_deg"]) >= MIL_F_9490D_PHASE_DEG)
             loops.append({"break": name, "at": where, "others": others, **m,
                           "meets_mil_f_9490d": bool(ok and lm.stable)})
     return {"alpha_com_deg": lm.alpha_com_deg, "loops": loops, "disk_margin": disk_margin(lm, omega),

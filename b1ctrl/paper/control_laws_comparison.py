@@ -26,7 +26,8 @@ from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
 from b1ctrl.errors import B1ctrlError
 from b1ctrl.laws import closed_loop, design_schedule, get_law
 from b1ctrl.linear.hq import hq_table
-from b1ctrl.linear.margins import MIL_F_9490D_GAIN_DB, MIL_F_9490D_PHASE_DEG, loop_margins
+from b1ctrl.linear.margins import MIL_F_9490D_GAIN_DB, MIL_F_9490D_PHASE_DEG, loop_frd, loop_margins, loop_model
+from b1ctrl.report.control_figures import margins_figure
 from b1ctrl.report.figures import plot_branch, styled
 
 __all__ = ["LAW_NAMES", "ComparisonResult", "law_schedules", "flexibility_margin", "control_laws_comparison"]
@@ -59,6 +60,10 @@ class ComparisonResult:
         Law -> equilibrium points on C2 (``cp`` = alpha_com deg, ``alpha_deg``, ``stable``).
     seconds : dict
         Wall time per part (s; contaminated by other load on a shared machine).
+    schedules : dict
+        Law -> GainSchedule used.
+    data : path-like or None
+        Data directory used.
     """
 
     margins: pd.DataFrame
@@ -69,6 +74,8 @@ class ComparisonResult:
     hopf_curves: dict = field(default_factory=dict)
     diagrams: dict = field(default_factory=dict)
     seconds: dict = field(default_factory=dict)
+    schedules: dict = field(default_factory=dict)
+    data: object = None
 
 
 def law_schedules(data=None, step_deg: float = 0.25, laws=LAW_NAMES, schedules=None) -> dict:
@@ -346,7 +353,7 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
                    level1_share=("level", lambda v: float(np.mean(np.asarray(v) == 1))))
               .reset_index())
     flex = pd.DataFrame(frows)
-    res = ComparisonResult(margins, msum, hq, hsum, flex, curves, diagrams, sec)
+    res = ComparisonResult(margins, msum, hq, hsum, flex, curves, diagrams, sec, sch, data)
     if report is not None:
         _report(report, res, plt)
     return res
@@ -358,7 +365,8 @@ def _report(report, res, plt):
     txt = []
     for _, r in fl.iterrows():
         if math.isfinite(r["k_margin"]):
-            txt.append(f"{r['law'].upper()}: Hopf points inside alpha_com -10..20 deg only for k <= {r['k_margin']:.3f}")
+            txt.append(f"{r['law'].upper()}: Hopf points inside alpha_com -10..20 deg only for "
+                       f"k <= {r['k_margin']:.3f}")
         else:
             txt.append(f"{r['law'].upper()}: {r['note'] or r['status']}")
     report.text(
@@ -369,6 +377,14 @@ def _report(report, res, plt):
         "frequencies (k = 0.5 is C2): " + "; ".join(txt) + ". Timings in s (shared machine, contaminated by other "
         "load): " + ", ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()) + ".")
     report.table(res.margins_summary, "Worst single-loop and disk margins over alpha_com (actuator inputs)")
+    for law in [v for v in ("scas-c1", "scas-rb") if v in res.schedules]:
+        cl = closed_loop(aircraft("C2", data=res.data), law, res.schedules[law])
+        lm = loop_model(cl, 5.0)
+        loops = loop_margins(cl, 5.0, at=("input",), x=lm.x)["loops"]
+        report.figure(margins_figure(loop_frd(lm, "input", "closed"), loops,
+                                     f"C2+{law.upper()} at alpha_com = 5 deg, loops broken at the actuator inputs"),
+                      f"Bode and Nichols plots of the actuator loops of C2+{law.upper()} (alpha_com 5 deg) with the "
+                      "margins and the MIL-F-9490D 6 dB / 45 deg lines")
     report.table(res.hq_summary, "Short-period handling qualities (worst level over alpha_com; level1_share = "
                                  "fraction of alpha_com points at Level 1)")
     report.table(fl[["law", "k_margin", "k_start", "alpha_start_deg", "status", "note", "continuation_check",
