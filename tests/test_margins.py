@@ -117,3 +117,20 @@ def test_margins_table_over_schedule_breakpoints():
     # single input: loop-at-a-time and all-open are the same loop
     t2 = margins_table(cl, others="closed")
     np.testing.assert_allclose(t["gain_margin_db"], t2["gain_margin_db"], rtol=1e-12)
+
+
+def test_broken_loop_unstable_poles_match_nyquist(c2_c1):
+    # closed loop stable => encirclements of -1 equal the broken loop's RHP poles (Nyquist);
+    # count them on the frequency response: winding of 1 + l(jw) over -inf..inf
+    lm = loop_model(c2_c1, 5.0)
+    w = np.concatenate([np.logspace(-4, -2, 200), lm.frequency_grid(), np.logspace(np.log10(300), 4, 200)])
+    w = np.unique(w)
+    for j, frd in enumerate(loop_frd(lm, "input", "closed", w).values()):
+        l = np.asarray(frd.complex).reshape(-1)
+        full = np.concatenate([np.conj(l[::-1]), l])        # -w..w (real system)
+        ang = np.unwrap(np.angle(1 + full))
+        winding = (ang[-1] - ang[0]) / (2 * np.pi)
+        P = lm.broken_loop_unstable_poles("input", j, "closed")
+        # counter-clockwise encirclements of -1 = P (the integrator pole at 0 is in the loop only with
+        # all loops open, not here: the others-closed loop keeps the integrator fed back)
+        assert round(winding) == P

@@ -94,7 +94,7 @@ def cmd_margins(args):
     lm = loop_model(cl, args.alpha_com)
     r = loop_margins(cl, args.alpha_com, at=at, others=args.others, x=lm.x)
     keys = ("break", "at", "others", "gain_margin_db", "phase_margin_deg", "delay_margin_s", "gain_crossover_radps",
-            "phase_crossover_radps", "meets_mil_f_9490d")
+            "phase_crossover_radps", "open_loop_unstable_poles", "meets_mil_f_9490d")
     out = {"config": cl.aircraft.config, "law": cl.law.name, "alpha_com_deg": float(args.alpha_com),
            "closed_loop_stable": r["closed_loop_stable"],
            "loops": [{k: lp[k] for k in keys} for lp in r["loops"]],

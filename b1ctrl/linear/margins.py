@@ -112,6 +112,45 @@ class LoopModel:
         cl = self.closed_loop_matrix()
         return np.unique(np.concatenate([frequency_grid(self.G.A), frequency_grid(cl)]))
 
+    def broken_loop_unstable_poles(self, at: str, index: int, others: str = "closed") -> int:
+        """Right-half-plane poles of a single broken loop (Nyquist: encirclements needed for stability).
+
+        Parameters
+        ----------
+        at : {"input", "output"}
+            Break point kind.
+        index : int
+            Actuator (``at="input"``) or sensor (``"output"``) index.
+        others : {"closed", "open"}
+            State of the loops not broken.
+        """
+        import control
+
+        Dm = np.asarray(self.D.D, dtype=float).copy()
+        Cm = np.asarray(self.D.C, dtype=float).copy()
+        Bm = np.asarray(self.D.B, dtype=float).copy()
+        if others == "open":
+            if at == "input":
+                keep = np.zeros(Dm.shape[0], dtype=bool)
+                keep[index] = True
+                Dm[~keep] = 0.0
+                Cm[~keep] = 0.0
+            else:
+                keep = np.zeros(Dm.shape[1], dtype=bool)
+                keep[index] = True
+                Dm[:, ~keep] = 0.0
+                Bm[:, ~keep] = 0.0
+        # the loop broken at the chosen point: that channel's feedback removed, the rest as chosen
+        if at == "input":
+            Dm[index] = 0.0
+            Cm[index] = 0.0
+        else:
+            Dm[:, index] = 0.0
+            Bm[:, index] = 0.0
+        Dk = control.ss(self.D.A, Bm, Cm, Dm)
+        eig = np.linalg.eigvals(np.asarray(control.feedback(self.G, Dk, sign=-1).A))
+        return int(np.sum(eig.real > 1e-9))
+
     def closed_loop_matrix(self):
         """State matrix of ``feedback(G, D)`` (plant states, then controller states)."""
         import control
@@ -382,18 +421,21 @@ def loop_margins(cl, alpha_com_deg, *, at=("input", "output"), others: str = "cl
     -------
     dict
         ``loops``: list of dicts (``break``, ``at``, ``others``, the margins of
-        :func:`single_loop_margins`, ``meets_mil_f_9490d``); ``disk_margin``: :func:`disk_margin`;
+        :func:`single_loop_margins`, ``open_loop_unstable_poles`` (right-half-plane poles of the
+        broken loop: the Nyquist curve must encircle -1 that often, so a negative phase margin is
+        not by itself a defect), ``meets_mil_f_9490d``); ``disk_margin``: :func:`disk_margin`;
         ``closed_loop_stable``: bool; ``alpha_com_deg``.
     """
     lm = loop_model(cl, alpha_com_deg, x=x)
     omega = lm.frequency_grid()
     loops = []
     for where in at:
-        for name, frd in loop_frd(lm, where, others, omega).items():
+        for j, (name, frd) in enumerate(loop_frd(lm, where, others, omega).items()):
             m = single_loop_margins(frd)
             ok = (abs(m["gain_margin_db"]) >= MIL_F_9490D_GAIN_DB
                   and abs(m["phase_margin_deg"]) >= MIL_F_9490D_PHASE_DEG)
             loops.append({"break": name, "at": where, "others": others, **m,
+                          "open_loop_unstable_poles": lm.broken_loop_unstable_poles(where, j, others),
                           "meets_mil_f_9490d": bool(ok and lm.stable)})
     return {"alpha_com_deg": lm.alpha_com_deg, "loops": loops, "disk_margin": disk_margin(lm, omega),
             "closed_loop_stable": lm.stable}
