@@ -57,7 +57,8 @@ class ComparisonResult:
     hopf_curves : dict
         Law -> DataFrame of the Hopf curve (``alpha_com_deg``, ``stiffness``, ``l1``).
     diagrams : dict
-        Law -> equilibrium points on C2 (``cp`` = alpha_com deg, ``alpha_deg``, ``stable``).
+        Law -> ``{"points": DataFrame, "special": DataFrame}`` of the equilibrium branch on C2
+        (``cp`` = alpha_com deg, ``alpha_deg``, ``stable``, ``max_real_part`` 1/s; special points).
     seconds : dict
         Wall time per part (s; contaminated by other load on a shared machine).
     schedules : dict
@@ -315,11 +316,16 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
     t0 = time.perf_counter()
     for law in laws:
         st = (c2_studies or {}).get(law)
+        cl = closed_loop(aircraft("C2", data=data), law, sch[law])
         if st is None:
-            cl = closed_loop(aircraft("C2", data=data), law, sch[law])
             st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=ENVELOPE_DEG, label=f"C2+{law.upper()}"))
         e = st.equilibrium_points()
-        diagrams[law] = {"points": e[["cp", "alpha_deg", "stable"]].copy(),
+        # integral action makes alpha = alpha_com on every branch, so the diagram that separates the
+        # laws is the stability along it: the largest real part of the closed-loop eigenvalues
+        X = e[list(cl.states)].to_numpy().T
+        J = cl.jacobian(X, e["p"].to_numpy())
+        e["max_real_part"] = np.linalg.eigvals(J).real.max(axis=1)
+        diagrams[law] = {"points": e[["cp", "alpha_deg", "stable", "max_real_part"]].copy(),
                          "special": pd.DataFrame(st.special_points())}
     sec["diagrams"] = time.perf_counter() - t0
     t0 = time.perf_counter()
@@ -400,14 +406,19 @@ def _report(report, res, plt):
     axs[0].axhline(1.0, color="k", ls="--", lw=0.6)
     axs[0].set_xlabel("alpha_com, deg")
     axs[0].set_ylabel("stiffness factor k")
-    axs[0].set_title("Hopf curves in (alpha_com, k); dashed: k = 0.4 and 1.0")
+    axs[0].set_title("Hopf curves in (alpha_com, k)")
     if axs[0].get_legend_handles_labels()[0]:
         axs[0].legend(fontsize=7)
     for i, (law, d) in enumerate(res.diagrams.items()):
         e = d["points"]
-        plot_branch(axs[1], e["cp"], e["alpha_deg"], e["stable"], color=f"C{i}", label=law.upper())
+        plot_branch(axs[1], e["cp"], e["max_real_part"], e["stable"], color=f"C{i}", label=law.upper())
+        sp = d["special"]
+        if len(sp):
+            hb = sp[sp["type"] == "HB"]
+            axs[1].plot(hb["cp"], np.zeros(len(hb)), "s", color=f"C{i}", ms=5)
+    axs[1].axhline(0.0, color="k", lw=0.6)
     axs[1].set_xlabel("alpha_com, deg")
-    axs[1].set_ylabel("alpha, deg")
-    axs[1].set_title("Equilibria on C2 (solid stable, dashed unstable)")
+    axs[1].set_ylabel("max Re(eigenvalue), 1/s")
+    axs[1].set_title("C2 equilibria (alpha = alpha_com): stability; squares HB")
     axs[1].legend(fontsize=7)
     report.figure(fig, "Flexibility margins (Hopf curves of every law) and each law's bifurcation diagram on C2")
