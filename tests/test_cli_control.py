@@ -51,6 +51,7 @@ def test_hq_json_rows(capsys):
     ["margins", "--config", "C1", "--law", "scas-c9", "--alpha-com", "5"],
     ["margins", "--config", "C1", "--law", "scas-c0", "--alpha-com", "nan"],
     ["margins", "--config", "C0", "--law", "scas-c1", "--alpha-com", "5"],
+    ["margins", "--config", "C1", "--law", "scas-c0", "--alpha-com", "5", "--plot", "m.txt"],
 ])
 def test_bad_input_exit_2(argv, capsys):
     try:

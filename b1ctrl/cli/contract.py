@@ -222,7 +222,7 @@ def check_outputs(args):
         if not os.access(parent, os.W_OK | os.X_OK):
             raise OSError(13, "--out: folder is not writable", str(out))
         return
-    figure_opts = {"bode": "out", "rlocus": "out", "migration": "out", "bifurcate": "plot"}
+    figure_opts = {"bode": "out", "rlocus": "out", "migration": "out", "bifurcate": "plot", "margins": "plot"}
     fig = figure_opts.get(cmd)
     if fig and getattr(args, fig, None) is not None:
         suffix = Path(getattr(args, fig)).suffix.lower()
