@@ -49,9 +49,18 @@ def random_plant(seed, n, m):
     return rng, rng.normal(size=(n, n)), rng.normal(size=(n, m))
 
 
-def perturbation_bound(res):
-    """First-order eigenvalue perturbation bound eps * cond(V) * ||A_cl|| / |lambda|."""
-    return EPS * res.condition * np.linalg.norm(res.closed_loop, 2) / np.abs(res.targets)
+def perturbation_bound(res, A=None, B=None):
+    """First-order eigenvalue perturbation bound eps * cond(V) * ||E|| / |lambda|.
+
+    ``E`` is the rounding error of the computed closed loop. Forming ``A - B K`` in floating point
+    costs ``eps (||A|| + ||B|| ||K||)`` before the eigensolver adds ``eps ||A_cl||``: with large gains
+    the first term dominates (K ~ 300 gave ||A_cl|| ~ 1 after cancellation and errors 1e-12 that a
+    bound on ||A_cl|| alone called impossible), so both are counted when A and B are given.
+    """
+    size = np.linalg.norm(res.closed_loop, 2)
+    if A is not None and B is not None:
+        size += np.linalg.norm(A, 2) + np.linalg.norm(B, 2) * np.linalg.norm(res.K, 2)
+    return EPS * res.condition * size / np.abs(res.targets)
 
 
 def null_basis(A, B, lam):
@@ -155,7 +164,7 @@ def test_property_eigenvalues_assigned(sys_):
         res = ea.assign(A, B, lams)
     assert np.isrealobj(res.K) and res.K.shape == (m, n)
     # always: within the first-order perturbation bound of the computed eigenvalues
-    bound = perturbation_bound(res)
+    bound = perturbation_bound(res, A, B)
     assert np.all(res.eigenvalue_errors <= 1e3 * bound + 1e-13)
     assert np.max(res.eigenvector_residuals) <= 1e-9 * max(1.0, np.linalg.norm(res.closed_loop))
     # well-conditioned problems (most of them; single-input n=8 often is not): 1e-8 relative
@@ -195,7 +204,7 @@ def test_property_exact_entries(sys_, data):
         assert res.exact[i]
         MAX_ERR["exact"] = max(MAX_ERR["exact"], float(err))
     assert np.isrealobj(res.K)
-    assert np.all(res.eigenvalue_errors <= 1e3 * perturbation_bound(res) + 1e-13)
+    assert np.all(res.eigenvalue_errors <= 1e3 * perturbation_bound(res, A, B) + 1e-13)
 
 
 @settings(max_examples=60, deadline=None)
