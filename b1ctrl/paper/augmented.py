@@ -9,7 +9,7 @@ import pandas as pd
 
 from b1ctrl.aircraft import as_fleet
 from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
-from b1ctrl.analysis.crosscheck import crosscheck_table
+from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
 from b1ctrl.laws import closed_loop, design_schedule
 from b1ctrl.linear import eigenvalue_migration, modes
@@ -95,7 +95,9 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
                          "alpha_com_deg": s["cp"], "alpha_deg": s["alpha_deg"], "period_s": s["period_s"],
                          "l1": s["l1"], "branch": s["branch"], "residual": s["residual"]})
     t5 = pd.DataFrame(rows)
-    cross = pd.concat([crosscheck_table(st.equilibrium, f"{c}+SCAS-C0", "alpha_com") for c, st in studies.items()],
+    step = 2 * DEFAULT_GRID_STEP_DEG if quick else DEFAULT_GRID_STEP_DEG
+    cross = pd.concat([crosscheck(linear_prediction(closed_loop(fleet[c], "scas-c0", schedule=sched), "alpha_com",
+                                                    grid_step_deg=step), st) for c, st in studies.items()],
                       ignore_index=True)
     mig, sp_track = {}, []
     for cfg, st in studies.items():

@@ -7,7 +7,7 @@ import pandas as pd
 from b1ctrl.aircraft import as_fleet
 from b1ctrl.aircraft.trim import trim_sweep
 from b1ctrl.analysis.bifurcation import open_loop_problem, run_bifurcation
-from b1ctrl.analysis.crosscheck import crosscheck_table
+from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
 from b1ctrl.linear import bode, eigenvalue_migration, modes
 from b1ctrl.paper.reference import TABLE3
 from b1ctrl.paper.results import FlexibleStudyResult, RigidStudyResult
@@ -43,7 +43,7 @@ def rigid_study(report=None, data=None, n_grid=301):
     grid = np.linspace(*fleet.alpha_valid_deg, n_grid)
     mig = eigenvalue_migration(ac, grid)
     mt = modes(ac.linearize(ac.trim(alpha_deg=1.15)))
-    cross = crosscheck_table(study.equilibrium, "C0", "delta_sht")
+    cross = crosscheck(linear_prediction(ac, "delta_sht", grid_step_deg=DEFAULT_GRID_STEP_DEG), study)
     out = RigidStudyResult(folds=tab, study=study, migration=mig, modes_at_1_15deg=mt, crosscheck=cross)
     if report is not None:
         report.section("Unaugmented rigid model C0 (Sec. IV.A, Fig. 6, Table 3, Fig. 7)")
@@ -132,7 +132,9 @@ def flexible_study(report=None, data=None):
     ])
     bodes = [bode(ac.linearize(ac.trim(alpha_deg=1.15)), "delta_sht", "q", label=c) for c, ac in cfgs.items()]
     mtabs = {c: modes(ac.linearize(ac.trim(alpha_deg=1.15))) for c, ac in cfgs.items()}
-    cross = pd.concat([crosscheck_table(st.equilibrium, c, "delta_sht") for c, st in studies.items()], ignore_index=True)
+    # C0 is cross-checked by the rigid study; listing it here too would repeat its rows in the report
+    cross = pd.concat([crosscheck(linear_prediction(cfgs[c], "delta_sht", grid_step_deg=DEFAULT_GRID_STEP_DEG), st)
+                       for c, st in studies.items() if c != "C0"], ignore_index=True)
     out = FlexibleStudyResult(special=sp, onset=onset, point_A=A_tab, bode=bodes, modes=mtabs, studies=studies,
                               crosscheck=cross)
     if report is not None:
