@@ -1,0 +1,141 @@
+"""Every b1ctrl command in normal use, with one error path each (adversarial cases live in test_cli.py)."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import b1ctrl
+from b1ctrl.cli import main
+
+
+def _err(capsys, args):
+    try:
+        rc = main(args)
+    except SystemExit as e:  # argparse-level errors
+        rc = e.code
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    return err
+
+
+def test_trim(capsys):
+    assert main(["trim", "--config", "C2", "--alpha", "3", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    tp = b1ctrl.aircraft("C2").trim(alpha_deg=3.0)
+    assert d["delta_sht_deg"] == pytest.approx(tp.delta_sht_deg, abs=1e-12) and d["residual"] < 1e-10
+    assert "unknown configuration" in _err(capsys, ["trim", "--config", "C9", "--alpha", "1"])
+
+
+def test_linearize_closed_loop(capsys):
+    assert main(["linearize", "--config", "C0", "--law", "scas-c0", "--alpha-com", "5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    lam = np.linalg.eigvals(np.array(d["A"]))
+    # SCAS-C0 on its design model places the short period at -1.5 +- 1.5i
+    assert np.min(np.abs(lam - complex(-1.5, 1.5))) < 1e-6
+    assert "needs --alpha" in _err(capsys, ["linearize", "--config", "C0"])
+
+
+def test_modes(capsys):
+    assert main(["modes", "--config", "C1", "--alpha", "1.15", "--json"]) == 0
+    names = [m["name"] for m in json.loads(capsys.readouterr().out)["modes"]]
+    assert names.count("short period") >= 1 and sum(n.startswith("elastic") for n in names) == 4
+    assert "needs --alpha" in _err(capsys, ["modes", "--config", "C1"])
+
+
+def test_bode(tmp_path, capsys):
+    csv = tmp_path / "b.csv"
+    assert main(["bode", "--config", "C0", "C2", "--alpha", "1.15", "--csv", str(csv)]) == 0
+    head = csv.read_text().splitlines()[0].split(",")
+    assert head[:3] == ["omega_radps", "C0_mag_db", "C0_phase_deg"] and "C2_mag_db" in head
+    capsys.readouterr()
+    assert "unknown output" in _err(capsys, ["bode", "--alpha", "1", "--output", "nz"])
+
+
+def test_rlocus(capsys):
+    assert main(["rlocus", "--config", "C0", "--alpha", "1.15", "--k-min", "0", "--k-max", "1", "--n", "5",
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert len(d["gains"]) == 5 and d["gains"][0] == 0.0
+    # at k = 0 the roots are the open-loop eigenvalues
+    ac = b1ctrl.aircraft("C0")
+    lam = np.sort_complex(np.linalg.eigvals(np.asarray(ac.linearize(ac.trim(alpha_deg=1.15)).A)))
+    got = np.sort_complex(np.array(d["roots_real"][0]) + 1j * np.array(d["roots_imag"][0]))
+    np.testing.assert_allclose(got, lam, atol=1e-10)
+    # the issue's example: an output the model does not have is a one-line error, not a traceback
+    assert "unknown output 'nz'" in _err(capsys, ["rlocus", "--alpha", "1.15", "--input", "delta_sht",
+                                                  "--output", "nz"])
+
+
+def test_migration(tmp_path, capsys):
+    csv = tmp_path / "m.csv"
+    assert main(["migration", "--config", "C0", "--alpha-min", "0", "--alpha-max", "10", "--n", "6", "--csv", str(csv),
+                 "--json"]) == 0
+    pts = json.loads(capsys.readouterr().out)["points"]
+    assert len(pts) == 12 and csv.read_text().count("\n") == 13  # 2 roots x 6 trims + header
+    assert "not a number" in _err(capsys, ["migration", "--alpha-min", "x"])
+
+
+def test_folds(capsys):
+    assert main(["folds", "--config", "C0", "--json"]) == 0
+    f = json.loads(capsys.readouterr().out)["folds"]
+    assert [round(r["alpha_deg"], 1) for r in f] == [5.2, 12.3, 15.1] and max(r["residual"] for r in f) < 1e-10
+    assert "unknown configuration" in _err(capsys, ["folds", "--config", "C5"])
+
+
+def test_bifurcate_open_loop(capsys):
+    assert main(["bifurcate", "--config", "C0", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    lp = sorted(s["alpha_deg"] for s in d["special_points"] if s["type"] == "LP" and -10 <= s["alpha_deg"] <= 20)
+    np.testing.assert_allclose(lp, sorted(t.alpha_deg for t in _folds()), atol=1e-6)
+    assert "needs a control law" in _err(capsys, ["bifurcate", "--config", "C0", "--cp", "alpha_com"])
+
+
+def _folds():
+    from b1ctrl.aircraft.trim import trim_folds
+
+    return trim_folds(b1ctrl.aircraft("C0"))
+
+
+def test_simulate(tmp_path, capsys):
+    csv = tmp_path / "s.csv"
+    assert main(["simulate", "--config", "C0", "--law", "scas-c0", "--alpha-com", "5", "--t-end", "10",
+                 "--perturb", "alpha=0.5", "--csv", str(csv), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    # C0 + SCAS-C0 is stable at 5 deg: the 0.5-deg perturbation has decayed (short period -1.5: e^-15)
+    assert d["final_alpha_deg"] == pytest.approx(5.0, abs=1e-3) and d["samples"] > 100
+    assert "simulate needs --alpha-com" in _err(capsys, ["simulate", "--law", "scas-c0"])
+
+
+def test_schedule(tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    assert main(["schedule", "--law", "scas-c0", "--design", "C0", "--alpha-min", "0", "--alpha-max", "4",
+                 "--step", "1", "--out", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["n_breakpoints"] == 5 and d["max_eig_rel_err"] < 1e-8 and out.stat().st_size > 100
+    assert "feeds back the elastic states" in _err(capsys, ["schedule", "--law", "scas-c1", "--design", "C0"])
+
+
+def test_study_error_path(capsys):
+    # normal use of every study: tests/test_paper.py::test_each_study_runs_from_the_cli
+    assert "invalid choice" in _err(capsys, ["study", "nonexistent"])
+
+
+def test_paper_error_path(tmp_path, capsys):
+    assert "not a directory" in _err(capsys, ["paper", "--quick", "--out", str(tmp_path), "--data", "/nonexistent/d"])
+
+
+@pytest.mark.slow
+def test_paper_quick_from_the_command_line(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "b1ctrl", "paper", "--quick", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=3600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert (tmp_path / "b1ctrl_report.pdf").read_bytes()[:5] == b"%PDF-"
+    assert (tmp_path / "findings.csv").read_text().count("\n") > 10
+
+
+def test_crosscheck_error_path(capsys):
+    # normal use and the JSON contract: tests/test_crosscheck.py
+    assert "must be positive" in _err(capsys, ["crosscheck", "--grid-step", "-1"])
