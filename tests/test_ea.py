@@ -193,7 +193,7 @@ def test_property_exact_entries(sys_, data):
         err = np.max(np.abs(res.eigenvectors[mk, i] - vectors[i][mk]), initial=0.0)
         assert err <= 1e-8 * max(1.0, np.max(np.abs(vectors[i][mk]), initial=0.0))
         assert res.exact[i]
-        MAX_ERR["exact"] = max(MAX_ERR["exact"], float(err))
+        MAX_ERR["exact"] = max(MAX_ERR["exact"], float(err) / max(1.0, np.max(np.abs(vectors[i][mk]), initial=0.0)))
     assert np.isrealobj(res.K)
     assert np.all(res.eigenvalue_errors <= 1e3 * perturbation_bound(res) + 1e-13)
 
@@ -471,7 +471,11 @@ def test_error_output_feedback_singular_CV():
 
 
 def test_report_measured_accuracy():
-    """Runs last in this file: print the maxima found by the property tests (pytest -s)."""
+    """Runs last in this file: the maxima found by the property tests are within the bounds they assert
+    case by case (a value above them would mean a case slipped through), printed with pytest -s."""
+    assert 0.0 <= MAX_ERR["eig"] < 1e-8
+    assert 0.0 <= MAX_ERR["exact"] <= 1e-8  # relative to max(1, max |requested entry|), as asserted per case
+    assert 0.0 <= MAX_ERR["ls"] < 1e-8
     print(f"\nEA measured: max eigenvalue rel. error (well-conditioned) {MAX_ERR['eig']:.2e}, "
           f"max exact-entry error {MAX_ERR['exact']:.2e}, "
           f"max rel. deviation from lstsq optimum {MAX_ERR['ls']:.2e}")

@@ -1,6 +1,7 @@
 """README's Python snippets run as written (they are the first code a new user copies)."""
 from __future__ import annotations
 
+import ast
 import re
 from pathlib import Path
 
@@ -21,3 +22,10 @@ def test_readme_snippet_runs(code, capsys):
     matplotlib.use("Agg")
     namespace: dict = {}
     exec(compile(code, str(README), "exec"), namespace)
+    # it ran to its end (every top-level name it assigns exists) and printed what it promises to print
+    tree = ast.parse(code)
+    assigned = {t.id for n in tree.body if isinstance(n, ast.Assign) for t in n.targets
+                if isinstance(t, ast.Name)}
+    assert assigned <= set(namespace), assigned - set(namespace)
+    if "print(" in code:
+        assert capsys.readouterr().out.strip()

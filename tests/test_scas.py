@@ -16,7 +16,9 @@ from b1ctrl.cli import main
 from b1ctrl.errors import InputError, ScheduleError
 from b1ctrl.laws.schedule import GainSchedule
 
-HAVE_ELASTIC = (default_data_dir() / "aero_elastic.csv").exists()
+def test_shipped_elastic_table_exists():
+    """The package ships aero_elastic.csv: a missing file is a failure, never a skipped test."""
+    assert (default_data_dir() / "aero_elastic.csv").stat().st_size > 100
 
 
 def match(ev, targets):
@@ -41,19 +43,8 @@ def c0():
 
 @pytest.fixture(scope="module")
 def c1(tmp_path_factory):
-    """C1 design: the bundled data if the elastic table exists, else synthetic coefficients."""
-    if HAVE_ELASTIC:
-        ac = b1ctrl.aircraft("C1")
-    else:  # pragma: no cover - only before aero_elastic.csv is generated
-        import shutil
-
-        from conftest import write_synthetic_elastic
-
-        d = tmp_path_factory.mktemp("syn")
-        for f in ("aircraft.json", "aero_rigid.csv"):
-            shutil.copy(default_data_dir() / f, d / f)
-        write_synthetic_elastic(d)
-        ac = b1ctrl.aircraft("C1", data=d)
+    """C1 design on the bundled data."""
+    ac = b1ctrl.aircraft("C1")
     return ac, scas.design_schedule("scas-c1", ac)
 
 
@@ -139,8 +130,6 @@ def test_synthetic_c1_design(synthetic_dir):
 # ---- closed-loop model ----------------------------------------------------------------------------
 @pytest.mark.parametrize("cfg,law", [("C1", "scas-c0"), ("C2", "scas-c0"), ("C2", "scas-c1"), ("C0", "scas-c0")])
 def test_closed_loop_on_other_configurations(cfg, law, c0, c1):
-    if cfg != "C0" and not HAVE_ELASTIC:
-        pytest.skip("bundled aero_elastic.csv not generated yet")
     sch = c0[1] if law == "scas-c0" else c1[1]
     ac = b1ctrl.aircraft(cfg)
     cl = scas.closed_loop(ac, law, sch)
@@ -187,7 +176,6 @@ def test_scas_c1_on_the_fly_design_trim(c1):
     assert abs(x[cl.states.index("integrator")]) < 1e-9
 
 
-@pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")
 def test_scas_c1_vane_trim_on_c2(c1):
     """Flown off-design on C2 the integrator takes the residual error; the washout keeps the vanes at 0."""
     ac2 = b1ctrl.aircraft("C2")
@@ -445,7 +433,6 @@ def test_cli_schedule_then_linearize_c0(tmp_path, capsys):
     assert d["trim"]["alpha_deg"] == pytest.approx(5.0)
 
 
-@pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")
 def test_cli_schedule_then_linearize_c1(tmp_path, capsys):
     f = tmp_path / "c1.csv"
     assert main(["schedule", "--law", "scas-c1", "--design", "C1", "--out", str(f), "--alpha-min", "0",
@@ -459,7 +446,6 @@ def test_cli_schedule_then_linearize_c1(tmp_path, capsys):
     assert np.max(match(ev, t)) < 1e-8 and len(d["states"]) == 14
 
 
-@pytest.mark.skipif(not HAVE_ELASTIC, reason="bundled aero_elastic.csv not generated yet")
 def test_cli_linearize_c2_and_modes(capsys):
     assert main(["linearize", "--config", "C2", "--law", "scas-c0", "--alpha-com", "5", "--json"]) == 0
     ev, d = _eigs_from_json(capsys.readouterr().out)
