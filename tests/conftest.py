@@ -50,3 +50,12 @@ def data_copy(tmp_path):
     meta["tables"].pop("elastic", None)
     (d / "aircraft.json").write_text(json.dumps(meta))
     return d
+
+
+@pytest.fixture(scope="session")
+def paper(tmp_path_factory):
+    """The quick main job, run once per session: (output folder, PaperResults)."""
+    from b1ctrl.paper import run_paper
+
+    out = tmp_path_factory.mktemp("reports")
+    return out, run_paper(out_dir=out, quick=True)

@@ -130,7 +130,7 @@ def test_paper_error_path(tmp_path, capsys):
 @pytest.mark.slow
 def test_paper_quick_from_the_command_line(tmp_path):
     r = subprocess.run([sys.executable, "-m", "b1ctrl", "paper", "--quick", "--out", str(tmp_path)],
-                       capture_output=True, text=True, timeout=3600)
+                       check=False, capture_output=True, text=True, timeout=3600)
     assert r.returncode == 0, r.stderr[-2000:]
     assert (tmp_path / "b1ctrl_report.pdf").read_bytes()[:5] == b"%PDF-"
     assert (tmp_path / "findings.csv").read_text().count("\n") > 10

@@ -7,7 +7,12 @@ import pytest
 import b1ctrl
 from b1ctrl import continuation as cn
 from b1ctrl.aircraft.trim import trim_folds
-from b1ctrl.analysis import crosscheck, linear_prediction, open_loop_problem, run_bifurcation
+from b1ctrl.analysis import (
+    crosscheck,
+    linear_prediction,
+    open_loop_problem,
+    run_bifurcation,
+)
 from b1ctrl.cli import main
 from b1ctrl.errors import InputError
 

@@ -4,17 +4,11 @@ import re
 import numpy as np
 import pytest
 
-from b1ctrl.paper import run_paper
-
-
-@pytest.fixture(scope="module")
-def paper(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reports")
-    return out, run_paper(out_dir=out, quick=True)
+# the ``paper`` fixture (the quick main job, run once per session) is in conftest.py
 
 
 def test_reports_and_csvs_exist(paper):
-    out, r = paper
+    out, _r = paper
     for f in ("b1ctrl_report.html", "b1ctrl_report.pdf", "schedule_scas_c0.csv", "schedule_scas_c1.csv",
               "branch_c2_scas_c0.csv", "special_points.csv", "crosscheck.csv", "paper_vs_workbench.csv"):
         assert (out / f).stat().st_size > 100, f
@@ -38,15 +32,14 @@ def test_pdf_has_expected_pages(paper):
     assert len(re.findall(rb"/Type\s*/Page[^s]", data)) == r.pages >= 15
 
 
-def test_linear_and_continuation_agree(paper):
-    """LP/HB of every equilibrium branch: the linear prediction (eigenvalue crossing interpolated between
-    branch points) is within 0.05 deg of the refined continuation value."""
+def test_linear_prediction_brackets_every_refined_point(paper):
+    """Every LP/HB of every equilibrium branch in the grid range has an independent linear prediction (trims on a
+    grid, eigenvalues of their StateSpace models) within half a grid step, and no prediction is unconfirmed."""
     _, r = paper
     for key in ("rigid", "flex", "scas_c0"):
         cr = getattr(r, key).crosscheck
-        matched = cr[cr["type"].isin(["LP", "HB"])]
-        assert len(matched) > 0
-        assert np.all(np.abs(matched["difference_deg"].to_numpy()) < 0.05), matched
+        assert len(cr) > 0 and set(cr["type"]) <= {"LP", "HB"}, cr
+        assert np.all(np.abs(cr["difference"].to_numpy()) < cr["grid_step"].to_numpy() / 2), cr
 
 
 def test_lco_at_point_B_matches_periodic_branch(paper):

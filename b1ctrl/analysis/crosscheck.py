@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from b1ctrl.errors import InputError
+from b1ctrl.errors import B1ctrlError, InputError
 
-__all__ = ["LinearPrediction", "linear_prediction", "crosscheck", "NOT_PREDICTED", "CP_NAMES", "DEFAULT_GRID_STEP_DEG"]
+__all__ = ["CP_NAMES", "DEFAULT_GRID_STEP_DEG", "NOT_PREDICTED", "LinearPrediction", "crosscheck", "linear_prediction"]
 
 #: Trim-grid spacing of the paper studies' cross-check, deg: what a classical analysis would tabulate.
 DEFAULT_GRID_STEP_DEG = 0.5
@@ -78,7 +78,7 @@ def _grid(lo, hi, step):
         raise InputError(f"grid step must be a positive number of degrees, got {step!r}")
     if not hi > lo:
         raise InputError(f"grid range must have its start below its end, got {lo!r} to {hi!r}")
-    n = int(math.floor((hi - lo) / step + 1e-9))
+    n = math.floor((hi - lo) / step + 1e-9)
     if n < 1 or n > 100000:
         raise InputError(f"grid step {step} deg gives {n + 1} points on {lo} to {hi} deg (need 2 to 100001)")
     return lo + step * np.arange(n + 1)
@@ -197,11 +197,8 @@ def linear_prediction(system, cp, *, grid_step_deg, grid_range_deg=None, law=Non
                 alpha = tp.alpha_deg
             lam = np.linalg.eigvals(np.asarray(sys_.A, dtype=float))
             good = bool(np.all(np.isfinite(lam)))
-        except Exception as exc:  # noqa: BLE001 - a failed trim is a gap in the grid, reported as such
-            from b1ctrl.errors import B1ctrlError
-
-            if not isinstance(exc, (B1ctrlError, np.linalg.LinAlgError)):
-                raise
+        except (B1ctrlError, np.linalg.LinAlgError):
+            # a failed trim is a gap in the grid (reported by ``trimmed``), not the end of the analysis
             x_prev = None
             lam, good, res, cp_v, alpha = np.full(1, np.nan + 0j), False, np.nan, np.nan, np.nan
         eigs.append(lam)
@@ -316,8 +313,8 @@ def crosscheck(prediction, study, *, match_tol_deg=None):
         if s["type"] == "HB":
             adds = [_criticality(s["l1"])] + _periodic_facts(study, s["cp"])
         else:
-            adds = ["the trim branch turns back: beyond it no nearby trim, the jump target and the hysteresis "
-                    "loop are not given by the linearization"]
+            adds = [("the trim branch turns back: beyond it no nearby trim, the jump target and the hysteresis "
+                    "loop are not given by the linearization")]
         if not np.isfinite(lv):
             adds.insert(0, f"missed by the {pred.grid_step_deg:g}-deg grid")
         rows.append({"model": pred.model, "type": s["type"], "cp": pred.cp, "continuation_cp": s["value"],

@@ -14,7 +14,11 @@ def _num(v):
 
 def cmd_crosscheck(args):
     from b1ctrl.aircraft.model import aircraft
-    from b1ctrl.analysis.bifurcation import closed_loop_problem, open_loop_problem, run_bifurcation
+    from b1ctrl.analysis.bifurcation import (
+        closed_loop_problem,
+        open_loop_problem,
+        run_bifurcation,
+    )
     from b1ctrl.analysis.crosscheck import crosscheck, linear_prediction
     from b1ctrl.errors import InputError
 

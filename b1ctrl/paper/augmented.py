@@ -17,6 +17,7 @@ from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
 from b1ctrl.paper.results import (FlexibilityMarginResult, ScasC0StudyResult, ScasC1StudyResult, SofterC2Result,
                                   TimeHistoryResult)
 from b1ctrl.report.figures import plot_branch, study_figure, styled
+from b1ctrl.report.formatting import fmt_number
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
            "flexibility_margin_study", "TABLE5",
@@ -293,7 +294,8 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
             f"f-evaluations, {t_ramp:.1f} s wall in a worker process). Over the last 10 % of the ramp alpha - alpha_com "
             f"stays in [{ramp_lco['min']:.4f}, {ramp_lco['max']:.4f}] deg"
             + (" (no LCO: the ramp ends before the workbench's Hopf point). " if ramp_lco["max"] - ramp_lco["min"] < 0.05
-               else f" (an LCO of period {ramp_lco['period']:.3g} s). ") + " ".join(n[0].upper() + n[1:] + "." for n in notes))
+               else (f" (an LCO of period {fmt_number(ramp_lco['period'], 3)} s). " if np.isfinite(ramp_lco["period"])
+                     else " (an oscillation with fewer than three cycles in the window: its period is not measured). ")) + " ".join(n[0].upper() + n[1:] + "." for n in notes))
         fig, axs = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
         for ax, (k, df) in zip(axs, runs.items()):
             ax.plot(df["t"], df["alpha_deg"], lw=0.8)
@@ -441,8 +443,10 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         report.text(
             "Two-parameter continuation (b1ctrl.continuation.hopf_curve) of the C2-like Hopf point of SCAS-C0 as the "
             "stiffness factor k on the C1 modal frequencies varies (k = 1 is C1, k = 0.5 is C2 to within 0.2 %). "
-            f"Inside alpha_com = -10..20 deg the Hopf points exist only for k <= {margin:.4f}: that is the flexibility "
-            "margin of the rigid-body design; C1 (k = 1) is well above it and C2 (k = 0.5) just below. "
+            f"Inside alpha_com = -10..20 deg the Hopf points exist only for k <= {fmt_number(margin, 4)}: that is the "
+            f"flexibility margin of the rigid-body design; C1 (k = 1) is {fmt_number(abs(1 - margin), 3)} "
+            f"{'above' if margin < 1 else 'below'} it and C2 (k = 0.5) {fmt_number(abs(margin - 0.5), 3)} "
+            f"{'below' if margin > 0.5 else 'above'} it. "
             + (f"Generalised-Hopf points (l1 = 0) at k = {', '.join(f'{v:.3f}' for v in gh['stiffness'])}: for "
                "more flexible structures the Hopf turns subcritical, which is when LCOs fold back and coexist with "
                "stable trims (the structure of the paper's Table 5 appears near such a point)."
@@ -464,6 +468,24 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         if len(gh):
             report.table(gh[["type", "alpha_com_deg", "stiffness"]], "Generalised Hopf points on the curve")
     return out
+
+
+def _structure_words(tab, ref_deg=None):
+    """Whether a special-point table has the paper's Table 5 structure, in words (the Hopf nearest ref_deg)."""
+    hb = tab[(tab["type"] == "Hopf") & (tab["branch"] == "equilibrium")].sort_values("alpha_com_deg")
+    lpc = tab[tab["type"] == "Periodic fold"]
+    if ref_deg is None:
+        hb = hb[hb["alpha_com_deg"] >= 10]
+    if not len(hb):
+        return "no Hopf point, so not the paper's Table 5 structure"
+    h = hb.iloc[0] if ref_deg is None else hb.loc[(hb["alpha_com_deg"] - ref_deg).abs().idxmin()]
+    sup = np.isfinite(h["l1"]) and h["l1"] < 0
+    back = bool((lpc["alpha_com_deg"] < h["alpha_com_deg"] - 0.5).any())
+    folds = ", ".join(fmt_number(v, 2) for v in sorted({round(float(v), 2) for v in lpc["alpha_com_deg"]})) or "none"
+    ok = sup and back
+    return (f"Hopf at {fmt_number(h['alpha_com_deg'], 2)} deg (l1 = {fmt_number(h['l1'], 3)}), periodic folds at {folds} "
+            "deg: " + ("the paper's Table 5 structure (supercritical Hopf, LCO folding back below it)" if ok else
+                       "NOT the paper's Table 5 structure"))
 
 
 @styled
@@ -533,9 +555,9 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
         report.section(f"The paper's Table 5 structure in the stiffness family: SCAS-C0 on C1x{k:g}")
         report.text(
             f"The flexibility-margin curve has a generalised-Hopf point at k = {k_gh:.4f}; on its supercritical side "
-            f"(k = {k:g}, i.e. modal frequencies {100 * (1 - k / 0.5):.0f} % below C2's) the rigid-body law shows the "
-            "structure of the paper's Table 5: compare the special points below with Table 5 (Hopf 15.05, periodic "
-            "folds 15.08 and 11.71 deg). With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
+            f"(k = {k:g}, i.e. modal frequencies {fmt_number(100 * (1 - k / 0.5), 0)} % below C2's) the special points "
+            f"are: {_structure_words(tab, hb_c2)}; compare with Table 5 (Hopf 15.05, periodic folds 15.08 and 11.71 deg). "
+            "With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
             f"LCO closes on a second Hopf point instead. Fig. 20 experiment: {c_note}. Continuation: {secs:.1f} s.")
         report.table(tab, f"Special points of C1x{k:g}+SCAS-C0 (alpha of periodic points = orbit maximum)")
         fig, axs = plt.subplots(1, 2 if hist is not None else 1, figsize=(12, 4.3), squeeze=False)

@@ -8,10 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from b1ctrl.paper.reference import TABLE5
 from b1ctrl.aircraft import Fleet
+from b1ctrl.analysis.crosscheck import NOT_PREDICTED
+from b1ctrl.paper.findings import efficiency_comparison, findings, paper_vs_workbench
 from b1ctrl.paper.results import PaperResults
 from b1ctrl.report import Report
+from b1ctrl.report.formatting import fmt_number
 
 __all__ = ["run_paper"]
 
@@ -30,109 +32,31 @@ class Progress:
         sys.stderr.flush()
 
 
-def _paper_vs_workbench(r):
-    rows = []
-    for _, f in r.rigid.folds.iterrows():
-        rows.append({"item": f"Table 3 fold {f['label']}: delta_sht / alpha / q",
-                     "paper": f"{f['paper_delta_sht_deg']} / {f['paper_alpha_deg']} / {f['paper_q_degps']}",
-                     "workbench": f"{f['delta_sht_deg']:.3f} / {f['alpha_deg']:.3f} / {f['q_degps']:.3f}",
-                     "reason if different": "rigid tables calibrated to Table 3 (representative data)"})
-    fl = r.flex
-    rows.append({"item": "C2 unstable above alpha (Sec. IV.B)", "paper": "4.5 deg",
-                 "workbench": f"{fl.onset['C2']:.2f} deg",
-                 "reason if different": "constant strip-theory coefficients cannot remove folds 2-3 and keep fold 1 at 4.5 deg "
-                                        "(docs/elastic_coupling.md)"})
-    for k, (lam_p, name) in enumerate(zip(["-0.52+12.4i", "-2.67+17.8i", "-0.44+21.2i", "-0.30+22.0i"],
-                                          ["elastic 1", "elastic 2", "elastic 3", "elastic 4"])):
-        m = fl.modes["C1"]
-        m = m[m["name"] == name]
-        got = f"{m['real'].iloc[0]:.2f}+{m['imag'].iloc[0]:.2f}i" if len(m) else "-"
-        rows.append({"item": f"Table 4 {name} (C1 open loop, cruise)", "paper": lam_p, "workbench": got,
-                     "reason if different": "representative mode shapes; Table 4 values are placed exactly by SCAS-C1"})
-    rows.append({"item": "Table 4 short period (SCAS-C1 on C1)", "paper": "-1.50+1.50i, zeta 0.70",
-                 "workbench": "placed exactly at every breakpoint (tests/test_scas.py)", "reason if different": ""})
-    c2 = r.scas_c0.table5
-    c2 = c2[c2["model"] == "C2+SCAS-C0"]
-    hb = c2[c2["type"] == "Hopf"]
-    for lab, acom, a, typ in TABLE5:
-        match = c2[c2["type"] == typ]
-        got = "; ".join(f"{v:.2f}" for v in match["alpha_com_deg"]) if len(match) else "not found"
-        rows.append({"item": f"Table 5 #{lab} {typ}", "paper": f"alpha_com {acom} / alpha {a}", "workbench": got,
-                     "reason if different": "" if len(match) else "structure differs with the representative data"})
-    so = r.softer
-    if so is not None:
-        t = so.table
-        rows.append({"item": f"Table 5 #1-#3 on C1x{so.k:g}+SCAS-C0 (near the GH point)",
-                     "paper": "Hopf 15.05; periodic folds 15.08, 11.71",
-                     "workbench": "Hopf " + ", ".join(f"{v:.2f}" for v in t[t["type"] == "Hopf"]["alpha_com_deg"])
-                     + "; folds " + ", ".join(f"{v:.2f}" for v in t[t["type"] == "Periodic fold"]["alpha_com_deg"]
-                                               .drop_duplicates().round(3)),
-                     "reason if different": "stiffness 10 % below C2: the shipped C2 is further from the GH point"})
-    if len(hb):
-        rows.append({"item": "C2+SCAS-C0 Hopf criticality", "paper": "supercritical",
-                     "workbench": ", ".join("supercritical" if v < 0 else "subcritical" for v in hb["l1"]),
-                     "reason if different": ""})
-    return pd.DataFrame(rows).drop_duplicates(subset=["item"])
-
-
 def _findings(rep, r):
-    """Executive summary computed from the results: where each design degrades and why."""
-    lines = []
-    c0 = r.rigid.folds
-    lines.append(f"Unaugmented C0: {len(c0)} folds at alpha = " + ", ".join(f"{a:.2f}" for a in c0["alpha_deg"])
-                 + " deg (Table 3: 5.19, 12.3, 15.1); unstable over most of the range above the first fold.")
-    on = r.flex.onset
-    lines.append("Unaugmented flexible models lose stability earlier: first unstable trim at alpha = "
-                 + ", ".join(f"{c} {v:.2f} deg" for c, v in on.items()) + ".")
-    t5 = r.scas_c0.table5
-    for mdl in ("C0+SCAS-C0", "C1+SCAS-C0", "C2+SCAS-C0"):
-        sub = t5[(t5["model"] == mdl) & (t5["branch"] == "equilibrium")] if len(t5) else t5
-        hb = sub[sub["type"] == "Hopf"] if len(sub) else sub
-        if len(hb):
-            txt = ", ".join(f"{a:.2f} deg ({'supercritical' if l1 < 0 else 'subcritical'}, l1 = {l1:.3g})"
-                            for a, l1 in zip(hb["alpha_com_deg"], hb["l1"]))
-            lines.append(f"{mdl}: the equilibrium loses stability through Hopf bifurcation(s) at alpha_com = {txt}: "
-                         "the rigid-body design does not account for the low-frequency elastic mode.")
-        else:
-            lines.append(f"{mdl}: stable equilibria over the whole alpha_com window (no bifurcation).")
-    spt = r.scas_c0.sp_track
-    for mdl, g in spt.groupby("model"):
-        g = g[(g["alpha_com_deg"] >= -10) & (g["alpha_com_deg"] <= 20)]
-        if len(g):
-            k = int(np.argmin(g["sp_zeta"].to_numpy()))
-            lines.append(f"{mdl}: short-period damping ranges {g['sp_zeta'].min():.2f}-{g['sp_zeta'].max():.2f} "
-                         f"(design 0.707), lowest at alpha_com = {g['alpha_com_deg'].iloc[k]:.1f} deg.")
-    po = r.scas_c0.studies["C2"].periodic
-    if po:
-        st = r.scas_c0.studies["C2"]
-        df = st.periodic_points(po[0][1])
-        lines.append(f"C2+SCAS-C0 LCO: up to {df['alpha_deg'].max():.2f} deg maximum alpha "
-                     f"(amplitude {(df['alpha_deg'] - df['alpha_min_deg']).max():.2f} deg), period "
-                     f"{df['period_s'].min():.2f}-{df['period_s'].max():.2f} s; stable on "
-                     f"{100 * df['stable'].mean():.0f} % of the branch.")
-    m = r.margin
-    if m is not None and np.isfinite(m.margin_k):
-        gh = m.gh
-        lines.append(f"Flexibility margin of SCAS-C0: Hopf points inside alpha_com -10..20 deg exist only for stiffness "
-                     f"factors k <= {m.margin_k:.3f} on the C1 frequencies (C2 is k = 0.5)"
-                     + (f"; the Hopf turns subcritical below k = {gh['stiffness'].max():.3f} (GH point)" if len(gh) else "")
-                     + ".")
-    so = r.softer
-    if so is not None:
-        t = so.table
-        fl = t[(t["type"] == "Periodic fold")]
-        lines.append(f"At stiffness k = {so.k:g} (just on the supercritical side of the GH point k = {so.k_gh:.3f}) "
-                     "SCAS-C0 shows the paper's Table 5 structure: Hopf at "
-                     + ", ".join(f"{v:.2f}" for v in t[t["type"] == "Hopf"]["alpha_com_deg"]) + " deg, periodic folds at "
-                     + ", ".join(f"{v:.2f}" for v in fl["alpha_com_deg"].drop_duplicates().round(3)) + " deg; " + so.note + ".")
-    hq = r.scas_c1.hq
-    for cfg, g in hq.groupby("config"):
-        worst = g.loc[g["sp_zeta"].idxmin()]
-        lines.append(f"{cfg}+SCAS-C1: stable everywhere = {r.scas_c1.stable_everywhere[cfg]}; short-period "
-                     f"damping {g['sp_zeta'].min():.2f}-{g['sp_zeta'].max():.2f}, MIL-F-8785C level "
-                     f"{int(g['level'].min())}-{int(g['level'].max())} (worst at alpha_com = {worst['alpha_com_deg']:.1f} deg).")
+    """Executive summary: every sentence computed from its source (:mod:`b1ctrl.paper.findings`)."""
+    fs = findings(r)
     rep.section("Findings: where the designs degrade and why", position=0)
-    rep.text("\n\n".join(lines))
+    rep.text("\n\n".join(f.sentence for f in fs))
+    return fs
+
+
+#: Initial alpha perturbation of the benchmark's onset simulations, deg.
+SIM_PERTURB_DEG = 0.2
+
+
+def _simulation_benchmark(fleet, c2, quick):
+    """The simulation side of the efficiency benchmark on C2+SCAS-C0 (quick: coarser bracket, shorter runs)."""
+    from b1ctrl.analysis.efficiency import simulation_onset_study
+    from b1ctrl.laws import closed_loop
+
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=c2.schedule)
+    lo, hi = fleet.alpha_valid_deg
+    if quick:
+        return simulation_onset_study(cl, scan_deg=np.arange(lo + 22.5, hi + 1e-9, 2.5), tol_deg=0.1, t_end_s=40.0,
+                                      settle_s=150.0, perturb_deg=SIM_PERTURB_DEG, rtol_ladder=(1e-5, 1e-6, 1e-7))
+    # the user does not know where the onset is: scan the whole envelope
+    return simulation_onset_study(cl, scan_deg=np.arange(lo, hi + 1e-9, 2.5), tol_deg=0.02, t_end_s=60.0,
+                                  settle_s=200.0, perturb_deg=SIM_PERTURB_DEG)
 
 
 def run_paper(out_dir="reports", quick=False, data=None):
@@ -147,10 +71,10 @@ def run_paper(out_dir="reports", quick=False, data=None):
     data : path-like, optional
         Data directory (default: the bundled B-1-like data).
     """
-    from b1ctrl.version import __version__
     from b1ctrl.fileio import write_atomic
     from b1ctrl.paper.augmented import scas_c0_study, scas_c1_study, time_history_study
     from b1ctrl.paper.unaugmented import flexible_study, rigid_study
+    from b1ctrl.version import __version__
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -159,7 +83,11 @@ def run_paper(out_dir="reports", quick=False, data=None):
                  f"b1ctrl {__version__}; representative data (README: published vs representative)")
     from concurrent.futures import ProcessPoolExecutor
 
-    from b1ctrl.paper.augmented import flexibility_margin_study, ramp_job, simulation_grid, softer_c2_study
+    from b1ctrl.paper.augmented import (
+        flexibility_margin_study,
+        ramp_job,
+        softer_c2_study,
+    )
 
     fleet = Fleet(data)  # the data directory is read and validated once for every study
     prog = Progress(10)
@@ -180,9 +108,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
                                   t_end=150.0 if quick else 300.0)
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
-    prog.step("grid of constant-alpha_com simulations (efficiency comparison)")
-    grid = fleet.alpha_grid_deg(6.0 if quick else 2.0)
-    r.grid, t_grid = simulation_grid(fleet, r.scas_c0, grid, t_end=60.0 if quick else 120.0)
+    prog.step("efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by simulation")
+    r.efficiency = _simulation_benchmark(fleet, r.scas_c0, quick)
     prog.step("time histories; waiting for the Fig. 19 ramp")
     ramp_result = ramp_future.result()
     pool.shutdown()
@@ -190,34 +117,37 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("cross-checks, efficiency, tables")
     rep.section("Linear prediction vs continuation (cross-check)")
     cross = pd.concat([r.rigid.crosscheck, r.flex.crosscheck, r.scas_c0.crosscheck], ignore_index=True)
-    rep.text("For each special point of an equilibrium branch: where an eigenvalue of the linearizations along the "
-             "branch crosses the imaginary axis (interpolated between branch points: what a classical analysis on a "
-             "grid of trims predicts) beside the refined continuation result. What only the nonlinear analysis adds: "
-             "Hopf criticality (l1), LCO amplitudes and periods, folds of periodic orbits and bistable ranges, "
-             "period doubling.")
-    rep.table(cross, "Cross-check: linear prediction vs continuation (deg)")
-    # efficiency (Sec. V.C claim)
-    c2s = r.scas_c0.studies["C2"]
-    t_cont = sum(c2s.seconds.values())
-    th = r.th
-    ratio = (th.ramp_seconds + t_grid) / t_cont
-    eff = pd.DataFrame([
-        {"task": "continuation of the C2+SCAS-C0 diagram (equilibria + periodic + PD)", "seconds": t_cont},
-        {"task": f"Fig. 19 ramp simulation ({th.ramp_spec.duration_s:.0f} s of flight)", "seconds": th.ramp_seconds},
-        {"task": f"grid of {len(grid)} constant-alpha_com simulations ({'60' if quick else '120'} s of flight each)",
-         "seconds": t_grid},
-        {"task": "ratio simulation effort / continuation", "seconds": ratio},
-    ])
+    cross = cross.drop_duplicates(subset=["model", "type", "continuation_cp", "linear_cp"], ignore_index=True)
+    steps = ", ".join(f"{m} {fmt_number(g, 2)} deg" for m, g in cross.groupby("model", sort=False)["grid_step"].first().items())
+    rep.text("A classical linear analysis: trims on a grid (open loop: alpha; closed loop: alpha_com), each linearized "
+             "into a StateSpace model; a fold is predicted where a real eigenvalue crosses zero and a Hopf point where "
+             "a complex pair crosses the imaginary axis, located by linear interpolation between grid points. These "
+             "trims and eigenvalues do not come from the continuation. Grid step: " + steps + ". The continuation's "
+             "refined point, the linear prediction and their difference (deg) are listed per point (open loop in "
+             "delta_sht, closed loop in alpha_com). Linear analysis does not predict: "
+             + "; ".join(NOT_PREDICTED) + "; the last column gives what the nonlinear analysis adds.")
+    rep.table(cross, "Cross-check: linear prediction on a trim grid vs continuation (deg)")
     rep.section("Efficiency: continuation vs simulation (Sec. V.C, Conclusions)")
-    rep.text(f"Measured in this run. The simulations together cost {ratio:.1f} times the continuation, and still "
-             "show only the attracting solutions: unstable equilibria and unstable LCOs are invisible to them.")
-    rep.table(eff, "Wall-clock seconds on this machine")
-    rep.table(r.grid, "What the simulation grid sees: attractor extent after 70 % of each run")
-    _findings(rep, r)
+    eff_tab, eff_f = efficiency_comparison(r)
+    sim = r.efficiency
+    rep.text("The same three facts about C2+SCAS-C0 established twice, both timed in this run (the machine is shared, "
+             "so absolute times vary; both were measured under the same load). Simulation: a scan of constant-alpha_com "
+             "responses from the trim plus a " + fmt_number(SIM_PERTURB_DEG, 1) + "-deg alpha perturbation until one "
+             "grows, then bisection on growth or decay of the envelope to a bracket of " + fmt_number(sim.tol_deg, 2)
+             + " deg, the integrator tolerance chosen as the loosest of a ladder whose growth rate agrees with the next "
+             "tighter to 5 %, the final bracket re-decided at twice the horizon and ten times tighter rtol; criticality "
+             "from the settled amplitudes at two distances outside and a start 1.5 times the cycle inside; bistability "
+             "from the settled cycle started below the onset. Continuation: the C2+SCAS-C0 run of the SCAS-C0 study "
+             "(equilibria with Hopf detection, l1, periodic branch with fold and period-doubling detection). "
+             + eff_f.sentence)
+    rep.table(eff_tab, "What each procedure found, and its cost")
+    rep.table(sim.runs, "Every simulation of the benchmark")
+    r.findings = _findings(rep, r)
     rep.section("Paper vs workbench")
-    rep.text("Every number of Tables 3-5 beside the workbench's, with the reason wherever they differ. The bundled data "
+    rep.text("Every number of Tables 3-5 beside the workbench's, with a reason in every row; 'calibration target' marks "
+             "the paper values the shipped data were fitted to (agreement there is by construction). The bundled data "
              "are representative (the NASA B-1 tables are not public).")
-    pvw = _paper_vs_workbench(r)
+    pvw = paper_vs_workbench(r)
     rep.table(pvw, "Paper vs workbench")
     # CSV outputs
     r.scas_c0.schedule.to_csv(out / "schedule_scas_c0.csv")
@@ -230,6 +160,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
     write_atomic(out / "special_points.csv", r.scas_c0.table5.to_csv(index=False))
     write_atomic(out / "crosscheck.csv", cross.to_csv(index=False))
     write_atomic(out / "paper_vs_workbench.csv", pvw.to_csv(index=False))
+    write_atomic(out / "findings.csv", pd.DataFrame([{"key": f.key, "holds": f.holds, "sentence": f.sentence,
+                                                       "source": f.source} for f in r.findings]).to_csv(index=False))
     prog.step("writing reports")
     total = time.perf_counter() - t_start
     rep.subtitle += f"; generated in {total:.0f} s"

@@ -228,7 +228,11 @@ class PaperResults:
     rigid, flex, scas_c0, margin, softer, scas_c1, th : study results
         One per study (``softer`` may be None).
     grid : DataFrame
-        Attractors seen by the grid of constant-alpha_com simulations.
+        Attractors seen by the grid of constant-alpha_com simulations (None: not run).
+    efficiency : SimulationOnsetResult
+        The simulation procedure of the efficiency benchmark (:mod:`b1ctrl.analysis.efficiency`).
+    findings : list of Finding
+        The report's findings (:mod:`b1ctrl.paper.findings`).
     pages : int
         Pages of the PDF report.
     seconds : float
@@ -243,5 +247,7 @@ class PaperResults:
     scas_c1: ScasC1StudyResult | None = None
     grid: pd.DataFrame | None = None
     th: TimeHistoryResult | None = None
+    efficiency: object = None
+    findings: list = field(default_factory=list)
     pages: int = 0
     seconds: float = 0.0
