@@ -27,8 +27,8 @@ def test_helpers():
     assert criticality_word(float("nan")) == "criticality not computed"
     assert criticality_word(None) == "criticality not computed"
     assert criticality_word(-0.2) == "supercritical" and criticality_word(0.1) == "subcritical"
-    # de-duplicated after rounding: 15.624 and 15.6251 are one number in the text
-    assert distinct_values([15.624, 15.6251, 11.78, float("nan")]) == [11.78, 15.62]
+    # de-duplicated after rounding: 15.6241 and 15.6249 are one number in the text
+    assert distinct_values([15.6241, 15.6249, 11.78, float("nan")]) == [11.78, 15.62]
 
 
 def test_no_raw_python_values_in_any_sentence(fs):
