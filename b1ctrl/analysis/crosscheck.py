@@ -133,7 +133,7 @@ def linear_prediction(system, cp, *, grid_step_deg, grid_range_deg=None, law=Non
 
     Parameters
     ----------
-    system : Aircraft or ClosedLoop
+    system : Aircraft, OpenLoop or ClosedLoop
         An open-loop aircraft (``cp`` alpha or delta_sht) or a closed loop (``cp`` alpha_com). With
         ``law`` given, ``system`` must be an aircraft and the closed loop is built here.
     cp : {"alpha", "delta_sht", "alpha_com"}
@@ -177,7 +177,8 @@ def linear_prediction(system, cp, *, grid_step_deg, grid_range_deg=None, law=Non
     if closed != (cp == "alpha_com"):
         raise InputError("alpha_com is the parameter of a closed loop (give a control law); an open-loop "
                          "aircraft takes alpha or delta_sht")
-    ac = system.aircraft if closed else system
+    # an open-loop adapter (b1ctrl.aircraft.OpenLoop) is trimmed through its aircraft, on the alpha grid
+    ac = system.aircraft if hasattr(system, "aircraft") else system
     lo, hi = ac.alpha_valid_deg if grid_range_deg is None else map(float, grid_range_deg)
     g = _grid(lo, hi, float(grid_step_deg))
     rows, eigs, ok = [], [], []
