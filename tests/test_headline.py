@@ -119,7 +119,7 @@ def test_lco_amplitude_at_point_B(paper):
     k = np.argsort(np.abs(cp - b))[:3]
     quad = float(np.polyval(np.polyfit(cp[k], amp[k], 2), b))
     tol_branch = abs(lin - quad) + 1e-5
-    assert tol_branch < 0.01
+    assert tol_branch < 0.01 * lin  # linear interpolation between orbits good to 1 %
     assert lin == pytest.approx(EXPECTED["lco_point_B_amplitude_deg"], abs=tol_branch)
     hist = next(v for key, v in th.runs.items() if key.startswith("B"))
     t_end = float(hist["t"].iloc[-1])
