@@ -184,6 +184,11 @@ def test_efficiency_states_both_procedures_and_times(paper, fs):
     assert len(runs) >= 6 and r.efficiency.seconds >= runs["wall_s"].sum()
     lo, hi = r.efficiency.bracket_deg
     assert hi - lo <= r.efficiency.tol_deg + 1e-12
+    # the simulation procedure finds what the continuation finds: the Hopf inside its bracket, the same criticality
+    hb = [s for s in r.scas_c0.studies["C2"].special_points() if s["type"] == "HB" and s["branch"] == "equilibrium"]
+    first = min(hb, key=lambda s: s["cp"])
+    assert lo <= first["cp"] <= hi and r.efficiency.converged
+    assert r.efficiency.criticality == criticality_word(first["l1"])
     html = (out / "b1ctrl_report.html").read_text()
     assert "Every simulation of the benchmark" in html
 
