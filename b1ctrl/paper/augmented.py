@@ -10,6 +10,7 @@ import pandas as pd
 from b1ctrl.aircraft import as_fleet
 from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
 from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
+from b1ctrl.analysis.efficiency import envelope_trend
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
 from b1ctrl.laws import closed_loop, design_schedule
 from b1ctrl.linear import eigenvalue_migration, modes
@@ -17,7 +18,7 @@ from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
 from b1ctrl.paper.results import (FlexibilityMarginResult, ScasC0StudyResult, ScasC1StudyResult, SofterC2Result,
                                   TimeHistoryResult)
 from b1ctrl.report.figures import plot_branch, study_figure, styled
-from b1ctrl.report.formatting import fmt_number
+from b1ctrl.report.formatting import fmt_number, fmt_range
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
            "flexibility_margin_study", "TABLE5",
@@ -545,9 +546,15 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
         hist = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0).to_pandas()
         xe, _ = cl.trim(c_cmd)
         tail = hist[hist["t"] > 0.7 * t_end]
-        c_note = (f"started at alpha_com = {c_cmd:.2f} deg, 5 % outside the unstable LCO (alpha {math.degrees(x0[0]):.2f} "
-                  f"deg; stable trim at {math.degrees(xe[0]):.2f} deg): the response settles on an oscillation with "
-                  f"alpha in [{tail['alpha_deg'].min():.2f}, {tail['alpha_deg'].max():.2f}] deg")
+        # an attractor only if the envelope has stopped changing; a slow decay is a transient
+        tr = envelope_trend(hist["t"].to_numpy(), hist["alpha_deg"].to_numpy(), t_min=0.5 * t_end)
+        what = {"steady": "settles on a sustained oscillation", "growing": "is still growing at the end of the run",
+                "decaying": f"is a slowly decaying oscillation (damping ratio about {fmt_number(tr['zeta'], 3)}, "
+                            "a transient, not an attractor)", "none": "returns to the trim"}[tr["verdict"]]
+        c_note = (f"started at alpha_com = {fmt_number(c_cmd, 2)} deg, 5 % outside the unstable LCO (alpha "
+                  f"{fmt_number(math.degrees(x0[0]), 2)} deg; stable trim at {fmt_number(math.degrees(xe[0]), 2)} deg): "
+                  f"the response {what}; over the last 30 % alpha stays in "
+                  f"{fmt_range(tail['alpha_deg'].min(), tail['alpha_deg'].max())} deg")
     out = SofterC2Result(k=k, k_gh=k_gh, study=st, table=tab, history=hist, note=c_note, seconds=secs)
     if report is not None:
         import matplotlib.pyplot as plt
