@@ -53,8 +53,13 @@ def cmd_bifurcate(args):
     for s in d["special_points"]:
         extra = ""
         if s["type"] == "HB":
-            crit = "supercritical" if (s["l1"] or 0) < 0 else "subcritical"
-            extra = f", period {s['period_s']:.4g} s, l1 = {s['l1']:.3g} ({crit})"
+            # a missing l1 (None/NaN) is no evidence of a subcritical Hopf
+            l1 = s["l1"]
+            crit = ("criticality not computed" if l1 is None or l1 != l1 else
+                    "supercritical" if l1 < 0 else "subcritical")
+            l1_txt = "-" if l1 is None or l1 != l1 else f"{l1:.3g}"
+            per = "-" if s["period_s"] is None else f"{s['period_s']:.4g}"
+            extra = f", period {per} s, l1 = {l1_txt} ({crit})"
         a = f"{s['alpha_deg']:.4f}" if s["alpha_deg"] is not None else "-"
         print(f"  {s['type']:<4s} {prob.cp_name} = {s['cp']:.4f} deg, alpha = {a} deg{extra}  [{s['branch']}]")
     if args.plot:
