@@ -416,7 +416,8 @@ def efficiency_comparison(r):
     sent = (f"Efficiency (C2+SCAS-C0, measured in this run on a shared machine): the simulation procedure took "
             f"{fmt_number(sim.seconds, 1)} s ({n_sim} runs) to locate the Hopf onset to {fmt_number(sim.tol_deg, 3)} deg, "
             f"decide its criticality and test for bistability; the continuation took {fmt_number(t_cont, 1)} s, "
-            f"a ratio of {fmt_number(ratio, 1)}. The two procedures "
+            f"a ratio of {fmt_number(ratio, 1)}: the paper's claim that continuation is the cheaper way "
+            + ("holds" if ratio > 1.0 else "does NOT hold") + " in this run. The two procedures "
             + ("agree on all three facts" if agree else "do NOT agree on every fact (see the efficiency table)")
             + "; only the continuation also gives the unstable solutions.")
     f = Finding("efficiency", sent, bool(agree and ratio > 1.0),
