@@ -9,7 +9,8 @@ import pandas as pd
 
 from b1ctrl.aircraft import as_fleet
 from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
-from b1ctrl.analysis.crosscheck import crosscheck_table
+from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
+from b1ctrl.analysis.efficiency import envelope_trend
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
 from b1ctrl.laws import closed_loop, design_schedule
 from b1ctrl.linear import eigenvalue_migration, modes
@@ -18,6 +19,7 @@ from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
 from b1ctrl.paper.results import (FlexibilityMarginResult, ScasC0StudyResult, ScasC1StudyResult, SofterC2Result,
                                   TimeHistoryResult)
 from b1ctrl.report.figures import plot_branch, study_figure, styled
+from b1ctrl.report.formatting import fmt_number, fmt_range
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
            "flexibility_margin_study", "TABLE5"]
@@ -79,7 +81,9 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
                          "alpha_com_deg": s["cp"], "alpha_deg": s["alpha_deg"], "period_s": s["period_s"],
                          "l1": s["l1"], "branch": s["branch"], "residual": s["residual"]})
     t5 = pd.DataFrame(rows)
-    cross = pd.concat([crosscheck_table(st.equilibrium, f"{c}+SCAS-C0", "alpha_com") for c, st in studies.items()],
+    step = 2 * DEFAULT_GRID_STEP_DEG if quick else DEFAULT_GRID_STEP_DEG
+    cross = pd.concat([crosscheck(linear_prediction(closed_loop(fleet[c], "scas-c0", schedule=sched), "alpha_com",
+                                                    grid_step_deg=step), st) for c, st in studies.items()],
                       ignore_index=True)
     mig, sp_track = {}, []
     for cfg, st in studies.items():
@@ -275,7 +279,8 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
             f"f-evaluations, {t_ramp:.1f} s wall in a worker process). Over the last 10 % of the ramp alpha - alpha_com "
             f"stays in [{ramp_lco['min']:.4f}, {ramp_lco['max']:.4f}] deg"
             + (" (no LCO: the ramp ends before the workbench's Hopf point). " if ramp_lco["max"] - ramp_lco["min"] < 0.05
-               else f" (an LCO of period {ramp_lco['period']:.3g} s). ") + " ".join(n[0].upper() + n[1:] + "." for n in notes))
+               else (f" (an LCO of period {fmt_number(ramp_lco['period'], 3)} s). " if np.isfinite(ramp_lco["period"])
+                     else " (an oscillation with fewer than three cycles in the window: its period is not measured). ")) + " ".join(n[0].upper() + n[1:] + "." for n in notes))
         fig, axs = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
         for ax, (k, df) in zip(axs, runs.items()):
             ax.plot(df["t"], df["alpha_deg"], lw=0.8)
@@ -416,8 +421,10 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         report.text(
             "Two-parameter continuation (b1ctrl.continuation.hopf_curve) of the C2-like Hopf point of SCAS-C0 as the "
             "stiffness factor k on the C1 modal frequencies varies (k = 1 is C1, k = 0.5 is C2 to within 0.2 %). "
-            f"Inside alpha_com = -10..20 deg the Hopf points exist only for k <= {margin:.4f}: that is the flexibility "
-            "margin of the rigid-body design; C1 (k = 1) is well above it and C2 (k = 0.5) just below. "
+            f"Inside alpha_com = -10..20 deg the Hopf points exist only for k <= {fmt_number(margin, 4)}: that is the "
+            f"flexibility margin of the rigid-body design; C1 (k = 1) is {fmt_number(abs(1 - margin), 3)} "
+            f"{'above' if margin < 1 else 'below'} it and C2 (k = 0.5) {fmt_number(abs(margin - 0.5), 3)} "
+            f"{'below' if margin > 0.5 else 'above'} it. "
             + (f"Generalised-Hopf points (l1 = 0) at k = {', '.join(f'{v:.3f}' for v in gh['stiffness'])}: for "
                "more flexible structures the Hopf turns subcritical, which is when LCOs fold back and coexist with "
                "stable trims (the structure of the paper's Table 5 appears near such a point)."
@@ -439,6 +446,24 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         if len(gh):
             report.table(gh[["type", "alpha_com_deg", "stiffness"]], "Generalised Hopf points on the curve")
     return out
+
+
+def _structure_words(tab, ref_deg=None):
+    """Whether a special-point table has the paper's Table 5 structure, in words (the Hopf nearest ref_deg)."""
+    hb = tab[(tab["type"] == "Hopf") & (tab["branch"] == "equilibrium")].sort_values("alpha_com_deg")
+    lpc = tab[tab["type"] == "Periodic fold"]
+    if ref_deg is None:
+        hb = hb[hb["alpha_com_deg"] >= 10]
+    if not len(hb):
+        return "no Hopf point, so not the paper's Table 5 structure"
+    h = hb.iloc[0] if ref_deg is None else hb.loc[(hb["alpha_com_deg"] - ref_deg).abs().idxmin()]
+    sup = np.isfinite(h["l1"]) and h["l1"] < 0
+    back = bool((lpc["alpha_com_deg"] < h["alpha_com_deg"] - 0.5).any())
+    folds = ", ".join(fmt_number(v, 2) for v in sorted({round(float(v), 2) for v in lpc["alpha_com_deg"]})) or "none"
+    ok = sup and back
+    return (f"Hopf at {fmt_number(h['alpha_com_deg'], 2)} deg (l1 = {fmt_number(h['l1'], 3)}), periodic folds at {folds} "
+            "deg: " + ("the paper's Table 5 structure (supercritical Hopf, LCO folding back below it)" if ok else
+                       "NOT the paper's Table 5 structure"))
 
 
 @styled
@@ -498,9 +523,15 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
         hist = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0).to_pandas()
         xe, _ = cl.trim(c_cmd)
         tail = hist[hist["t"] > 0.7 * t_end]
-        c_note = (f"started at alpha_com = {c_cmd:.2f} deg, 5 % outside the unstable LCO (alpha {math.degrees(x0[0]):.2f} "
-                  f"deg; stable trim at {math.degrees(xe[0]):.2f} deg): the response settles on an oscillation with "
-                  f"alpha in [{tail['alpha_deg'].min():.2f}, {tail['alpha_deg'].max():.2f}] deg")
+        # an attractor only if the envelope has stopped changing; a slow decay is a transient
+        tr = envelope_trend(hist["t"].to_numpy(), hist["alpha_deg"].to_numpy(), t_min=0.5 * t_end)
+        what = {"steady": "settles on a sustained oscillation", "growing": "is still growing at the end of the run",
+                "decaying": f"is a slowly decaying oscillation (damping ratio about {fmt_number(tr['zeta'], 3)}, "
+                            "a transient, not an attractor)", "none": "returns to the trim"}[tr["verdict"]]
+        c_note = (f"started at alpha_com = {fmt_number(c_cmd, 2)} deg, 5 % outside the unstable LCO (alpha "
+                  f"{fmt_number(math.degrees(x0[0]), 2)} deg; stable trim at {fmt_number(math.degrees(xe[0]), 2)} deg): "
+                  f"the response {what}; over the last 30 % alpha stays in "
+                  f"{fmt_range(tail['alpha_deg'].min(), tail['alpha_deg'].max())} deg")
     out = SofterC2Result(k=k, k_gh=k_gh, study=st, table=tab, history=hist, note=c_note, seconds=secs)
     if report is not None:
         import matplotlib.pyplot as plt
@@ -508,9 +539,9 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
         report.section(f"The paper's Table 5 structure in the stiffness family: SCAS-C0 on C1x{k:g}")
         report.text(
             f"The flexibility-margin curve has a generalised-Hopf point at k = {k_gh:.4f}; on its supercritical side "
-            f"(k = {k:g}, i.e. modal frequencies {100 * (1 - k / 0.5):.0f} % below C2's) the rigid-body law shows the "
-            "structure of the paper's Table 5: compare the special points below with Table 5 (Hopf 15.05, periodic "
-            "folds 15.08 and 11.71 deg). With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
+            f"(k = {k:g}, i.e. modal frequencies {fmt_number(100 * (1 - k / 0.5), 0)} % below C2's) the special points "
+            f"are: {_structure_words(tab, hb_c2)}; compare with Table 5 (Hopf 15.05, periodic folds 15.08 and 11.71 deg). "
+            "With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
             f"LCO closes on a second Hopf point instead. Fig. 20 experiment: {c_note}. Continuation: {secs:.1f} s.")
         report.table(tab, f"Special points of C1x{k:g}+SCAS-C0 (alpha of periodic points = orbit maximum)")
         fig, axs = plt.subplots(1, 2 if hist is not None else 1, figsize=(12, 4.3), squeeze=False)

@@ -230,7 +230,11 @@ class PaperResults:
     laws : ComparisonResult or None
         SCAS-C0/C1/C2/RB compared (:mod:`b1ctrl.paper.control_laws_comparison`).
     grid : DataFrame
-        Attractors seen by the grid of constant-alpha_com simulations.
+        Attractors seen by the grid of constant-alpha_com simulations (None: not run).
+    efficiency : SimulationOnsetResult
+        The simulation procedure of the efficiency benchmark (:mod:`b1ctrl.analysis.efficiency`).
+    findings : list of Finding
+        The report's findings (:mod:`b1ctrl.paper.findings`).
     pages : int
         Pages of the PDF report.
     seconds : float
@@ -246,5 +250,7 @@ class PaperResults:
     grid: pd.DataFrame | None = None
     th: TimeHistoryResult | None = None
     laws: object = None
+    efficiency: object = None
+    findings: list = field(default_factory=list)
     pages: int = 0
     seconds: float = 0.0
