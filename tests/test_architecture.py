@@ -23,6 +23,7 @@ LAYERS = [
     {"laws"},
     {"analysis"},
     {"report"},
+    {"sweep"},
     {"paper"},
     {"cli", "__main__", "__init__"},
 ]
@@ -142,7 +143,8 @@ def test_argparse_only_in_cli():
 
 
 PUBLIC_MODULES = ["b1ctrl", "b1ctrl.aircraft", "b1ctrl.linear", "b1ctrl.laws", "b1ctrl.laws.ea", "b1ctrl.continuation",
-                  "b1ctrl.analysis", "b1ctrl.report", "b1ctrl.paper", "b1ctrl.cli"]
+                  "b1ctrl.analysis", "b1ctrl.report", "b1ctrl.sweep", "b1ctrl.paper",
+                  "b1ctrl.cli"]
 
 
 def _public_callables():
