@@ -357,6 +357,8 @@ def _register_later(sub):
     from b1ctrl.cli.crosscheck import register as register_crosscheck  # issue 15: linear vs continuation
 
     register_crosscheck(sub, _add_model_args, finite_float, positive_float)
+    from b1ctrl.cli.sweep import register as register_sweep  # b1ctrl sweep (issue 13)
+    register_sweep(sub, finite_float, positive_float)
     try:
         from b1ctrl.cli.schedule import register
     except ImportError:  # control-law layer not present in this build

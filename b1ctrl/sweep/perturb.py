@@ -69,7 +69,13 @@ def check_target(target, kind, where="target"):
         if target[6:] not in RIGID_TARGETS:
             raise InputError(f"{where}: unknown rigid column {target[6:]!r} (one of {', '.join(RIGID_TARGETS)})")
         return
-    if _ELASTIC_RE.match(target) or _MODES_RE.match(target) or target in ("mass:M", "mass:Iyy"):
+    m = _ELASTIC_RE.match(target)
+    if m:
+        if m.group(1) in ("Z", "M") and m.group(2) in _ELASTIC_RIGID_VARS:
+            raise InputError(f"{where}: {target}: rows Z and M have only eta columns (their rigid terms are the "
+                             "rigid tables: use rigid:CZ_... / rigid:CM_...)")
+        return
+    if _MODES_RE.match(target) or target in ("mass:M", "mass:Iyy"):
         return
     raise InputError(f"{where}: unknown target {target!r} (rigid:<column>, elastic:<row>:<column>, mass:M, "
                      "mass:Iyy, modes:frequency[:i], modes:generalized_mass[:i], modes:damping[:i], stiffness)")
@@ -100,7 +106,7 @@ def _elastic_cells(el, row, col, nm):
                     out.append((el[r]["eta"], eta.index(c)))
                 elif c in etad:
                     out.append((el[r]["eta_dot"], etad.index(c)))
-                elif col != "*":
+                elif row != "*" and col != "*":
                     raise InputError(f"elastic:{r}:{c}: rows Z and M have only eta columns (their rigid terms are "
                                      "the rigid tables: use rigid:CZ_*/rigid:CM_*)")
         else:
