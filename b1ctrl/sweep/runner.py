@@ -109,7 +109,9 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
     -------
     pandas.DataFrame
         One row per task, sorted by task index (record columns of :mod:`b1ctrl.sweep.store`);
-        ``df.attrs`` holds ``computed``, ``reused``, ``failed``, ``seconds``, ``workers``.
+        ``df.attrs`` holds ``computed``, ``reused``, ``failed``, ``seconds`` (wall clock of the call),
+        ``task_seconds`` (from the workers being ready to the last result: without cluster start-up)
+        and ``workers``.
     """
     from tqdm import tqdm
 
@@ -148,16 +150,20 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
             bar.set_postfix(failed=n_failed)
 
     n_workers = 0
+    t_ready = t_last = None
     try:
         if todo and workers == 0 and client is None and scheduler is None:
+            t_ready = time.perf_counter()
             for t in todo:
                 finish(run_task(t))
+            t_last = time.perf_counter()
         elif todo:
             from dask.distributed import as_completed
 
             local = workers if workers is not None else max(1, min(os.cpu_count() or 1, len(todo)))
             with _client(client, scheduler, local) as c:
                 n_workers = len(c.scheduler_info().get("workers", {}))
+                t_ready = time.perf_counter()
                 by_key = {f"b1ctrl-sweep-{t['key']}": t for t in todo}
                 futs = [c.submit(run_task, t, key=k, pure=False) for k, t in by_key.items()]
                 for fut in as_completed(futs):
@@ -168,6 +174,7 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
                         rec = _failed_record(t, fut.exception())
                     fut.release()
                     finish(rec)
+                t_last = time.perf_counter()
     finally:
         bar.close()
     if store is not None:
@@ -180,6 +187,7 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
         schema = record_schema(spec.parameter_names)
         df = pa.Table.from_pylist(rows, schema=schema).to_pandas() if rows else schema.empty_table().to_pandas()
     df.attrs.update(computed=len(todo), reused=n_reused, failed=int((df["status"] != "ok").sum()),
-                    seconds=time.perf_counter() - t0, workers=n_workers)
+                    seconds=time.perf_counter() - t0, workers=n_workers,
+                    task_seconds=(t_last - t_ready) if t_ready is not None and t_last is not None else 0.0)
     return df
 
