@@ -220,3 +220,21 @@ def test_cli_errors_are_one_line_with_status_2(tmp_path):
                  ["sweep", "--samples", "3", "--out", str(tmp_path)],
                  ["sweep", "--spec", str(tmp_path / "missing.json"), "--out", str(tmp_path)]):
         assert main(argv) == 2
+
+
+# ---- the main job's uncertainty section -----------------------------------------------------------
+def test_uncertainty_study_section_and_the_shipped_example_agree():
+    from b1ctrl.report import Report
+    from b1ctrl.sweep.study import UNCERTAIN, uncertainty_study
+
+    example = sweep.load_spec(ROOT / "studies" / "uncertainty_example.json")
+    assert example.uncertain == sweep.SweepSpec(samples=1, uncertain=UNCERTAIN).uncertain
+    rep = Report("t")
+    r = uncertainty_study(rep, samples=4)
+    df, summ = r.results, r.summary
+    assert len(df) == 4 and (df["status"] == "ok").all()
+    assert summ["hopf_fraction"] == pytest.approx(df["hopf_in_envelope"].mean())
+    assert summ["hopf_onset_deg"]["n"] == int(df["hopf_in_envelope"].sum())
+    html = rep.to_html()
+    assert "Hopf onset of C2 + SCAS-C0" in html and html.count("data:image/png;base64,") >= 1
+    assert f"{100 * summ['hopf_fraction']:.0f} % of the successful samples have a Hopf point" in html

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -100,8 +101,8 @@ def cmd_sweep(args):
         print(json.dumps(_clean(summ), indent=1, allow_nan=False))
         return
     on = summ["hopf_onset_deg"]
-    lines = [f"{spec.config}+{(spec.law or 'open loop').upper()}: {summ['tasks']} tasks, {summ['ok']} ok, "
-             f"{summ['failed']} failed"]
+    lines = [(f"{spec.config}+{(spec.law or 'open loop').upper()}: {summ['tasks']} tasks, {summ['ok']} ok, "
+              f"{summ['failed']} failed")]
     if summ["hopf_fraction"] is not None:
         lines.append(f"  Hopf point in the envelope: {100 * summ['hopf_fraction']:.1f} % of the ok samples")
     if on["n"]:
@@ -120,6 +121,6 @@ def _clean(v):
         return {k: _clean(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
         return [_clean(x) for x in v]
-    if isinstance(v, float) and v != v:
+    if isinstance(v, float) and math.isnan(v):
         return None
     return v

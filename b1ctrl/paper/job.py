@@ -90,7 +90,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     )
 
     fleet = Fleet(data)  # the data directory is read and validated once for every study
-    prog = Progress(11)
+    prog = Progress(12)
     r = PaperResults()
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     pool = ProcessPoolExecutor(max_workers=1)
@@ -106,6 +106,10 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
     r.softer = softer_c2_study(rep, data=fleet, c2=r.scas_c0, margin=r.margin,
                                   t_end=150.0 if quick else 300.0)
+    prog.step("uncertainty sweep: Hopf onset of C2+SCAS-C0 under model uncertainty (Monte Carlo)")
+    from b1ctrl.sweep.study import uncertainty_study
+
+    r.uncertainty = uncertainty_study(rep, data=data, quick=quick)
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin")
@@ -172,6 +176,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
         write_atomic(out / f"control_laws_{name}.csv", getattr(r.laws, name).to_csv(index=False))
     write_atomic(out / "findings.csv", pd.DataFrame([{"key": f.key, "holds": f.holds, "sentence": f.sentence,
                                                        "source": f.source} for f in r.findings]).to_csv(index=False))
+    write_atomic(out / "uncertainty_samples.csv", r.uncertainty.results.to_csv(index=False))
     prog.step("writing reports")
     total = time.perf_counter() - t_start
     rep.subtitle += f"; generated in {total:.0f} s"

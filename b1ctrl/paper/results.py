@@ -229,6 +229,8 @@ class PaperResults:
         One per study (``softer`` may be None).
     laws : ComparisonResult or None
         SCAS-C0/C1/C2/RB compared (:mod:`b1ctrl.paper.control_laws_comparison`).
+    uncertainty : UncertaintyStudyResult
+        The Monte Carlo uncertainty sweep (:func:`b1ctrl.sweep.study.uncertainty_study`).
     grid : DataFrame
         Attractors seen by the grid of constant-alpha_com simulations (None: not run).
     efficiency : SimulationOnsetResult
@@ -252,5 +254,6 @@ class PaperResults:
     laws: object = None
     efficiency: object = None
     findings: list = field(default_factory=list)
+    uncertainty: object = None
     pages: int = 0
     seconds: float = 0.0
