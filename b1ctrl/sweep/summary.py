@@ -168,7 +168,7 @@ def onset_histogram(df, spec, column="hopf_onset_deg", title=""):
     if not v.size:
         ax.text(0.5, 0.5, "no sample has a Hopf point in the envelope", ha="center", transform=ax.transAxes)
     else:
-        bins = np.histogram_bin_edges(v, bins=min(30, max(5, int(math.sqrt(v.size)) + 1)))
+        bins = np.histogram_bin_edges(v, bins=min(40, max(12, 2 * int(math.sqrt(v.size)))))
         groups = list(ok.groupby("grid_index")) if spec.vary else []
         if 1 < len(groups) <= 8:
             for gi, sub in groups:
