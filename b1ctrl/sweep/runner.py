@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+import pandas as pd
+
 from b1ctrl.errors import InputError
 
 __all__ = ["BLAS_ENV", "run"]
@@ -71,15 +73,16 @@ def _client(client, scheduler, workers):
         cluster.close()
 
 
-def _failed_record(task, exc):
+def _lost_record(task, exc):
+    """Record of a task that produced no result of its own (worker died, task lost by the cluster)."""
     from b1ctrl.sweep.task import RECORD_FIELDS
     from b1ctrl.version import __version__
 
     rec = {k: None for k in RECORD_FIELDS}
     rec.update(index=task["index"], key=task["key"], grid_index=task["grid_index"], sample=task["sample"],
-               seed=task["seed"], status="failed", n_hopf=0, n_fold=0, n_points=0, hopf_in_envelope=False,
+               seed=task["seed"], status="lost", n_hopf=0, n_fold=0, n_points=0, hopf_in_envelope=False,
                special_points="[]", b1ctrl_version=__version__,
-               message=f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''} (on the worker side)")
+               message=f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''} (no result from the worker)")
     for name, v in task["values"].items():
         rec[f"p_{name}"] = float(v)
     return rec
@@ -108,7 +111,9 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
     Returns
     -------
     pandas.DataFrame
-        One row per task, sorted by task index (record columns of :mod:`b1ctrl.sweep.store`);
+        One row per task, sorted by task index (record columns of :mod:`b1ctrl.sweep.store`).
+        ``status`` is "ok", "failed" (the task's own failure: stored, not retried) or "lost" (the
+        worker died or the cluster lost the task: reported, not stored, retried by a rerun);
         ``df.attrs`` holds ``computed``, ``reused``, ``failed``, ``seconds`` (wall clock of the call),
         ``task_seconds`` (from the workers being ready to the last result: without cluster start-up)
         and ``workers``.
@@ -140,7 +145,8 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
 
     def finish(rec):
         nonlocal n_failed
-        if store is not None:
+        # a lost task is not a result of the task: it is reported but not stored, so a rerun retries it
+        if store is not None and rec["status"] != "lost":
             store.write(rec)
         else:
             records[rec["key"]] = rec
@@ -168,23 +174,28 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
                 futs = [c.submit(run_task, t, key=k, pure=False) for k, t in by_key.items()]
                 for fut in as_completed(futs):
                     t = by_key[fut.key]
-                    if fut.status == "finished":
+                    try:
                         rec = fut.result()
-                    else:  # the worker process died, or the task could not be (de)serialized there
-                        rec = _failed_record(t, fut.exception())
+                    except Exception as exc:  # noqa: BLE001 - the worker died, the cluster lost the task, ...
+                        rec = _lost_record(t, exc)
                     fut.release()
                     finish(rec)
                 t_last = time.perf_counter()
     finally:
         bar.close()
+    schema = record_schema(spec.parameter_names)
     if store is not None:
         df = store.collect(tasks)
+        if records:
+            import pyarrow as pa
+
+            lost = pa.Table.from_pylist(list(records.values()), schema=schema).to_pandas()
+            df = pd.concat([df, lost], ignore_index=True).sort_values("index", kind="stable").reset_index(drop=True)
         store.write_results(df)
     else:
         import pyarrow as pa
 
         rows = [records[t["key"]] for t in tasks if t["key"] in records]
-        schema = record_schema(spec.parameter_names)
         df = pa.Table.from_pylist(rows, schema=schema).to_pandas() if rows else schema.empty_table().to_pandas()
     df.attrs.update(computed=len(todo), reused=n_reused, failed=int((df["status"] != "ok").sum()),
                     seconds=time.perf_counter() - t0, workers=n_workers,

@@ -63,9 +63,12 @@ def _margin(task, ac, cl, hb_row):
         return cl.jacobian(x, p1)
 
     try:
-        hc = cn.hopf_curve(f2, hb_row, 1.0, p1_range=(math.radians(task["cp_range_deg"][0]),
-                                                     math.radians(task["cp_range_deg"][1] + 10.0)),
-                           p2_range=(0.2, 3.0), jac=jac2, vectorized=True, ds_max=0.05, state_names=cl.states)
+        # Newton iterates of the curve corrector may try huge stiffness factors before the step is cut:
+        # overflow there is expected and handled by the engine, not worth a warning per sample
+        with np.errstate(over="ignore", invalid="ignore"):
+            hc = cn.hopf_curve(f2, hb_row, 1.0, p1_range=(math.radians(task["cp_range_deg"][0]),
+                                                         math.radians(task["cp_range_deg"][1] + 10.0)),
+                               p2_range=(0.2, 3.0), jac=jac2, vectorized=True, ds_max=0.05, state_names=cl.states)
     finally:
         ac.omega = w0
     pts = hc.points
