@@ -238,3 +238,16 @@ def test_uncertainty_study_section_and_the_shipped_example_agree():
     html = rep.to_html()
     assert "Hopf onset of C2 + SCAS-C0" in html and html.count("data:image/png;base64,") >= 1
     assert f"{100 * summ['hopf_fraction']:.0f} % of the successful samples have a Hopf point" in html
+
+
+@pytest.mark.slow
+def test_margin_and_periodic_fold_agree_with_the_paper_studies():
+    # flexibility margin: README / paper.augmented.flexibility_margin_study give k <= 0.646 on the C1 frequencies;
+    # the sweep's margin is relative to the sample's own (C2) frequencies
+    df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(10.0, 20.0), margin=True), workers=0)
+    c = b1ctrl.aircraft("C2").omega[0] / b1ctrl.aircraft("C1").omega[0]
+    assert df["margin_stiffness"].iloc[0] * c == pytest.approx(0.646, abs=0.005)
+    # just on the supercritical side of the GH point (k = 0.451) the periodic branch folds at 11.78 deg (README)
+    df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(-10.0, 25.0), periodic=True,
+                                   vary=[sweep.parse_vary("stiffness=0.451:0.451:1")]), workers=0)
+    assert df["periodic_fold_deg"].iloc[0] == pytest.approx(11.78, abs=0.05)
