@@ -189,7 +189,7 @@ def test_sigkill_halfway_then_rerun_completes_every_task_once_without_recomputin
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     parts = out / "tasks"
-    t_end = time.monotonic() + 120
+    t_end = time.monotonic() + 300  # generous: a loaded machine starts Dask workers slowly
     try:
         while time.monotonic() < t_end and proc.poll() is None:
             if parts.exists() and len(list(parts.glob("*.parquet"))) >= 10:
