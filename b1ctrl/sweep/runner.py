@@ -117,6 +117,11 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
         ``df.attrs`` holds ``computed``, ``reused``, ``failed``, ``seconds`` (wall clock of the call),
         ``task_seconds`` (from the workers being ready to the last result: without cluster start-up)
         and ``workers``.
+
+    Notes
+    -----
+    Local workers are started with ``spawn``, which re-imports the calling script: call ``run``
+    with ``workers >= 1`` from under ``if __name__ == "__main__":``.
     """
     from tqdm import tqdm
 
