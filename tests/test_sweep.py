@@ -251,3 +251,37 @@ def test_margin_and_periodic_fold_agree_with_the_paper_studies():
     df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(-10.0, 25.0), periodic=True,
                                    vary=[sweep.parse_vary("stiffness=0.451:0.451:1")]), workers=0)
     assert df["periodic_fold_deg"].iloc[0] == pytest.approx(11.78, abs=0.05)
+
+
+def test_a_task_whose_worker_dies_is_reported_lost_and_recomputed_by_a_rerun(tmp_path):
+    import dask
+    from dask.distributed import Client, LocalCluster, WorkerPlugin
+
+    spec = sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(14.0, 17.0),
+                           vary=[sweep.parse_vary("stiffness=0.5:0.7:3")])
+    doomed = spec.tasks()[1]["key"]
+
+    class KillOneTask(WorkerPlugin):  # local class: cloudpickle ships it by value to the worker process
+        def setup(self, worker):
+            import b1ctrl.sweep.task as task_module
+
+            original = task_module.run_task
+
+            def run_task(task):
+                if task["key"] == doomed:
+                    os._exit(3)  # the worker process dies as if killed by the OOM killer
+                return original(task)
+
+            task_module.run_task = run_task
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+                Client(cluster) as client:
+            client.register_plugin(KillOneTask())
+            df = sweep.run(spec, client=client, out_dir=tmp_path)
+    assert df["status"].iloc[1] == "lost" and "KilledWorker" in df["message"].iloc[1]
+    assert df["status"].iloc[0] == "ok" and len(df) == 3
+    stored = {p.stem for p in (tmp_path / "tasks").glob("*.parquet")}
+    assert doomed not in stored                                       # not a result: not kept as finished
+    again = sweep.run(spec, workers=0, out_dir=tmp_path)
+    assert again.attrs["computed"] == 3 - len(stored) and (again["status"] == "ok").all()
