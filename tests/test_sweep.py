@@ -274,11 +274,12 @@ def test_a_task_whose_worker_dies_is_reported_lost_and_recomputed_by_a_rerun(tmp
 
             task_module.run_task = run_task
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-                Client(cluster) as client:
-            client.register_plugin(KillOneTask())
-            df = sweep.run(spec, client=client, out_dir=tmp_path)
+    # no retry on another worker: the first death makes the task fail (KilledWorker)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        client.register_plugin(KillOneTask())
+        df = sweep.run(spec, client=client, out_dir=tmp_path)
     assert df["status"].iloc[1] == "lost" and "KilledWorker" in df["message"].iloc[1]
     assert df["status"].iloc[0] == "ok" and len(df) == 3
     stored = {p.stem for p in (tmp_path / "tasks").glob("*.parquet")}
