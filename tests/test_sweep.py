@@ -213,13 +213,34 @@ def test_sigkill_halfway_then_rerun_completes_every_task_once_without_recomputin
     assert set(df["key"]) == {t["key"] for t in sweep.load_spec(out / "sweep.json").tasks()}
 
 
-def test_cli_errors_are_one_line_with_status_2(tmp_path):
+def test_cli_errors_are_one_line_with_status_2(tmp_path, capsys):
     from b1ctrl.cli import main
 
-    for argv in (["sweep", "--vary", "stiffness=1:2", "--out", str(tmp_path)],
-                 ["sweep", "--samples", "3", "--out", str(tmp_path)],
-                 ["sweep", "--spec", str(tmp_path / "missing.json"), "--out", str(tmp_path)]):
+    (tmp_path / "file").write_text("x")
+    for argv, msg in ((["sweep", "--vary", "stiffness=1:2", "--out", str(tmp_path)], "NAME=START:STOP:COUNT"),
+                      (["sweep", "--samples", "3", "--out", str(tmp_path)], "needs uncertain quantities"),
+                      (["sweep", "--spec", str(tmp_path / "missing.json"), "--out", str(tmp_path)], "not found"),
+                      (["sweep", "--vary", "stiffness=0.5:0.6:2", "--out", str(tmp_path / "file")], "must be a folder")):
         assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and msg in err[0], err
+
+
+def test_cli_sweep_resumes_in_its_folder_and_takes_the_spec_configuration(tmp_path, capsys):
+    from b1ctrl.cli import main
+
+    spec = tmp_path / "s.json"
+    spec.write_text(json.dumps({"config": "C2", "law": "scas-c0", "cp_range_deg": [14, 17]}))
+    out = tmp_path / "out"
+    argv = ["sweep", "--spec", str(spec), "--workers", "0", "--out", str(out), "--no-progress", "--json"]
+    assert main(argv) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["config"] == "C2" and first["hopf_onset_deg"]["min"] == pytest.approx(15.67, abs=0.02)
+    assert main(argv) == 0                                              # an existing --out folder is resumed
+    again = json.loads(capsys.readouterr().out)
+    assert again["run"]["computed"] == 0 and again["run"]["reused"] == 1
+    for f in ("results.parquet", "sweep_report.html", "sweep_report.pdf"):
+        assert (out / f).stat().st_size > 100
 
 
 # ---- the main job's uncertainty section -----------------------------------------------------------

@@ -202,13 +202,13 @@ def check_outputs(args):
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed arguments; ``out``, ``csv`` and ``plot`` are files except for ``study``/``paper``,
+        Parsed arguments; ``out``, ``csv`` and ``plot`` are files except for ``study``/``paper``/``sweep``,
         whose ``--out`` is a folder (created only after the inputs validated).
     """
     from b1ctrl.fileio import check_output_path
 
     cmd = getattr(args, "command", None)
-    if cmd in ("study", "paper"):
+    if cmd in ("study", "paper", "sweep"):  # sweep: --out is its results folder (resumed when it exists)
         out = Path(args.out)
         if out.exists() and not out.is_dir():
             raise OSError(20, "--out must be a folder, this is a file", str(out))

@@ -26,7 +26,10 @@ def register(sub, finite_float, positive_float):
                     "DIR/results.parquet as tasks finish (a rerun resumes), with DIR/sweep_report.html and .pdf. "
                     "Command-line options override the spec file.")
     s.add_argument("--spec", type=Path, default=None, metavar="FILE", help="spec file (.json or .toml; README)")
-    s.add_argument("--config", default=None, metavar="CFG", help="flown configuration C0, C1, C2 (default C2)")
+    # its own dest: the shared option contract defaults a missing --config to C0, but a sweep's default is
+    # the spec file's configuration (C2 without a spec)
+    s.add_argument("--config", dest="sweep_config", default=None, metavar="CFG",
+                   help="flown configuration C0, C1, C2 (default: the spec's, else C2)")
     s.add_argument("--law", default=None, choices=["scas-c0", "scas-c1", "none"],
                    help="control law (default scas-c0; none: open loop in delta_sht)")
     s.add_argument("--cp", default=None, choices=["alpha_com", "delta_sht"], help="continuation parameter")
@@ -57,8 +60,8 @@ def _spec(args):
 
     d = load_spec(args.spec).to_dict() if args.spec is not None else {}
     d.pop("schema", None)
-    if args.config is not None:
-        d["config"] = args.config
+    if args.sweep_config is not None:
+        d["config"] = args.sweep_config
     if args.law is not None:
         d["law"] = None if args.law == "none" else args.law
     if args.cp is not None:
