@@ -6,7 +6,9 @@ The default is the 100-task stiffness x uncertainty sweep of the tests (5 stiffn
 studies/uncertainty_example.json), equilibria over the whole envelope. Two times are reported per run: the
 wall clock of ``sweep.run`` (with the LocalCluster start-up) and the task phase (workers ready to last
 result). A speed-up measured while other programs use the cores means nothing: the script prints the load
-average and the busiest other processes before and after, so read them first.
+average and the busiest other processes before and after, so read them first. The summed CPU time of the
+tasks should be about the same for 1 and 2 workers; if their summed wall time grows much more, the
+workers waited for a core (other load), which is not the runner's doing.
 """
 from __future__ import annotations
 
@@ -72,8 +74,10 @@ def main(argv=None):
             df = sweep.run(spec, workers=w, out_dir=tmp, progress=True)
         res[w] = df
         print(f"{w} worker(s): {n} tasks, wall {df.attrs['seconds']:.2f} s, task phase {df.attrs['task_seconds']:.2f} s, "
-              f"sum of task times {df['run_time_s'].sum():.2f} s, failed {df.attrs['failed']}", flush=True)
-    cols = [c for c in res[1].columns if c not in ("run_time_s", "worker")]
+              f"sum of task wall times {df['run_time_s'].sum():.2f} s, of task CPU times {df['cpu_time_s'].sum():.2f} s, "
+              f"failed {df.attrs['failed']}; the workers got {100 * df['cpu_time_s'].sum() / (w * df.attrs['task_seconds']):.0f} % "
+              "of their cores (near 100 % on an idle machine)", flush=True)
+    cols = [c for c in res[1].columns if c not in ("run_time_s", "cpu_time_s", "worker")]
     same = res[1][cols].equals(res[2][cols])
     t1, t2 = res[1].attrs, res[2].attrs
     print(json.dumps({"after": conditions()}, indent=1))

@@ -20,7 +20,7 @@ from b1ctrl.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 #: columns that legitimately differ between runs (who computed a task, and how long it took)
-VOLATILE = ["run_time_s", "worker"]
+VOLATILE = ["run_time_s", "cpu_time_s", "worker"]
 
 
 def _spec(n_stiff=4, samples=5, window=(12.0, 19.0)):
@@ -301,9 +301,10 @@ def test_a_task_whose_worker_dies_is_reported_lost_and_recomputed_by_a_rerun(tmp
             Client(cluster) as client:
         client.register_plugin(KillOneTask())
         df = sweep.run(spec, client=client, out_dir=tmp_path)
-    assert df["status"].iloc[1] == "lost" and "KilledWorker" in df["message"].iloc[1]
-    assert df["status"].iloc[0] == "ok" and len(df) == 3
+    assert len(df) == 3 and df["status"].iloc[1] == "lost" and "KilledWorker" in df["message"].iloc[1]
+    # a task the scheduler had already handed to the dying worker may be lost with it (allowed-failures = 0)
+    assert set(df["status"]) <= {"ok", "lost"}
     stored = {p.stem for p in (tmp_path / "tasks").glob("*.parquet")}
-    assert doomed not in stored                                       # not a result: not kept as finished
+    assert stored == set(df.loc[df["status"] == "ok", "key"])         # a lost task is not kept as finished
     again = sweep.run(spec, workers=0, out_dir=tmp_path)
     assert again.attrs["computed"] == 3 - len(stored) and (again["status"] == "ok").all()

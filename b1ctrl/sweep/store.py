@@ -15,7 +15,8 @@ Schema (Parquet types): ``index, grid_index, sample, seed, n_points, n_hopf, n_f
 ``message, branch_status, special_points`` (JSON text: list of {type, cp_deg, alpha_deg, l1,
 period_s, branch}), ``worker, b1ctrl_version`` string; ``hopf_onset_deg`` (continuation parameter
 at the first Hopf point inside the envelope, deg), ``hopf_onset_alpha_deg``, ``hopf_onset_l1``,
-``periodic_fold_deg`` (lowest periodic fold, deg), ``margin_stiffness``, ``run_time_s`` and every
+``periodic_fold_deg`` (lowest periodic fold, deg), ``margin_stiffness``, ``run_time_s`` (wall clock),
+``cpu_time_s`` (CPU time of the worker process) and every
 input ``p_<name>`` float64; ``hopf_in_envelope`` bool.
 """
 from __future__ import annotations
@@ -32,7 +33,7 @@ __all__ = ["ResultStore", "read_results", "record_schema"]
 _INT = ("index", "grid_index", "sample", "seed", "n_points", "n_hopf", "n_fold")
 _STR = ("key", "model", "status", "message", "branch_status", "special_points", "worker", "b1ctrl_version")
 _FLOAT = ("hopf_onset_deg", "hopf_onset_alpha_deg", "hopf_onset_l1", "periodic_fold_deg", "margin_stiffness",
-          "run_time_s")
+          "run_time_s", "cpu_time_s")
 _BOOL = ("hopf_in_envelope",)
 
 

@@ -21,7 +21,7 @@ __all__ = ["RECORD_FIELDS", "run_task"]
 RECORD_FIELDS = ("index", "key", "grid_index", "sample", "seed", "model", "status", "message", "branch_status",
                  "n_points", "n_hopf", "n_fold", "hopf_onset_deg", "hopf_onset_alpha_deg", "hopf_onset_l1",
                  "hopf_in_envelope", "periodic_fold_deg", "margin_stiffness", "special_points", "run_time_s",
-                 "worker", "b1ctrl_version")
+                 "cpu_time_s", "worker", "b1ctrl_version")
 
 
 @functools.lru_cache(maxsize=4)
@@ -100,7 +100,7 @@ def run_task(task):
     """
     from b1ctrl.version import __version__
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec = {k: None for k in RECORD_FIELDS}
     rec.update(index=task["index"], key=task["key"], grid_index=task["grid_index"], sample=task["sample"],
                seed=task["seed"], n_hopf=0, n_fold=0, n_points=0, hopf_in_envelope=False, special_points="[]",
@@ -114,6 +114,8 @@ def run_task(task):
         rec["status"] = "failed"
         rec["message"] = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
     rec["run_time_s"] = time.perf_counter() - t0
+    # CPU time of the worker process: unlike the wall clock it does not grow when other programs share the cores
+    rec["cpu_time_s"] = time.process_time() - c0
     return rec
 
 
