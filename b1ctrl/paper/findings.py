@@ -364,6 +364,17 @@ def findings(r):
     if getattr(r, "efficiency", None) is not None and r.scas_c0 is not None:
         _tab, f = efficiency_comparison(r)
         out.append(f)
+    # --- the uncertainty sweep (b1ctrl.sweep.study) --------------------------------------
+    u = getattr(r, "uncertainty", None)
+    if u is not None and u.summary["hopf_fraction"] is not None and u.summary["hopf_onset_deg"]["n"]:
+        s, on = u.summary, u.summary["hopf_onset_deg"]
+        out.append(Finding(
+            "uncertainty",
+            f"Under model uncertainty ({s['tasks']} Monte Carlo samples of the flown C2, gains designed on the nominal "
+            f"C0) C2+SCAS-C0 has a Hopf point in the envelope in {fmt_number(100 * s['hopf_fraction'], 0)} % of the "
+            f"samples; onset median {fmt_number(on['median'], 2)} deg, 5-95 % {fmt_number(on['p05'], 2)}.."
+            f"{fmt_number(on['p95'], 2)} deg.",
+            None, "uncertainty.summary (hopf_fraction, hopf_onset_deg)", {"hopf_fraction": s["hopf_fraction"], **on}))
     return out
 
 
