@@ -283,7 +283,10 @@ def hq_table(cl, alpha_com_deg=None, *, category: str = "A", aircraft_class: str
         Per alpha_com: ``alpha_com_deg``, the :func:`track_short_period` columns,
         ``n_alpha_g_per_rad``, the :func:`sp_levels` columns, ``category``, ``class``.
     """
-    a = np.arange(-10.0, 20.001, 1.0) if alpha_com_deg is None else np.asarray(alpha_com_deg, dtype=float)
+    if alpha_com_deg is None:  # 1 deg steps over the data's validity window
+        lo, hi = cl.aircraft.alpha_valid_deg
+        alpha_com_deg = np.arange(lo, hi + 1e-9, 1.0)
+    a = np.asarray(alpha_com_deg, dtype=float)
     if a.ndim != 1 or a.size < 1 or not np.all(np.isfinite(a)):
         raise InputError("alpha_com values must be a 1-D array of finite numbers")
     if a.size > 1 and not np.all(np.diff(a) > 0):

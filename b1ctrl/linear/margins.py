@@ -464,8 +464,9 @@ def margins_table(cl, alpha_com_deg=None, *, at=("input",), others: str = "close
     """
     if alpha_com_deg is None:
         alpha_com_deg = getattr(cl.provider, "alpha_com_deg", None)
-        if alpha_com_deg is None:
-            alpha_com_deg = np.arange(-10.0, 20.001, 1.0)
+        if alpha_com_deg is None:  # 1 deg steps over the data's validity window
+            lo, hi = cl.aircraft.alpha_valid_deg
+            alpha_com_deg = np.arange(lo, hi + 1e-9, 1.0)
     rows = []
     for a in np.asarray(alpha_com_deg, dtype=float):
         r = loop_margins(cl, float(a), at=at, others=others)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from b1ctrl.aircraft import as_fleet
 from b1ctrl.aircraft.model import aircraft
 from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
 from b1ctrl.errors import B1ctrlError
@@ -33,7 +34,11 @@ from b1ctrl.report.figures import plot_branch, styled
 __all__ = ["LAW_NAMES", "ComparisonResult", "law_schedules", "flexibility_margin", "control_laws_comparison"]
 
 LAW_NAMES = ("scas-c0", "scas-c1", "scas-c2", "scas-rb")
-ENVELOPE_DEG = (-10.0, 20.0)
+
+
+def _envelope(data):
+    """The data's alpha validity window, deg (``data`` a Fleet, AircraftData or path)."""
+    return as_fleet(data).alpha_valid_deg
 
 
 @dataclass
@@ -93,8 +98,9 @@ def law_schedules(data=None, step_deg: float = 0.25, laws=LAW_NAMES, schedules=N
     schedules : dict, optional
         Already designed schedules (law -> GainSchedule) to reuse.
     """
+    data = as_fleet(data).data  # read and validated once; models below are built from it
     out = dict(schedules or {})
-    grid = np.arange(ENVELOPE_DEG[0], ENVELOPE_DEG[1] + 1e-9, step_deg)
+    grid = np.arange(_envelope(data)[0], _envelope(data)[1] + 1e-9, step_deg)
     for name in laws:
         if name in out:
             continue
@@ -154,12 +160,13 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
         ``curve`` (DataFrame or None), ``status``, ``note``, ``continuation_check`` (special points
         found at each ``k_check`` when there is no curve), ``seconds``.
     """
+    data = as_fleet(data).data  # read and validated once; models below are built from it
     from b1ctrl import continuation as cn
 
     t0 = time.perf_counter()
     cl, set_k = _stiffness_loop(law, sched, data)
     k_scan = np.round(np.arange(1.0, 0.1999, -0.05), 4) if k_scan is None else np.asarray(k_scan, dtype=float)
-    grid = np.arange(ENVELOPE_DEG[0], ENVELOPE_DEG[1] + 1e-9, 1.0)
+    grid = np.arange(_envelope(data)[0], _envelope(data)[1] + 1e-9, 1.0)
     out = {"law": law, "k_margin": math.nan, "k_start": math.nan, "alpha_start_deg": math.nan, "curve": None,
            "status": "", "note": "", "continuation_check": "", "seconds": 0.0}
     k_start = None
@@ -177,7 +184,7 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
         checks = []
         for k in k_check:
             set_k(k)
-            st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=ENVELOPE_DEG, label=f"{law} k={k:g}"))
+            st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=_envelope(data), label=f"{law} k={k:g}"))
             sp = st.equilibrium.special
             n = int(sp["type"].isin(["HB", "LP"]).sum()) if len(sp) else 0
             stable = bool(st.equilibrium_points()["stable"].all())
@@ -187,7 +194,7 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
                    status="no instability", continuation_check="; ".join(checks),
                    seconds=time.perf_counter() - t0)
         return out
-    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=ENVELOPE_DEG, label=f"{law} k={k_start:g}"))
+    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=_envelope(data), label=f"{law} k={k_start:g}"))
     hb = st.equilibrium.special[st.equilibrium.special["type"] == "HB"]
     if not len(hb):
         set_k(1.0)
@@ -220,14 +227,14 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
         curves.append(pts[["alpha_com_deg", "stiffness", "l1"] if "l1" in pts else ["alpha_com_deg", "stiffness"]])
         status.append(str(hc.status))
         # one Hopf point's curve usually passes through the others (they lie on the same curve)
-        inside = pts[(pts["alpha_com_deg"] >= ENVELOPE_DEG[0]) & (pts["alpha_com_deg"] <= ENVELOPE_DEG[1])]
+        inside = pts[(pts["alpha_com_deg"] >= _envelope(data)[0]) & (pts["alpha_com_deg"] <= _envelope(data)[1])]
         if len(inside) and float(inside["stiffness"].max()) > k_start:
             break
     set_k(1.0)
     curve = pd.concat(curves, ignore_index=True) if curves else None
     margin = math.nan
     if curve is not None:
-        inside = curve[(curve["alpha_com_deg"] >= ENVELOPE_DEG[0]) & (curve["alpha_com_deg"] <= ENVELOPE_DEG[1])]
+        inside = curve[(curve["alpha_com_deg"] >= _envelope(data)[0]) & (curve["alpha_com_deg"] <= _envelope(data)[1])]
         margin = float(inside["stiffness"].max()) if len(inside) else math.nan
     out.update(k_margin=margin, k_start=k_start, alpha_start_deg=float(np.degrees(hb.iloc[0]["p"])), curve=curve,
                status="; ".join(status), seconds=time.perf_counter() - t0)
@@ -285,14 +292,16 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
     -------
     ComparisonResult
     """
+    data = as_fleet(data).data  # read and validated once; models below are built from it
     import matplotlib.pyplot as plt
 
     sec = {}
     t0 = time.perf_counter()
     sch = law_schedules(data, laws=laws, schedules=schedules)
     sec["schedules"] = time.perf_counter() - t0
-    m_alpha = np.array([-10.0, 0.0, 10.0, 20.0]) if quick else np.arange(-10.0, 20.001, 5.0)
-    h_alpha = np.arange(-10.0, 20.001, 5.0 if quick else 1.0)
+    lo, hi = _envelope(data)
+    m_alpha = np.linspace(lo, hi, 4) if quick else np.arange(lo, hi + 1e-9, 5.0)
+    h_alpha = np.arange(lo, hi + 1e-9, 5.0 if quick else 1.0)
     mrows, hrows, diagrams = [], [], {}
     t0 = time.perf_counter()
     for law in laws:
@@ -318,7 +327,7 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
         st = (c2_studies or {}).get(law)
         cl = closed_loop(aircraft("C2", data=data), law, sch[law])
         if st is None:
-            st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=ENVELOPE_DEG, label=f"C2+{law.upper()}"))
+            st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=_envelope(data), label=f"C2+{law.upper()}"))
         e = st.equilibrium_points()
         # integral action makes alpha = alpha_com on every branch, so the diagram that separates the
         # laws is the stability along it: the largest real part of the closed-loop eigenvalues
@@ -400,7 +409,7 @@ def _report(report, res, plt):
     for i, (law, c) in enumerate(res.hopf_curves.items()):
         if c is not None and len(c):
             axs[0].plot(c["alpha_com_deg"], c["stiffness"], ".", ms=2, color=f"C{i}", label=law.upper())
-    for v in ENVELOPE_DEG:
+    for v in _envelope(res.data):
         axs[0].axvline(v, color="gray", ls=":", lw=0.8)
     axs[0].axhline(0.4, color="k", ls="--", lw=0.6)
     axs[0].axhline(1.0, color="k", ls="--", lw=0.6)
