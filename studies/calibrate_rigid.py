@@ -78,14 +78,29 @@ def _constants():
     return qbar * geo["S_m2"] / (mass["M_kg"] * fc["V_T_mps"]), geo["c_m"] / (2 * fc["V_T_mps"])
 
 
-def design(params):
-    """Design curves -> table columns on GRID (deg) and the remaining constants."""
-    h_vals = params[:H_KNOTS.size]
-    cl_free = params[H_KNOTS.size:H_KNOTS.size + 3]  # CL at -10, 0, 20 deg
-    cmq = params[H_KNOTS.size + 3]
+def design(params, h_knots=H_KNOTS):
+    """Design curves -> table columns on GRID (deg) and the remaining constants.
+
+    Parameters
+    ----------
+    params : array_like
+        Values of ``h`` at ``h_knots``, then CL at -10, 0, 20 deg, then CM_q (1/rad).
+    h_knots : ndarray
+        Knots (deg) of the log-scale spline ``h``; studies/calibrate_joint.py uses a finer set.
+
+    Returns
+    -------
+    dict
+        Table columns on GRID.
+    """
+    h_knots = np.asarray(h_knots, dtype=float)
+    nh = h_knots.size
+    h_vals = params[:nh]
+    cl_free = params[nh:nh + 3]  # CL at -10, 0, 20 deg
+    cmq = params[nh + 3]
     a1, a2, a3 = FOLDS[0][0], FOLDS[1][0], FOLDS[2][0]
     fine = np.linspace(-10.0, 20.0, 6001)
-    h = CubicSpline(H_KNOTS, h_vals, bc_type="natural")(fine)
+    h = CubicSpline(h_knots, h_vals, bc_type="natural")(fine)
     s = (fine - a1) * (fine - a2) * (fine - a3) * np.exp(h)  # deg/deg
     delta = cumulative_trapezoid(s, fine, initial=0.0)
     delta += FOLDS[0][1] - np.interp(a1, fine, delta)
@@ -165,13 +180,19 @@ def measure(ac):
     }
 
 
-def residuals(params, tmp):
-    cols = design(params)
-    ac = model_with(cols, tmp)
-    m = measure(ac)
+def table3_residuals(m, h_vals):
+    """Scaled residuals of Table 3, the Fig. 7 splits and the plausibility terms of a measured model.
+
+    Parameters
+    ----------
+    m : dict
+        :func:`measure` of the model.
+    h_vals : ndarray
+        Knot values of the log-scale spline (smoothness regularisation).
+    """
     r = []
     if len(m["folds"]) != 3:
-        return np.full(3 * 3 + 3 + 1 + 3 + 3 + 2 + H_KNOTS.size, 10.0)
+        return None
     for (a, d, q), (at, dt, qt) in zip(m["folds"], FOLDS):
         r += [(a - at) / 0.01, (d - dt) / 0.01, (q - qt) / 0.02]
     sp = m["splits"]
@@ -185,7 +206,17 @@ def residuals(params, tmp):
     # keep the tail deflection needed at the table ends moderate (an all-moving tail has ~ +-25 deg)
     r += [(m["delta_ends"][0] - DELTA_END_TARGETS[0]) / 0.5, (m["delta_ends"][1] - DELTA_END_TARGETS[1]) / 0.5]
     # smoothness regularisation of the log-scale spline (keeps the tables physically smooth)
-    r += list(0.05 * np.diff(params[:H_KNOTS.size], 2)) + [0.0, 0.0]
+    r += list(0.05 * np.diff(np.asarray(h_vals), 2)) + [0.0, 0.0]
+    return r
+
+
+def residuals(params, tmp):
+    cols = design(params)
+    ac = model_with(cols, tmp)
+    m = measure(ac)
+    r = table3_residuals(m, params[:H_KNOTS.size])
+    if r is None:
+        return np.full(3 * 3 + 3 + 1 + 3 + 3 + 2 + H_KNOTS.size, 10.0)
     return np.asarray(r)
 
 

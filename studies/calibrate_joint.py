@@ -1,0 +1,338 @@
+"""Joint calibration of the rigid tables against Table 3, Fig. 7, Sec. IV.B and the Table 5 Hopf.
+
+``studies/calibrate_rigid.py`` fits the rigid design functions to Table 3 and Fig. 7 only, and
+``studies/calibrate_elastic.py`` fits the mode shapes with the rigid tables held fixed. With
+constant generalized coefficients (as in the paper) the shape of the C2 + SCAS-C0 closed-loop
+damping along the trims and the position of the C2 open-loop fold come mostly from the rigid
+tables (docs/elastic_coupling.md, Secs. 6 and 8). This script therefore refits the rigid design
+functions of :func:`calibrate_rigid.design` on a finer knot set (free where Table 3 and Fig. 7
+leave them free: below fold 1, across the 12.3-15.1 deg pocket, above fold 3) with the strip
+description held at the shipped ``b1_description.json`` (only its jig constants follow the new
+point A), against:
+
+* Table 3 and the Fig. 7 split angles, with the plausibility terms of calibrate_rigid (low-alpha
+  lift-curve slope 2.7 /rad, cruise short period 1.4 rad/s, moderate tail deflection at the ends);
+* C2 open loop: the fold (instability onset) at 4.5 deg, and no folds 2 and 3 (slope >= 0.04
+  above 5.5 deg); C1 keeps three folds (slope <= -0.08 in the pocket);
+* C2 + SCAS-C0 (schedule designed on the refitted C0): the closed-loop short period crosses at
+  alpha_com = 15.05 deg, every mode damped (Re <= -0.03 1/s) below 14.8 deg, the short period
+  unstable (Re >= +0.05 1/s) from 15.55 deg to 20 deg, so the Hopf's LCO does not close on a second
+  Hopf in the envelope; C1 + SCAS-C0 stable everywhere (Re <= -0.05 1/s).
+
+The closed-loop terms are measured on the closed-loop Jacobian along the trims (the same scan as
+calibrate_elastic.closed_loop_scan). Criticality, periodic folds and period doublings are
+measured afterwards with the continuation engine (``--check``), because a periodic branch per
+evaluation is too slow for a least-squares loop.
+
+Run ``python studies/calibrate_joint.py`` (rewrites aero_rigid.csv, aero_elastic.csv with the new
+jig constants, and calibrate_joint_params.json; deterministic: least squares from the stored or
+the calibrate_rigid start, no random numbers), ``--check`` to only measure the shipped data.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.optimize import brentq, least_squares
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "studies"))
+
+import b1ctrl  # noqa: E402
+import calibrate_rigid as cr  # noqa: E402
+from b1ctrl.aircraft import strip  # noqa: E402
+from b1ctrl.aircraft.datafiles import default_data_dir  # noqa: E402
+from b1ctrl.aircraft.trim import trim_folds, trim_sweep  # noqa: E402
+from b1ctrl.continuation.normal_forms import first_lyapunov  # noqa: E402
+from b1ctrl.laws import closed_loop, design_schedule  # noqa: E402
+
+# finer knots than calibrate_rigid.H_KNOTS: 3.5 and 4.6 deg (slope just below fold 1, which sets the C2 fold),
+# 13.7 deg split in two (a flat pocket bottom), 16 deg (the rise of the static instability above fold 3)
+H_KNOTS = np.array([-10.0, -2.0, 3.5, 4.6, 5.19, 8.7, 12.3, 13.2, 14.2, 15.1, 16.0, 17.5, 20.0])
+PARAMS = ROOT / "studies" / "calibrate_joint_params.json"
+C2_FOLD = 4.5  # deg, "unstable above 4.5 deg" (Sec. IV.B)
+C2_FOLD_SCALE = 0.01  # scale of the C2 trim slope at C2_FOLD (-> 0)
+BELOW_SCALE = 0.002  # 1/s: no Hopf below 14.8 deg wins over the C2 fold when they conflict
+HOPF = 15.05  # deg alpha_com, Table 5 label 1
+CL_GRID = np.arange(-10.0, 20.0 + 1e-9, 0.05)
+SP_BAND = (0.3, 4.0)  # rad/s, closed-loop short period (the C2 elastic modes sit above 6 rad/s)
+MARGIN_BELOW = 0.03  # 1/s, every C2 + SCAS-C0 mode damped below HOPF - 0.25 deg
+MARGIN_ABOVE = 0.05  # 1/s, C2 + SCAS-C0 short period unstable from HOPF + 0.5 deg to 20 deg
+MARGIN_C1 = 0.05  # 1/s, C1 + SCAS-C0 stable everywhere (Sec. V.C)
+L1_TARGET = -0.03  # first Lyapunov coefficient at the Hopf: supercritical but close to degenerate
+L1_SCALE = 0.1  # soft: l1 trades against the C2 fold targets (docs/elastic_coupling.md)
+WN_BAND = (1.2, 2.0)  # rad/s, plausible short-period frequency of the rigid aircraft at low alpha
+SLOPE_GRID = np.arange(-10.0, 20.0 + 1e-9, 0.05)
+# plausibility bounds of the design parameters: log-scale spline h, trim CL at -10 / 0 / 20 deg, CM_q
+# (CM_q within 10 % of the strip model's -19.7 /rad, the consistency tests/test_strip.py checks)
+LB = np.concatenate([np.full(H_KNOTS.size, -20.0), [-1.2, -0.2, 0.3], [-21.5]])
+UB = np.concatenate([np.full(H_KNOTS.size, 2.0), [-0.2, 0.2, 1.0], [-18.0]])
+
+
+def initial_params():
+    """The calibrate_rigid solution re-expressed on H_KNOTS (same curves up to the spline change)."""
+    p = np.asarray(json.loads(cr.ROOT.joinpath("studies", "calibrate_rigid_params.json").read_text())["params"])
+    h = CubicSpline(cr.H_KNOTS, p[:cr.H_KNOTS.size], bc_type="natural")(H_KNOTS)
+    return np.concatenate([h, p[cr.H_KNOTS.size:]])
+
+
+def build(params, tmp: Path, desc=None):
+    """Data directory with the rigid table of ``params`` and the strip coefficients (jig at the new A)."""
+    dd = default_data_dir()
+    shutil.copy(dd / "aircraft.json", tmp / "aircraft.json")
+    cols = cr.design(np.asarray(params), H_KNOTS)
+    cr.write_table(cols, tmp / "aero_rigid.csv")
+    desc = strip.load_description(dd / "b1_description.json") if desc is None else desc
+    c0 = b1ctrl.aircraft("C0", data=tmp)
+    tp = c0.trim(alpha_deg=desc["jig"]["alpha_deg"])
+    coef = strip.generate(desc, jig_trim=(tp.x[0], tp.u[0], tp.x[1]), chat_s=c0.chat)
+    strip.write_elastic_table(tmp / "aero_elastic.csv", coef, [])
+    return cols, coef
+
+
+def closed_loop_scan(ac, schedule, grid=CL_GRID):
+    """Largest real part (all modes; short period only) of ac + SCAS-C0 on the trims alpha = alpha_com."""
+    cl = closed_loop(ac, "scas-c0", schedule=schedule)
+    sw = trim_sweep(ac, grid)
+    X = np.zeros((cl.n, grid.size))
+    X[:cl.n_plant] = sw.x.T
+    X[cl.act_idx] = sw.u.T[cl.act_in]
+    lam = np.linalg.eigvals(cl.jacobian(X, np.radians(grid)))
+    sp = np.where((np.abs(lam.imag) > SP_BAND[0]) & (np.abs(lam.imag) < SP_BAND[1]), lam.real, -np.inf)
+    # rigid-body, actuator and integrator roots (everything below the elastic band, real roots included):
+    # the elastic modes sit at a nearly constant Re and would hide these in the overall maximum
+    slow = np.where(np.abs(lam.imag) < SP_BAND[1], lam.real, -np.inf)
+    return lam.real.max(axis=1), sp.max(axis=1), slow.max(axis=1)
+
+
+def crossings(grid, re):
+    """alpha_com values (deg) where ``re`` changes sign, linearly interpolated."""
+    # only between finite values: -inf marks "no short-period pair" (it split into real roots)
+    fin = np.isfinite(re[:-1]) & np.isfinite(re[1:])
+    k = np.nonzero(fin & (np.sign(re[:-1]) != np.sign(re[1:])))[0]
+    return [float(grid[i] + (grid[i + 1] - grid[i]) * re[i] / (re[i] - re[i + 1])) for i in k]
+
+
+def measure(data_dir):
+    """Everything the residuals and the report need, on the models loaded from ``data_dir``."""
+    acs = {k: b1ctrl.aircraft(k, data=data_dir) for k in ("C0", "C1", "C2")}
+    m = cr.measure(acs["C0"])
+    s1 = trim_sweep(acs["C1"], SLOPE_GRID).ddelta_dalpha
+    s2 = trim_sweep(acs["C2"], SLOPE_GRID).ddelta_dalpha
+    sched = design_schedule("scas-c0", acs["C0"])
+    re2, sp2, slow2 = closed_loop_scan(acs["C2"], sched)
+    re1, _, _ = closed_loop_scan(acs["C1"], sched)
+    pocket = (SLOPE_GRID >= 11.5) & (SLOPE_GRID <= 16.0)
+    m.update({
+        "acs": acs, "schedule": sched,
+        "C1_folds": [f.alpha_deg for f in trim_folds(acs["C1"])],
+        "C2_folds": [f.alpha_deg for f in trim_folds(acs["C2"])],
+        "C2_slope_roots": crossings(SLOPE_GRID, s2),
+        "C2_min_slope_above": float(s2[SLOPE_GRID >= 5.5].min()),
+        "C2_slope_at_fold_target": float(np.interp(C2_FOLD, SLOPE_GRID, s2)),
+        "C1_min_slope_pocket": float(s1[pocket].min()),
+        "cl_re_C2": re2, "cl_sp_C2": sp2, "cl_slow_C2": slow2, "cl_re_C1": re1,
+        "C2_scas_c0_crossings": crossings(CL_GRID, sp2),
+    })
+    return m
+
+
+def hopf_point(m, window=(HOPF - 1.5, HOPF + 2.5)):
+    """First short-period crossing of C2 + SCAS-C0 in ``window``: (alpha_com deg, l1) or None.
+
+    Refined by Brent's method on the closed-loop short-period real part at the closed-loop trim,
+    l1 from the engine's normal-form routine (the value ``b1ctrl bifurcate`` reports)."""
+    cands = [c for c in m["C2_scas_c0_crossings"] if window[0] <= c <= window[1]]
+    if not cands:
+        return None
+    cl = closed_loop(m["acs"]["C2"], "scas-c0", schedule=m["schedule"])
+
+    def re_sp(a):
+        x, _ = cl.trim(a)
+        lam = np.linalg.eigvals(cl.jacobian(x, np.radians(a)))
+        return lam[(np.abs(lam.imag) > SP_BAND[0]) & (np.abs(lam.imag) < SP_BAND[1])].real.max()
+
+    c = cands[0]
+    a = brentq(re_sp, c - 0.06, c + 0.06, xtol=1e-9)
+    x, _ = cl.trim(a)
+    return a, float(first_lyapunov(cl.rhs, x, np.radians(a), jac=cl.jacobian, vectorized=True))
+
+
+def residuals(params, tmp, verbose=False):
+    try:
+        build(params, tmp)
+        m = measure(tmp)
+        hb = hopf_point(m)
+    except Exception:  # a trial table whose trims fail (no trim solution, singular design)
+        return np.full(_NRES, 30.0)
+    if len(m["folds"]) != 3:
+        return np.full(_NRES, 30.0)
+    r = []
+    # Table 3 and the Fig. 7 splits, tight: they are kept as calibrate_rigid has them (within 0.01 deg)
+    for (a, d, q), (at, dt, qt) in zip(m["folds"], cr.FOLDS):
+        r += [(a - at) / 0.002, (d - dt) / 0.005, (q - qt) / 0.01]
+    sp = m["splits"]
+    r += [(s - t) / 0.001 for s, t in zip(sp, cr.SPLITS)] if len(sp) == 3 else [30.0] * 3
+    # plausibility: short period 1.2-2.0 rad/s at cruise and at low alpha, lift-curve slope 2.7 /rad
+    for w in [m["omega_sp_1.15"]] + list(m["wn_low"]):
+        r.append(max(0.0, WN_BAND[0] - w, w - WN_BAND[1]) / 0.02)
+    r += [(ls - cr.LIFT_SLOPE) / 0.1 for ls in m["lift_slope_low"]]
+    r.append((m["delta_ends"][0] - cr.DELTA_END_TARGETS[0]) / 0.5)
+    r.append(max(0.0, abs(m["delta_ends"][1]) - 20.0) / 0.5)  # within the tail's authority
+    r += list(0.05 * np.diff(np.asarray(params[:H_KNOTS.size]), 2))
+    # C2 fold at 4.5 deg through the slope there (continuous, unlike the fold position itself)
+    r.append(m["C2_slope_at_fold_target"] / C2_FOLD_SCALE)
+    r.append(max(0.0, 0.04 - m["C2_min_slope_above"]) / 0.01)
+    r.append(max(0.0, m["C1_min_slope_pocket"] + 0.08) / 0.01)
+    g, re2, sp2, re1 = CL_GRID, m["cl_re_C2"], m["cl_sp_C2"], m["cl_re_C1"]
+    r.append(float(np.interp(HOPF, g, sp2)) / 0.02)  # Re_sp(15.05 deg) -> 0 (Table 5 label 1)
+    r.append(0.0 if hb is None else (hb[1] - L1_TARGET) / L1_SCALE)
+    r.append(max(0.0, float(re2[g <= HOPF - 0.25 + 1e-9].max()) + MARGIN_BELOW) / BELOW_SCALE)
+    # all modes here: far above the Hopf the closed-loop pair may split into real (divergent) roots
+    slow2 = m["cl_slow_C2"]
+    r.append(max(0.0, MARGIN_ABOVE - float(slow2[g >= HOPF + 0.5 - 1e-9].min())) / 0.01)
+    r.append(max(0.0, float(re1.max()) + MARGIN_C1) / 0.01)
+    r = np.asarray(r)
+    if verbose:
+        print(np.round(r, 2))
+    return r
+
+
+_NRES = 9 + 3 + 4 + 3 + 2 + (H_KNOTS.size - 2) + 3 + 2 + 3
+
+
+def report(m):
+    """Printable summary of the measured targets."""
+    out = {
+        "C0 folds (alpha, delta_sht, q)": [tuple(round(v, 4) for v in f) for f in m["folds"]],
+        "C0 short-period splits (deg)": [round(s, 4) for s in m["splits"]],
+        "C0 stability changes near (deg)": m["stability_changes_deg"],
+        "lift-curve slope at -5/0/5 deg (/rad)": [round(v, 3) for v in m["lift_slope_low"]],
+        "cruise short period wn (rad/s)": round(m["omega_sp_1.15"], 3),
+        "delta_sht at -10 / 20 deg": [round(v, 3) for v in m["delta_ends"]],
+        "C1 folds (deg)": [round(v, 3) for v in m["C1_folds"]],
+        "C2 folds (deg)": [round(v, 3) for v in m["C2_folds"]],
+        "C2+SCAS-C0 short-period crossings (deg)": [round(v, 3) for v in m["C2_scas_c0_crossings"]],
+        "C2+SCAS-C0 max Re below 14.8 deg": round(float(m["cl_re_C2"][CL_GRID <= 14.8].max()), 4),
+        "C1+SCAS-C0 max Re": round(float(m["cl_re_C1"].max()), 4),
+        "C2+SCAS-C0 Hopf (alpha_com deg, l1)": hopf_point(m),
+        "C2+SCAS-C0 min slow-root Re from 15.55 to 20 deg": round(float(m["cl_slow_C2"][CL_GRID >= HOPF + 0.5 - 1e-9].min()), 4),
+    }
+    return "\n".join(f"{k}: {v}" for k, v in out.items())
+
+
+def check_targets(m, periodic=False):
+    """The issue-11 targets on a measured data set: list of (name, measured value, met?).
+
+    Parameters
+    ----------
+    m : dict
+        :func:`measure` of the data set.
+    periodic : bool
+        Also continue the LCO branch of C2 + SCAS-C0 (engine, about a minute) for the periodic
+        folds and period doublings of Table 5.
+    """
+    rows = []
+    folds = m["folds"]
+    rows.append(("Table 3 folds within 0.01 deg of 5.19 / 12.3 / 15.1", [round(f[0], 4) for f in folds],
+                 len(folds) == 3 and all(abs(f[0] - t[0]) <= 0.01 for f, t in zip(folds, cr.FOLDS))))
+    rows.append(("Fig. 7 splits (4.98, 12.4, ~15.05) within 0.01 deg", [round(v, 4) for v in m["splits"]],
+                 len(m["splits"]) == 3 and all(abs(a - b) <= 0.01 for a, b in zip(m["splits"], cr.SPLITS))))
+    rows.append(("C1 three folds", [round(v, 3) for v in m["C1_folds"]], len(m["C1_folds"]) == 3))
+    c2 = m["C2_folds"]
+    rows.append(("C2 one fold within 0.3 deg of 4.5", [round(v, 3) for v in c2], len(c2) == 1 and abs(c2[0] - C2_FOLD) <= 0.3))
+    rows.append(("C1 + SCAS-C0 no Hopf in -10..20 deg (max Re < 0)", round(float(m["cl_re_C1"].max()), 4),
+                 float(m["cl_re_C1"].max()) < 0))
+    cr2 = m["C2_scas_c0_crossings"]
+    hb = hopf_point(m)
+    rows.append(("C2 + SCAS-C0 one Hopf in the envelope", [round(v, 3) for v in cr2], len(cr2) == 1))
+    rows.append(("C2 + SCAS-C0 Hopf within 0.2 deg of 15.05, supercritical",
+                 None if hb is None else (round(hb[0], 3), round(hb[1], 4)),
+                 hb is not None and abs(hb[0] - HOPF) <= 0.2 and hb[1] < 0))
+    if periodic:
+        from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
+
+        cl = closed_loop(m["acs"]["C2"], "scas-c0", schedule=m["schedule"])
+        st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label="C2+SCAS-C0"),
+                             periodic=True, pd_depth=0, ntst=30, po_p_window_deg=(-10.0, 30.0))
+        sp = [s for s in st.special_points() if s["branch"] != "equilibrium" and -10 <= s["cp"] <= 20]
+        lpc = sorted(s["cp"] for s in sp if s["type"] == "LPC")
+        pd_ = sorted(s["cp"] for s in sp if s["type"] == "PD")
+        h = hb[0] if hb is not None else np.nan
+        rows.append(("periodic fold within 0.5 deg of the Hopf", [round(v, 3) for v in lpc],
+                     any(abs(v - h) <= 0.5 for v in lpc)))
+        rows.append(("periodic fold >= 2 deg below the Hopf (bistable window)", [round(v, 3) for v in lpc],
+                     any(v <= h - 2.0 for v in lpc)))
+        rows.append(("at least two period doublings", [round(v, 3) for v in pd_], len(pd_) >= 2))
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="only measure the shipped data")
+    ap.add_argument("--periodic", action="store_true",
+                    help="with --check: also continue the C2 + SCAS-C0 LCO branch (periodic folds, period doublings)")
+    ap.add_argument("--strict", action="store_true", help="with --check: exit 1 if a target is not met")
+    ap.add_argument("--max-nfev", type=int, default=60)
+    ap.add_argument("--no-write", action="store_true", help="fit and store the parameters only")
+    ap.add_argument("--params", type=Path, default=PARAMS, help="start (and result) parameter file")
+    ap.add_argument("--c2-fold-scale", type=float, default=0.01,
+                    help="scale of the C2 fold residual (larger: weaker; for trade-off studies)")
+    ap.add_argument("--write-only", action="store_true",
+                    help="write the shipped tables from the stored parameters (no fit)")
+    args = ap.parse_args(argv)
+    if args.check:
+        m = measure(default_data_dir())
+        print(report(m))
+        rows = check_targets(m, periodic=args.periodic)
+        for name, value, ok in rows:
+            print(f"[{'met' if ok else 'NOT met'}] {name}: {value}")
+        return 0 if (all(ok for *_, ok in rows) or not args.strict) else 1
+    globals()["C2_FOLD_SCALE"] = args.c2_fold_scale  # read by residuals()
+    p0 = np.asarray(json.loads(args.params.read_text())["params"]) if args.params.exists() else initial_params()
+    if args.write_only:
+        write_shipped(p0)
+        return 0
+    with tempfile.TemporaryDirectory() as td:
+        tmp = Path(td)
+        sol = least_squares(residuals, np.clip(p0, LB + 1e-9, UB - 1e-9), args=(tmp,), bounds=(LB, UB),
+                            diff_step=1e-4, x_scale=1.0, xtol=1e-10, max_nfev=args.max_nfev, verbose=2)
+        residuals(sol.x, tmp, verbose=True)
+        build(sol.x, tmp)
+        print(report(measure(tmp)))
+    args.params.write_text(json.dumps({"h_knots_deg": H_KNOTS.tolist(), "params": list(map(float, sol.x)),
+                                  "cost": float(sol.cost)}, indent=1) + "\n")
+    print(f"wrote {args.params}")
+    if not args.no_write:
+        write_shipped(sol.x)
+    return 0
+
+
+def write_shipped(params):
+    """Write aero_rigid.csv from ``params`` and regenerate aero_elastic.csv (new jig constants at A).
+
+    The elastic table is regenerated by ``calibrate_elastic.py --no-fit`` in a fresh process, so that
+    it reads the rigid table just written (point A and the strip rigid-derivative report)."""
+    import subprocess
+
+    comments = [
+        "Representative rigid aerodynamic tables of a B-1-like vehicle (NOT the NASA data, which are not public).",
+        "Generated by studies/calibrate_joint.py (design functions of studies/calibrate_rigid.py on a finer knot set) "
+        "to reproduce paper Table 3, the Fig. 7 description, the C2 fold of Sec. IV.B and the Table 5 Hopf.",
+        "C_Z = CZ0 + CZ_alpha*alpha + CZ_delta_sht*delta_sht + CZ_delta_cv*delta_cv + CZ_q*q*c/(2V); C_M likewise (Eqs. 4-5).",
+    ]
+    out = default_data_dir() / "aero_rigid.csv"
+    cr.write_table(cr.design(np.asarray(params), H_KNOTS), out, comments)
+    print(f"wrote {out}")
+    subprocess.run([sys.executable, str(ROOT / "studies" / "calibrate_elastic.py"), "--no-fit"], check=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
