@@ -247,8 +247,12 @@ def test_on_the_fly_equals_schedule_at_breakpoint(c0):
 
 def test_gains_clipped_outside_grid(c0):
     _, sch = c0
-    np.testing.assert_array_equal(sch.gains(-30.0), sch.K[0])
-    np.testing.assert_array_equal(sch.gains(25.0), sch.K[-1])
+    # clipped: exactly the spline's end value; that equals the breakpoint gain to rounding (the spline
+    # evaluated at its end knot is a polynomial sum, not a copy of K[-1])
+    np.testing.assert_array_equal(sch.gains(-30.0), sch.gains(sch.alpha_com_deg[0]))
+    np.testing.assert_array_equal(sch.gains(25.0), sch.gains(sch.alpha_com_deg[-1]))
+    np.testing.assert_allclose(sch.gains(-30.0), sch.K[0], rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(sch.gains(25.0), sch.K[-1], rtol=1e-13, atol=1e-15)
     assert np.all(sch.dgains(25.0) == 0)
     assert sch.gains(np.array([0.0, 1.0])).shape == (2, 1, 3)
 
