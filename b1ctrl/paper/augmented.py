@@ -158,10 +158,12 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
     return out
 
 
-def ramp_job(data=None, quick=False, start_deg=14.8, end_deg=15.5, rate_degps=15e-6):
+def ramp_job(data=None, quick=False, start_deg=15.3, end_deg=16.0, rate_degps=15e-6):
     """The Fig. 19 ramp of C2+SCAS-C0 as a self-contained job (picklable: run in a worker process).
 
-    The real 46,700 s of flight at 15e-6 deg/s. LSODA (Adams/BDF switching) with the analytic
+    The paper ramps 14.8 -> 15.5 deg across its Hopf at 15.05 deg. The window here is the same 0.7 deg
+    placed across the workbench's Hopf (15.67 deg on the shipped data, where the stable LCO starts; the old
+    14.8 -> 15.5 window ended before it): the real 46,700 s of flight at 15e-6 deg/s. LSODA (Adams/BDF switching) with the analytic
     Jacobian: on an LCO Radau needs ~4x more f-evaluations; on a steady equilibrium Radau's long
     steps win, so the method is chosen by a short probe at the ramp start (see ``method`` in attrs).
     """
