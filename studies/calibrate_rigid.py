@@ -23,9 +23,9 @@ carry the nonlinear remainder (Eq. 4 form).
 
 Run ``python studies/calibrate_rigid.py`` to regenerate the table (and ``--check`` to only report).
 
-The shipped table is no longer this script's fit: ``studies/calibrate_joint.py`` refits the same design
-functions (:func:`design` with its finer ``h_knots``) jointly with the flexible and closed-loop targets
-(issue 11). Running this script alone writes the Table 3 + Fig. 7-only table of calibrate_rigid_params.json.
+``studies/calibrate_joint.py`` refits the same design functions (:func:`design` with its finer
+``h_knots``) jointly with the flexible and closed-loop targets (issue 11); its result is a candidate, not
+the shipped table (docs/elastic_coupling.md, Sec. 9).
 """
 from __future__ import annotations
 

@@ -176,19 +176,12 @@ def test_C2_unstable_above_fold1_and_loses_folds_2_3(acs):
 
 
 def test_flexible_trims_at_higher_alpha(desc, acs):
-    """Sec. IV.B: away from A the flexible aircraft trims at higher alpha.
-
-    On the jointly calibrated tables (studies/calibrate_joint.py) this holds for C2 on the low-alpha
-    side of A (delta_sht above delta_A); the branches cross at A, so beyond A (nose-up tail, towards
-    the C2 fold) C2 trims at lower alpha. C1 stays within 0.2 deg of C0 and crosses it
-    (docs/elastic_coupling.md, Sec. 7)."""
+    """At equal delta_sht beyond A (nose-up tail), C2 > C1 > C0 in alpha (low-alpha branch)."""
     dA = acs["C0"].trim(alpha_deg=desc["jig"]["alpha_deg"]).delta_sht_deg
-    for d in np.linspace(dA + 0.1, dA + 2.0, 5):
+    dmin = trim_folds(acs["C2"])[0].delta_sht_deg
+    for d in np.linspace(dA - 0.1, dmin + 0.05, 5):
         a = [acs[k].trim(delta_sht_deg=float(d)).alpha_deg for k in ("C0", "C1", "C2")]
-        assert a[0] < a[2] and abs(a[1] - a[0]) < 0.2
-    for d in np.linspace(dA - 0.1, -8.6, 5):  # C1 has no low-alpha trim beyond its fold at -8.65
-        a = [acs[k].trim(delta_sht_deg=float(d)).alpha_deg for k in ("C0", "C1", "C2")]
-        assert a[0] > a[2] and abs(a[1] - a[0]) < 0.2
+        assert a[0] < a[1] < a[2]
 
 
 def _modes(ac, alpha=1.15):
