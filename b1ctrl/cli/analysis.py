@@ -166,31 +166,32 @@ STUDIES = ("rigid", "flexible", "scas-c0", "time-histories", "scas-c1", "control
 
 def cmd_study(args):
     """One study of the paper, with its own HTML + PDF report (``report_<name>.html/.pdf``)."""
+    from b1ctrl.aircraft import Fleet
     from b1ctrl.aircraft.datafiles import load_data
     from b1ctrl.fileio import write_atomic
-    from b1ctrl.paper import augmented, unaugmented
+    from b1ctrl.paper import augmented, products, unaugmented
     from b1ctrl.report import Report
+    from b1ctrl.report.dataproducts import DataProducts
+    from b1ctrl.report.document import data_provenance
+    from b1ctrl.version import __version__
 
     out = Path(args.out)
-    load_data(args.data, need_elastic=args.name != "rigid")   # inputs first: no empty folder for a typo
+    data = load_data(args.data, need_elastic=args.name != "rigid")   # inputs first: no empty folder for a typo
     out.mkdir(parents=True, exist_ok=True)
-    rep = Report(f"b1ctrl study: {args.name}")
+    fleet = Fleet(data)
+    rep = Report(f"b1ctrl study: {args.name}", provenance=f"b1ctrl {__version__}; {data_provenance(fleet)}")
+    dp = DataProducts(out)
     if args.name == "rigid":
-        res = unaugmented.rigid_study(rep, data=args.data)
-        write_atomic(out / "c0_folds.csv", res.folds.to_csv(index=False))
+        products.write_rigid(dp, unaugmented.rigid_study(rep, data=fleet), fleet)
     elif args.name == "flexible":
-        res = unaugmented.flexible_study(rep, data=args.data)
-        write_atomic(out / "flexible_special_points.csv", res.special.to_csv(index=False))
+        products.write_flexible(dp, unaugmented.flexible_study(rep, data=fleet), fleet)
     elif args.name == "scas-c0":
-        res = augmented.scas_c0_study(rep, data=args.data, quick=args.quick)
-        write_atomic(out / "special_points.csv", res.table5.to_csv(index=False))
+        res = augmented.scas_c0_study(rep, data=fleet, quick=args.quick)
+        products.write_scas_c0(dp, res)
         res.schedule.to_csv(out / "schedule_scas_c0.csv")
     elif args.name == "time-histories":
-        c2 = augmented.scas_c0_study(None, data=args.data, quick=args.quick)
-        res = augmented.time_history_study(rep, data=args.data, c2=c2, quick=args.quick)
-        for k, df in res.runs.items():
-            write_atomic(out / f"history_{k.split()[0]}.csv", df.to_csv(index=False))
-        write_atomic(out / "history_ramp.csv", res.ramp.to_csv(index=False))
+        c2 = augmented.scas_c0_study(None, data=fleet, quick=args.quick)
+        products.write_time_histories(dp, augmented.time_history_study(rep, data=fleet, c2=c2, quick=args.quick))
     elif args.name == "control-laws":
         from b1ctrl.paper.control_laws_comparison import control_laws_comparison
 
@@ -198,9 +199,13 @@ def cmd_study(args):
         for name in ("margins", "hq", "flexibility"):
             write_atomic(out / f"control_laws_{name}.csv", getattr(res, name).to_csv(index=False))
     else:
-        res = augmented.scas_c1_study(rep, data=args.data, quick=args.quick)
-        write_atomic(out / "scas_c1_handling_qualities.csv", res.hq.to_csv(index=False))
+        res = augmented.scas_c1_study(rep, data=fleet, quick=args.quick)
+        products.write_scas_c1(dp, res)
         res.schedule.to_csv(out / "schedule_scas_c1.csv")
+    rep.section("Appendix: data dictionary")
+    rep.table(dp.dictionary()[["file", "column", "meaning"]], "Columns of every CSV file written by this study")
+    write_atomic(out / "data_dictionary.csv",
+                 dp.dictionary().rename(columns=lambda c: f"{c} [-]").to_csv(index=False))
     stem = f"report_{args.name.replace('-', '_')}"
     rep.write_html(out / f"{stem}.html")
     n = rep.write_pdf(out / f"{stem}.pdf")

@@ -18,7 +18,8 @@ from b1ctrl.linear.hq import hq_table
 from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
 from b1ctrl.paper.results import (FlexibilityMarginResult, ScasC0StudyResult, ScasC1StudyResult, SofterC2Result,
                                   TimeHistoryResult)
-from b1ctrl.report.figures import plot_branch, study_figure, styled
+from b1ctrl.report.figures import plot_branch, schedule_figure, shade_validity, study_figure, styled
+from b1ctrl.report.interactive import migration_plotly, schedule_plotly, study_plotly, time_history_plotly
 from b1ctrl.report.formatting import fmt_number, fmt_range
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
@@ -37,19 +38,7 @@ def _closed_loop_window(fleet):
 
 
 def _gain_figure(sched, title):
-    import matplotlib.pyplot as plt
-
-    g = sched.gain_table()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    a = np.asarray(sched.alpha_com_deg)
-    for c, v in g.items():
-        if np.any(np.asarray(v) != 0):
-            ax.plot(a, v, label=c)
-    ax.set_xlabel("alpha_com, deg")
-    ax.set_ylabel("gain (SI: rad/rad, rad/(rad/s), ...)")
-    ax.legend(fontsize=6, ncol=2)
-    ax.set_title(title)
-    return fig
+    return schedule_figure(sched, title)
 
 
 @styled
@@ -111,40 +100,53 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
             f"Gains designed by eigenstructure assignment on C0 at {len(sched.alpha_com_deg)} alpha_com breakpoints "
             f"({t_sched:.2f} s); short period placed at -1.5 +- 1.5i, integrator at -1.0, actuator 20/(s+20) free. "
             f"Placed short period on C0 + SCAS-C0 at the breakpoints: max relative error {max(errs):.1e}. "
-            "Continuation in alpha_com from -10 deg, extended to 25 deg past the data range (as the paper does).")
-        report.figure(_gain_figure(sched, "Fig. 14: SCAS-C0 gains vs alpha_com"), "Fig. 14 analogue: SCAS-C0 gain schedule")
-        fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+            f"Continuation in alpha_com from {cp_range[0]:g} deg, extended to {cp_range[1]:g} deg past the data range "
+            "(as the paper does); the data's validity window is shaded in the diagrams.")
+        report.figure(_gain_figure(sched, "Fig. 14: SCAS-C0 gains vs alpha_com"),
+                      "Fig. 14 analogue: SCAS-C0 gain schedule, one panel per command",
+                      interactive=schedule_plotly(sched, title="SCAS-C0 gain schedule"))
+        fig, axs = plt.subplots(3, 1, figsize=(8, 9.5), layout="constrained")
         for ax, (cfg, st) in zip(axs, studies.items()):
             study_figure(st, f"{cfg}+SCAS-C0", ax=ax)
         report.figure(fig, "Figs. 13/15 analogues: alpha vs alpha_com (solid stable, dashed unstable; circles: LCO "
-                           "maxima, filled stable / empty unstable)")
+                           "maxima, filled stable / empty unstable; shaded: data validity window)")
+        for cfg, st in studies.items():
+            report.interactive(study_plotly(st, title=f"{cfg}+SCAS-C0: alpha vs alpha_com"),
+                               f"{cfg}+SCAS-C0 bifurcation diagram (interactive; hover: special-point type, "
+                               "eigenvalues or Floquet multipliers)")
         if len(studies["C2"].periodic):
-            fig, ax = plt.subplots(figsize=(7, 4.5))
+            fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
             hb = [s["cp"] for s in studies["C2"].special_points() if s["type"] == "HB"]
             lo, hi = (min(hb) - 1.0, max(hb) + 1.0) if hb else (10, 20)
             study_figure(studies["C2"], "Fig. 16: C2+SCAS-C0, magnified", ax=ax, xlim=(lo, hi))
             report.figure(fig, "Fig. 16 analogue: magnified view of the Hopf/LCO region")
-        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
+        mig_all = pd.concat([m.assign(model=f"{c}+SCAS-C0") for c, m in mig.items()], ignore_index=True)
+        report.interactive(migration_plotly(mig_all[(mig_all["real"] > -6) & (mig_all["imag"].abs() < 25)],
+                                            title="SCAS-C0 closed-loop eigenvalue migration", cp_label="alpha_com [deg]",
+                                            group="model"),
+                           "Closed-loop eigenvalue migration along alpha_com, per configuration (toggle in the legend)")
+        fig, axs = plt.subplots(1, 3, figsize=(14, 4.6), layout="constrained")
         for ax, (cfg, m) in zip(axs, mig.items()):
             sc = ax.scatter(m["real"], m["imag"], c=m["cp"], s=4, cmap="viridis")
             ax.axvline(0, color="k", lw=0.8)
             ax.set_xlim(-6, 1.5)
             ax.set_ylim(-25, 25)
-            ax.set_xlabel("real, 1/s")
+            ax.set_xlabel("real [1/s]")
             ax.set_title(f"{cfg}+SCAS-C0")
-        axs[0].set_ylabel("imag, rad/s")
-        fig.colorbar(sc, ax=axs, label="alpha_com, deg")
+        axs[0].set_ylabel("imag [rad/s]")
+        fig.colorbar(sc, ax=axs, label="alpha_com [deg]")
         report.figure(fig, "Closed-loop eigenvalue migration along the alpha_com branch (colour: alpha_com); the "
                            "actuator root near -17 is off scale")
-        fig, ax = plt.subplots(figsize=(7, 3.6))
+        fig, ax = plt.subplots(figsize=(8, 3.8), layout="constrained")
         for k, (mdl, g) in enumerate(sp_track.groupby("model")):
             g = g.sort_values("alpha_com_deg")
-            ax.plot(g["alpha_com_deg"], g["sp_zeta"], label=mdl)
+            ax.plot(g["alpha_com_deg"], g["sp_zeta"], ["-", "--", "-."][k % 3], label=mdl)
         ax.axhline(0.7071, color="k", ls=":", lw=0.8, label="design 0.707 (-1.5 +- 1.5i)")
         ax.axhline(0.35, color="r", ls=":", lw=0.8, label="MIL-F-8785C Level 1 min 0.35")
-        ax.set_xlabel("alpha_com, deg")
-        ax.set_ylabel("short-period damping ratio")
-        ax.legend(fontsize=7)
+        shade_validity(ax, fleet.alpha_valid_deg, y=False, x=True)
+        ax.set_xlabel("alpha_com [deg]")
+        ax.set_ylabel("short-period damping ratio [1]")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
         report.figure(fig, "Where the rigid-body design degrades: short-period damping of SCAS-C0 on C0/C1/C2")
         for cfg in ("C1", "C2"):
             clm = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
@@ -283,19 +285,22 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
             + (" (no LCO: the ramp ends before the workbench's Hopf point). " if ramp_lco["max"] - ramp_lco["min"] < 0.05
                else (f" (an LCO of period {fmt_number(ramp_lco['period'], 3)} s). " if np.isfinite(ramp_lco["period"])
                      else " (an oscillation with fewer than three cycles in the window: its period is not measured). ")) + " ".join(n[0].upper() + n[1:] + "." for n in notes))
-        fig, axs = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
+        fig, axs = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True, layout="constrained")
         for ax, (k, df) in zip(axs, runs.items()):
             ax.plot(df["t"], df["alpha_deg"], lw=0.8)
-            ax.set_ylabel("alpha, deg")
-            ax.set_title(f"alpha_com = {k}", fontsize=8)
-        axs[-1].set_xlabel("t, s")
-        report.figure(fig, "Figs. 17, 18, 20 analogues: responses at points A, B and C")
-        fig, ax = plt.subplots(figsize=(8, 3))
+            ax.set_ylabel("alpha [deg]")
+            ax.set_title(f"point {k}", fontsize=8, loc="left")
+        axs[-1].set_xlabel("t [s]")
+        report.figure(fig, "Figs. 17, 18, 20 analogues: responses at points A, B and C",
+                      interactive=time_history_plotly(runs, title="C2+SCAS-C0 time histories at points A, B, C"))
+        fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
         ax.plot(rdf["alpha_com_deg"], rdf["alpha_deg"], lw=0.5)
-        ax.set_xlabel("alpha_com, deg")
-        ax.set_ylabel("alpha, deg")
+        ax.set_xlabel("alpha_com [deg]")
+        ax.set_ylabel("alpha [deg]")
         ax.set_title("Fig. 19: slow ramp of alpha_com")
-        report.figure(fig, "Fig. 19 analogue: alpha during the quasi-steady alpha_com ramp")
+        report.figure(fig, "Fig. 19 analogue: alpha during the quasi-steady alpha_com ramp",
+                      interactive=time_history_plotly({"ramp": rdf}, title="Fig. 19: slow ramp of alpha_com",
+                                                      x="alpha_com_deg", x_label="alpha_com [deg]"))
         if cmp is not None:
             report.table(cmp, f"LCO at point B ({b_cmd} deg): simulation (last 40 % of the run) vs periodic branch")
     return out
@@ -351,22 +356,27 @@ def scas_c1_study(report=None, data=None, quick=False):
             + ". Handling qualities: short period identified by participation and tracked along alpha_com by "
             "subspace MAC (b1ctrl.linear.hq); damping, CAP and frequency floor against MIL-F-8785C Class III, "
             "Category A; the level column is the worst criterion, limiting_criterion names it.")
-        report.figure(_gain_figure(sched, "Fig. 21: SCAS-C1 gains vs alpha_com"), "Fig. 21 analogue: SCAS-C1 gains")
-        fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+        report.figure(_gain_figure(sched, "Fig. 21: SCAS-C1 gains vs alpha_com"),
+                      "Fig. 21 analogue: SCAS-C1 gains, one panel per command, one line per fed-back signal",
+                      interactive=schedule_plotly(sched, title="SCAS-C1 gain schedule"))
+        fig, axs = plt.subplots(1, 2, figsize=(11, 4.6), layout="constrained")
         for k, (cfg, st) in enumerate(studies.items()):
             e = st.equilibrium_points()
-            plot_branch(axs[0], e["cp"], e["alpha_deg"], e["stable"], color=f"C{k}", label=cfg)
+            plot_branch(axs[0], e["cp"], e["alpha_deg"], e["stable"], color=f"C{k}", label=cfg,
+                        inside=e["in_validity"], marker="os"[k % 2])
             h = hq[hq["config"] == cfg]
-            axs[1].plot(h["alpha_com_deg"], h["sp_zeta"], "o-", ms=3, label=f"{cfg} zeta_sp")
-        axs[0].set_xlabel("alpha_com, deg")
-        axs[0].set_ylabel("alpha, deg")
-        axs[0].legend()
-        axs[0].set_title("Fig. 22: C1/C2 + SCAS-C1")
+            axs[1].plot(h["alpha_com_deg"], h["sp_zeta"], "os"[k % 2] + "-", ms=3, label=f"{cfg} zeta_sp")
+        shade_validity(axs[0], fleet.alpha_valid_deg, x=True)
+        axs[0].set_xlabel("alpha_com [deg]")
+        axs[0].set_ylabel("alpha [deg]")
+        axs[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2)
+        axs[0].set_title("Fig. 22: C1/C2 + SCAS-C1", fontsize=9)
         axs[1].axhline(0.35, color="k", ls=":", label="Level 1 min (0.35)")
-        axs[1].set_xlabel("alpha_com, deg")
-        axs[1].set_ylabel("short-period damping ratio")
-        axs[1].legend(fontsize=7)
-        report.figure(fig, "Fig. 22 analogue and short-period damping along alpha_com")
+        axs[1].set_xlabel("alpha_com [deg]")
+        axs[1].set_ylabel("short-period damping ratio [1]")
+        axs[1].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3)
+        report.figure(fig, "Fig. 22 analogue and short-period damping along alpha_com",
+                      interactive=study_plotly(studies["C2"], title="C2+SCAS-C1: alpha vs alpha_com"))
         report.table(hq, "Handling-qualities check along alpha_com (Table 4 target: -1.5 +- 1.5i, zeta 0.70)")
     return out
 
@@ -413,7 +423,8 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
     if len(gh):
         gh["alpha_com_deg"] = np.degrees(gh["p1"])
         gh["stiffness"] = gh["p2"]
-    inside = pts[(pts["alpha_com_deg"] >= -10) & (pts["alpha_com_deg"] <= 20)]
+    v_lo, v_hi = fleet.alpha_valid_deg
+    inside = pts[(pts["alpha_com_deg"] >= v_lo) & (pts["alpha_com_deg"] <= v_hi)]
     margin = float(inside["stiffness"].max()) if len(inside) else np.nan
     out = FlexibilityMarginResult(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status))
     if report is not None:
@@ -423,7 +434,7 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         report.text(
             "Two-parameter continuation (b1ctrl.continuation.hopf_curve) of the C2-like Hopf point of SCAS-C0 as the "
             "stiffness factor k on the C1 modal frequencies varies (k = 1 is C1, k = 0.5 is C2 to within 0.2 %). "
-            f"Inside alpha_com = -10..20 deg the Hopf points exist only for k <= {fmt_number(margin, 4)}: that is the "
+            f"Inside alpha_com = {v_lo:g} to {v_hi:g} deg (the data's validity window) the Hopf points exist only for k <= {fmt_number(margin, 4)}: that is the "
             f"flexibility margin of the rigid-body design; C1 (k = 1) is {fmt_number(abs(1 - margin), 3)} "
             f"{'above' if margin < 1 else 'below'} it and C2 (k = 0.5) {fmt_number(abs(margin - 0.5), 3)} "
             f"{'below' if margin > 0.5 else 'above'} it. "
@@ -432,7 +443,7 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
                "stable trims (the structure of the paper's Table 5 appears near such a point)."
                if len(gh) else "No generalised-Hopf point on the curve: the Hopf stays supercritical.")
             + f" Computed in {out.seconds:.1f} s.")
-        fig, ax = plt.subplots(figsize=(7, 4.5))
+        fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
         sup = pts["l1"] < 0
         ax.plot(pts["alpha_com_deg"][sup], pts["stiffness"][sup], "b.", ms=3, label="Hopf, supercritical (l1 < 0)")
         ax.plot(pts["alpha_com_deg"][~sup], pts["stiffness"][~sup], "r.", ms=3, label="Hopf, subcritical (l1 > 0)")
@@ -441,9 +452,10 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         ax.axhline(0.5, color="gray", ls=":", lw=0.8)
         ax.text(ax.get_xlim()[0], 0.505, " C2", fontsize=8)
         ax.axhline(margin, color="g", ls="--", lw=0.8, label=f"margin k = {margin:.3f}")
-        ax.set_xlabel("alpha_com, deg")
-        ax.set_ylabel("stiffness factor k on C1 frequencies")
-        ax.legend(fontsize=7)
+        shade_validity(ax, fleet.alpha_valid_deg, y=False, x=True)
+        ax.set_xlabel("alpha_com [deg]")
+        ax.set_ylabel("stiffness factor k on C1 frequencies [1]")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
         report.figure(fig, "Flexibility margin: Hopf points of the SCAS-C0 closed loop vs structural stiffness")
         if len(gh):
             report.table(gh[["type", "alpha_com_deg", "stiffness"]], "Generalised Hopf points on the curve")
@@ -546,13 +558,15 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
             "With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
             f"LCO closes on a second Hopf point instead. Fig. 20 experiment: {c_note}. Continuation: {secs:.1f} s.")
         report.table(tab, f"Special points of C1x{k:g}+SCAS-C0 (alpha of periodic points = orbit maximum)")
-        fig, axs = plt.subplots(1, 2 if hist is not None else 1, figsize=(12, 4.3), squeeze=False)
+        fig, axs = plt.subplots(2 if hist is not None else 1, 1, figsize=(8, 7.5 if hist is not None else 4.3),
+                                squeeze=False, layout="constrained")
         study_figure(st, f"C1x{k:g}+SCAS-C0", ax=axs[0, 0], xlim=(8, 22))
         if hist is not None:
-            axs[0, 1].plot(hist["t"], hist["alpha_deg"], lw=0.7)
-            axs[0, 1].set_xlabel("t, s")
-            axs[0, 1].set_ylabel("alpha, deg")
-            axs[0, 1].set_title("Fig. 20 analogue: start just outside the unstable LCO")
+            axs[1, 0].plot(hist["t"], hist["alpha_deg"], lw=0.7)
+            axs[1, 0].set_xlabel("t [s]")
+            axs[1, 0].set_ylabel("alpha [deg]")
+            axs[1, 0].set_title("Fig. 20 analogue: start just outside the unstable LCO", fontsize=9)
         report.figure(fig, "Bistability: stable trims coexist with a large stable LCO between the periodic fold "
-                           "and the Hopf point")
+                           "and the Hopf point",
+                      interactive=study_plotly(st, title=f"C1x{k:g}+SCAS-C0: alpha vs alpha_com", x_range=(8, 22)))
     return out

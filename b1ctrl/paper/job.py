@@ -36,7 +36,7 @@ def _findings(rep, r):
     """Executive summary: every sentence computed from its source (:mod:`b1ctrl.paper.findings`)."""
     fs = findings(r)
     rep.section("Findings: where the designs degrade and why", position=0)
-    rep.text("\n\n".join(f.sentence for f in fs))
+    rep.bullets([f.sentence for f in fs])
     return fs
 
 
@@ -79,6 +79,10 @@ def run_paper(out_dir="reports", quick=False, data=None):
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
+    from b1ctrl.paper.products import write_all
+    from b1ctrl.report.dataproducts import DataProducts
+    from b1ctrl.report.document import data_provenance
+
     rep = Report("b1ctrl: flexible B-1-like aircraft, bifurcation and control-law study",
                  f"b1ctrl {__version__}; representative data (README: published vs representative)")
     from concurrent.futures import ProcessPoolExecutor
@@ -90,6 +94,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     )
 
     fleet = Fleet(data)  # the data directory is read and validated once for every study
+    rep.provenance = f"b1ctrl {__version__}; {data_provenance(fleet)}"
     prog = Progress(12)
     r = PaperResults()
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
@@ -164,19 +169,26 @@ def run_paper(out_dir="reports", quick=False, data=None):
     # CSV outputs
     r.scas_c0.schedule.to_csv(out / "schedule_scas_c0.csv")
     r.scas_c1.schedule.to_csv(out / "schedule_scas_c1.csv")
-    for name, st in [("c0_open_loop", r.rigid.study)] + \
-            [(f"{c.lower()}_scas_c0", s) for c, s in r.scas_c0.studies.items()]:
-        write_atomic(out / f"branch_{name}.csv", st.equilibrium_points().to_csv(index=False))
-        for k, (label, po, _p) in enumerate(st.periodic):
-            write_atomic(out / f"branch_{name}_periodic{k + 1}.csv", st.periodic_points(po).to_csv(index=False))
-    write_atomic(out / "special_points.csv", r.scas_c0.table5.to_csv(index=False))
-    write_atomic(out / "crosscheck.csv", cross.to_csv(index=False))
-    write_atomic(out / "paper_vs_workbench.csv", pvw.to_csv(index=False))
+    # every study's tables with unit headers, listed in the data dictionary (appendix)
+    dp = DataProducts(out)
+    write_all(dp, r, fleet)
+    dp.write("crosscheck.csv", cross, "linear prediction vs continuation for every equilibrium special point")
+    dp.write("paper_vs_workbench.csv", pvw, "every number of Tables 3-5 beside the workbench's")
     for name in ("margins", "hq", "flexibility"):
         write_atomic(out / f"control_laws_{name}.csv", getattr(r.laws, name).to_csv(index=False))
     write_atomic(out / "findings.csv", pd.DataFrame([{"key": f.key, "holds": f.holds, "sentence": f.sentence,
                                                        "source": f.source} for f in r.findings]).to_csv(index=False))
     write_atomic(out / "uncertainty_samples.csv", r.uncertainty.results.to_csv(index=False))
+    rep.section("Appendix: data dictionary")
+    rep.text("Every CSV file this job wrote beside the report with unit headers, and every column. Headers are "
+             "'name [unit]': [1] a dimensionless number, [-] a word or a flag, [SI] a model state in SI units. Branch "
+             "files carry in_validity_range [-], false where alpha lies outside the data's validity window (the model "
+             "extrapolates there). The gain schedules, control_laws_*.csv, findings.csv and uncertainty_samples.csv "
+             "have their own formats.")
+    rep.table(dp.file_table(), "CSV files")
+    rep.table(dp.column_table(), "Columns of every CSV file (data_dictionary.csv lists them file by file)")
+    ddict = dp.dictionary()
+    write_atomic(out / "data_dictionary.csv", ddict.rename(columns=lambda c: f"{c} [-]").to_csv(index=False))
     prog.step("writing reports")
     total = time.perf_counter() - t_start
     rep.subtitle += f"; generated in {total:.0f} s"
@@ -186,4 +198,5 @@ def run_paper(out_dir="reports", quick=False, data=None):
                      f"{time.perf_counter() - t_start:.0f} s\n")
     r.pages = n
     r.seconds = total
+    r.report = rep
     return r

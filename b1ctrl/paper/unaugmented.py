@@ -11,7 +11,9 @@ from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear
 from b1ctrl.linear import bode, eigenvalue_migration, modes
 from b1ctrl.paper.reference import TABLE3
 from b1ctrl.paper.results import FlexibleStudyResult, RigidStudyResult
-from b1ctrl.report.figures import bode_figure, migration_figure, plot_branch, study_figure, styled
+from b1ctrl.report.figures import (bode_figure, migration_figure, plot_branch, shade_validity, study_figure,
+                                   styled)
+from b1ctrl.report.interactive import migration_plotly, study_plotly
 
 __all__ = ["rigid_study", "flexible_study", "TABLE3", "point_A"]
 
@@ -31,7 +33,8 @@ def rigid_study(report=None, data=None, n_grid=301):
     ac = fleet["C0"]
     study = run_bifurcation(open_loop_problem(ac))
     eqp = _in_window(study.equilibrium_points())
-    sp = [s for s in study.special_points() if -10 <= s["alpha_deg"] <= 20]
+    lo, hi = fleet.alpha_valid_deg
+    sp = [s for s in study.special_points() if lo <= s["alpha_deg"] <= hi]
     sp.sort(key=lambda s: s["alpha_deg"])
     rows = []
     for k, s in enumerate(sp):
@@ -55,21 +58,26 @@ def rigid_study(report=None, data=None, n_grid=301):
             "NASA data. Between folds 1 and 2 one real root is in the right half plane (saddle); between 2 and 3 the "
             "short period is a stable complex pair again; above fold 3 a real root stays unstable (Fig. 7).")
         report.table(tab, "Table 3: special points of the unaugmented C0 model, workbench vs paper")
-        fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+        fig, axs = plt.subplots(1, 2, figsize=(10, 4), layout="constrained")
         plot_branch(axs[0], eqp["cp"], eqp["alpha_deg"], eqp["stable"])
         plot_branch(axs[1], eqp["cp"], eqp["q_degps"], eqp["stable"])
+        shade_validity(axs[0], fleet.alpha_valid_deg)
         for ax, key in zip(axs, ("alpha_deg", "q_degps")):
             ax.plot(tab["delta_sht_deg"], tab[key], "k^")
             for _, r in tab.iterrows():
                 ax.annotate(str(r["label"]), (r["delta_sht_deg"], r[key]), xytext=(4, 4), textcoords="offset points")
-            ax.set_xlabel("delta_sht, deg")
-        axs[0].set_ylabel("alpha, deg")
-        axs[1].set_ylabel("q, deg/s")
+            ax.set_xlabel("delta_sht [deg]")
+        axs[0].set_ylabel("alpha [deg]")
+        axs[1].set_ylabel("q [deg/s]")
         fig.suptitle("Fig. 6: C0 bifurcation diagrams (solid stable, dashed unstable)")
-        report.figure(fig, "Fig. 6 analogue: C0 trim branch in delta_sht")
-        report.figure(migration_figure(mig, "Fig. 7: C0 short-period roots along the trim branch", "alpha, deg",
+        report.figure(fig, "Fig. 6 analogue: C0 trim branch in delta_sht inside the data's validity window (shaded); "
+                           "folds numbered as in Table 3 (ascending alpha)",
+                      interactive=study_plotly(study, title="C0 open loop: alpha vs delta_sht",
+                                               x_range=(float(eqp["cp"].min()) - 0.5, float(eqp["cp"].max()) + 0.5)))
+        report.figure(migration_figure(mig, "Fig. 7: C0 short-period roots along the trim branch", "alpha [deg]",
                                        xlim=(-3, 3), ylim=(-2.5, 2.5)),
-                      "Fig. 7 analogue: eigenvalue migration coloured by alpha")
+                      "Fig. 7 analogue: eigenvalue migration coloured by alpha",
+                      interactive=migration_plotly(mig, title="C0 eigenvalue migration along the trim branch"))
         report.table(mt.drop(columns=["participation"]), "Modes of C0 at alpha = 1.15 deg")
     return out
 
@@ -102,9 +110,10 @@ def flexible_study(report=None, data=None):
     cfgs = {c: fleet[c] for c in ("C0", "C1", "C2")}
     studies = {c: run_bifurcation(open_loop_problem(ac)) for c, ac in cfgs.items()}
     rows = []
+    lo, hi = fleet.alpha_valid_deg
     for c, st in studies.items():
         for s in st.special_points():
-            if -10 <= s["alpha_deg"] <= 20:
+            if lo <= s["alpha_deg"] <= hi:
                 rows.append({"config": c, "type": s["type"], "delta_sht_deg": s["cp"], "alpha_deg": s["alpha_deg"],
                              "q_degps": s["q_degps"], "period_s": s["period_s"], "l1": s["l1"],
                              "residual": s["residual"]})
@@ -115,7 +124,7 @@ def flexible_study(report=None, data=None):
         # first loss of stability: the lowest-alpha special point (LP/HB) above a stable low-alpha branch
         e = _in_window(st.equilibrium_points()).sort_values("alpha_deg")
         sps = sorted(s["alpha_deg"] for s in st.special_points() if s["type"] in ("LP", "HB")
-                     and -10 <= s["alpha_deg"] <= 20)
+                     and lo <= s["alpha_deg"] <= hi)
         if len(e) and bool(e["stable"].iloc[0]) and sps:
             onset[c] = float(sps[0])
         else:
@@ -146,28 +155,49 @@ def flexible_study(report=None, data=None):
             + f". Point A (all eta_i = 0) at alpha = {tpA.alpha_deg:.3f} deg, delta_sht = {tpA.delta_sht_deg:.3f} deg "
             f"(|eta| = {resA:.1e}); C0 trims at the same alpha with delta_sht = {tp0.delta_sht_deg:.3f} deg.")
         if len(sp):
-            report.table(sp, "Special points of the unaugmented configurations (alpha in -10..20 deg)")
+            report.table(sp, f"Special points of the unaugmented configurations (alpha in the validity window "
+                             f"{lo:g} to {hi:g} deg)")
         report.table(A_tab, "Point A of Fig. 10: trims at the alpha where the C1 elastic deflections vanish")
-        fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+        from matplotlib.lines import Line2D
+
+        fig, axs = plt.subplots(1, 2, figsize=(10, 4.6), layout="constrained")
+        markers = {"C0": None, "C1": "o", "C2": "s"}
         for k, (c, st) in enumerate(studies.items()):
             e = _in_window(st.equilibrium_points())
-            plot_branch(axs[0], e["cp"], e["alpha_deg"], e["stable"], color=f"C{k}", label=c)
+            plot_branch(axs[0], e["cp"], e["alpha_deg"], e["stable"], color=f"C{k}", marker=markers.get(c))
+        shade_validity(axs[0], fleet.alpha_valid_deg)
         axs[0].plot(tpA.delta_sht_deg, tpA.alpha_deg, "ko")
         axs[0].annotate("A", (tpA.delta_sht_deg, tpA.alpha_deg), xytext=(5, -10), textcoords="offset points")
-        axs[0].set_xlabel("delta_sht, deg")
-        axs[0].set_ylabel("alpha, deg")
-        axs[0].legend()
-        axs[0].set_title("Fig. 10: alpha - delta_sht, C0/C1/C2")
+        axs[0].set_xlabel("delta_sht [deg]")
+        axs[0].set_ylabel("alpha [deg]")
+        # legend by configuration (colour + marker) and by stability (line style), not by first segment
+        handles = [Line2D([], [], color=f"C{k}", marker=markers.get(c), ms=4, lw=1.4, label=c)
+                   for k, c in enumerate(studies)]
+        handles += [Line2D([], [], color="k", ls="-", label="stable"), Line2D([], [], color="k", ls="--",
+                                                                            label="unstable")]
+        axs[0].legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=5)
+        axs[0].set_title("Fig. 10: alpha vs delta_sht, C0/C1/C2", fontsize=9)
         e1 = _in_window(studies["C1"].equilibrium_points())
+        styles = ["o", "s", "^", "v"]
         for i in range(4):
-            plot_branch(axs[1], e1["cp"], e1[f"eta{i + 1}"], e1["stable"], color=f"C{i}", label=f"eta{i + 1}")
-        axs[1].set_xlabel("delta_sht, deg")
-        axs[1].set_ylabel("generalized displacement (datum-normalised)")
-        axs[1].legend()
-        axs[1].set_title("Fig. 9: C1 elastic states")
-        report.figure(fig, "Figs. 9-10 analogues (solid stable, dashed unstable)")
+            plot_branch(axs[1], e1["cp"], e1[f"eta{i + 1}"], e1["stable"], color=f"C{i}", marker=styles[i])
+        h2 = [Line2D([], [], color=f"C{i}", marker=styles[i], ms=4, lw=1.4, label=f"eta{i + 1}") for i in range(4)]
+        h2 += [Line2D([], [], color="k", ls="-", label="stable"), Line2D([], [], color="k", ls="--", label="unstable")]
+        axs[1].legend(handles=h2, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=6)
+        axs[1].set_xlabel("delta_sht [deg]")
+        axs[1].set_ylabel("eta [1] (datum-normalised)")
+        axs[1].set_title("Fig. 9: C1 elastic states", fontsize=9)
+        report.figure(fig, "Figs. 9-10 analogues inside the data's validity window (solid stable, dashed unstable; "
+                           "configurations and elastic states by colour and marker)")
         report.figure(study_figure(studies["C1"], "Fig. 8: C1 rigid-body states", ylim=(-12, 22)),
-                      "Fig. 8 analogue: C1 alpha vs delta_sht with special points")
+                      "Fig. 8 analogue: C1 alpha vs delta_sht with special points, numbered by ascending alpha as in "
+                      "Table 3; the validity window is shaded, extrapolated parts are lighter",
+                      interactive=study_plotly(studies["C1"], title="C1 open loop: alpha vs delta_sht",
+                                               x_range=(float(e1["cp"].min()) - 0.5, float(e1["cp"].max()) + 0.5)))
+        e2 = _in_window(studies["C2"].equilibrium_points())
+        report.interactive(study_plotly(studies["C2"], title="C2 open loop: alpha vs delta_sht",
+                                        x_range=(float(e2["cp"].min()) - 0.5, float(e2["cp"].max()) + 0.5)),
+                           "C2 open loop: alpha vs delta_sht (interactive; the PDF shows C2 in Fig. 10)")
         report.figure(bode_figure(bodes, "Fig. 11: q/delta_sht at alpha = 1.15 deg"),
                       "Fig. 11 analogue: Bode overlay on a grid refined at the lightly damped modes")
         for c, mt in mtabs.items():

@@ -17,7 +17,8 @@ from b1ctrl.errors import InputError
 from b1ctrl.fileio import write_atomic
 
 __all__ = ["save_figure", "figure_png_bytes", "bode_figure", "root_locus_figure", "migration_figure",
-           "plot_branch", "bifurcation_figure", "study_figure", "branches_for_plot", "styled", "STYLE"]
+           "plot_branch", "bifurcation_figure", "study_figure", "branches_for_plot", "styled", "STYLE",
+           "schedule_figure", "overlapping_texts", "shade_validity", "number_special_points"]
 
 #: The house style, applied inside each figure function with ``plt.rc_context`` (global rcParams and the
 #: backend are left alone; the CLI entry point selects Agg).
@@ -103,26 +104,96 @@ def migration_figure(df, title="", cp_label="continuation parameter", xlim=None,
     return fig
 
 
-def plot_branch(ax, cp, y, stable, color="C0", label=None):
-    """Equilibrium branch: solid where stable, dashed where unstable."""
+def plot_branch(ax, cp, y, stable, color="C0", label=None, inside=None, marker=None):
+    """Equilibrium branch: solid where stable, dashed where unstable (Fig. 5), lighter outside the data.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Target axes.
+    cp, y : array_like
+        Continuation parameter and plotted state along the branch.
+    stable : array_like of bool
+        Stability of each point.
+    color : str
+        Line colour.
+    label : str, optional
+        Legend label (given once).
+    inside : array_like of bool, optional
+        Point lies inside the data's validity window; points outside are drawn at 35 % opacity.
+    marker : str, optional
+        Marker drawn sparsely along the line (distinguishes configurations in black-and-white print).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
     cp = np.asarray(cp)
     y = np.asarray(y)
     st = np.asarray(stable, dtype=bool)
+    ins = np.ones(len(cp), bool) if inside is None else np.asarray(inside, dtype=bool)
     first = True
     start = 0
     for i in range(1, len(cp) + 1):
-        if i == len(cp) or st[i] != st[start]:
+        if i == len(cp) or st[i] != st[start] or ins[i] != ins[start]:
             seg = slice(start, min(i + 1, len(cp)))
-            ax.plot(cp[seg], y[seg], "-" if st[start] else "--", color=color,
-                    label=label if first else None, lw=1.4)
+            n = seg.stop - seg.start
+            ax.plot(cp[seg], y[seg], "-" if st[start] else "--", color=color, alpha=1.0 if ins[start] else 0.35,
+                    label=label if first else None, lw=1.4, marker=marker,
+                    markevery=max(n // 6, 1) if marker else None, ms=4)
             first = False
             start = i
     return ax
 
 
+def shade_validity(ax, validity_deg, *, y=True, x=False):
+    """Shade the data's alpha validity window on an axis (bifurcation diagrams).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Target axes.
+    validity_deg : (float, float)
+        The window, deg (``Aircraft.alpha_valid_deg``).
+    y, x : bool
+        Shade on the y axis (alpha) and/or the x axis (alpha_com).
+    """
+    lo, hi = validity_deg
+    if y:
+        ax.axhspan(lo, hi, color="tab:green", alpha=0.07, lw=0, zorder=0)
+    if x:
+        ax.axvspan(lo, hi, color="tab:green", alpha=0.07, lw=0, zorder=0)
+
+
+def number_special_points(special, y_key="alpha_deg"):
+    """Label special points as Table 3 does: equilibrium points by ascending alpha, then periodic ones.
+
+    Parameters
+    ----------
+    special : list of dict
+        From ``BifurcationStudy.special_points()``.
+    y_key : str
+        Key whose ascending order numbers the equilibrium points.
+
+    Returns
+    -------
+    list of dict
+        Copies with a ``label`` ``"<n> <type>"``, in numbering order.
+    """
+    def key(s):
+        v = s.get(y_key)
+        v = v if v is not None and np.isfinite(v) else np.inf
+        return (s.get("branch", "equilibrium") != "equilibrium", v if s.get("branch", "equilibrium") == "equilibrium"
+                else s["cp"])
+
+    ordered = sorted(special, key=key)
+    return [dict(s, label=f"{i + 1} {s['type']}") for i, s in enumerate(ordered)]
+
+
 @styled
-def bifurcation_figure(branches, special=(), ylabel="alpha, deg", xlabel="continuation parameter, deg",
-                       title="", y_key="alpha_deg", xlim=None, ylim=None, ax=None):
+def bifurcation_figure(branches, special=(), ylabel="alpha [deg]", xlabel="continuation parameter [deg]",
+                       title="", y_key="alpha_deg", xlim=None, ylim=None, ax=None, validity_deg=None,
+                       x_is_alpha=False):
     """Bifurcation diagram in the paper's convention (Fig. 5).
 
     Parameters
@@ -132,6 +203,24 @@ def bifurcation_figure(branches, special=(), ylabel="alpha, deg", xlabel="contin
         'stable'}`` (periodic: y is the orbit maximum).
     special : list of dict
         ``{"type", "cp", y_key, "label"}``.
+    ylabel, xlabel : str
+        Axis labels with units.
+    title : str
+        Axes title.
+    y_key : str
+        Plotted column.
+    xlim, ylim : (float, float), optional
+        Axis limits.
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes (default: a new figure).
+    validity_deg : (float, float), optional
+        The data's alpha window, shaded; branch points flagged ``in_validity = False`` are drawn lighter.
+    x_is_alpha : bool
+        The continuation parameter is alpha_com: shade the window on x too.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     own = ax is None
     if own:
@@ -147,7 +236,8 @@ def bifurcation_figure(branches, special=(), ylabel="alpha, deg", xlabel="contin
         col = br.get("color", f"C{ci % 10}")
         ci += 1
         if br["kind"] == "equilibrium":
-            plot_branch(ax, cp, y, st, color=col, label=br.get("label"))
+            ins = np.asarray(pts["in_validity"], dtype=bool) if "in_validity" in pts else None
+            plot_branch(ax, cp, y, st, color=col, label=br.get("label"), inside=ins)
         else:
             ax.scatter(cp[st], y[st], s=10, facecolors=col, edgecolors=col, label=br.get("label"))
             ax.scatter(cp[~st], y[~st], s=10, facecolors="none", edgecolors=col)
@@ -155,6 +245,8 @@ def bifurcation_figure(branches, special=(), ylabel="alpha, deg", xlabel="contin
         ax.plot(sp["cp"], sp[y_key], "k^" if sp["type"] in ("LP", "LPC") else "ks", ms=5)
         ax.annotate(sp.get("label", sp["type"]), (sp["cp"], sp[y_key]), textcoords="offset points",
                     xytext=(4, 4), fontsize=8)
+    if validity_deg is not None:
+        shade_validity(ax, validity_deg, y=y_key.startswith("alpha"), x=x_is_alpha)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if xlim:
@@ -164,7 +256,7 @@ def bifurcation_figure(branches, special=(), ylabel="alpha, deg", xlabel="contin
     if title:
         ax.set_title(title)
     if any(br.get("label") for br in branches):
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     return fig
 
 def branches_for_plot(study, y_key="alpha_deg"):
@@ -172,13 +264,32 @@ def branches_for_plot(study, y_key="alpha_deg"):
     br = [{"kind": "equilibrium", "points": eqp, "label": "equilibria", "color": "C0"}]
     for k, (label, po, _parent) in enumerate(study.periodic):
         br.append({"kind": "periodic", "points": study.periodic_points(po), "label": label, "color": f"C{k + 1}"})
-    sp = [dict(s, label=f"{i + 1} {s['type']}") for i, s in enumerate(study.special_points())
+    sp = [s for s in number_special_points(study.special_points(), y_key)
           if s.get(y_key) is not None and np.isfinite(s[y_key])]
     return br, sp
 
 
 @styled
-def study_figure(study, title="", y_key="alpha_deg", ylabel="alpha, deg", xlim=None, ylim=None, ax=None):
+def study_figure(study, title="", y_key="alpha_deg", ylabel="alpha [deg]", xlim=None, ylim=None, ax=None):
+    """Bifurcation diagram of a study, the data's validity window shaded (see :func:`bifurcation_figure`).
+
+    Parameters
+    ----------
+    study : BifurcationStudy
+        The study.
+    title : str
+        Axes title.
+    y_key, ylabel : str
+        Plotted column and its label.
+    xlim, ylim : (float, float), optional
+        Axis limits (with ``xlim`` only, y zooms on what is inside).
+    ax : matplotlib.axes.Axes, optional
+        Target axes.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     br, sp = branches_for_plot(study, y_key)
     if xlim is not None and ylim is None:
         # zoom the y axis on what is inside the x window
@@ -189,5 +300,100 @@ def study_figure(study, title="", y_key="alpha_deg", ylabel="alpha, deg", xlim=N
             lo, hi = np.nanmin(ys), np.nanmax(ys)
             pad = 0.1 * max(hi - lo, 0.5)
             ylim = (lo - pad, hi + pad)
-    return bifurcation_figure(br, sp, ylabel=ylabel, xlabel=f"{study.problem.cp_name}, deg", title=title,
-                              y_key=y_key, xlim=xlim, ylim=ylim, ax=ax)
+    return bifurcation_figure(br, sp, ylabel=ylabel, xlabel=f"{study.problem.cp_name} [deg]", title=title,
+                              y_key=y_key, xlim=xlim, ylim=ylim, ax=ax,
+                              validity_deg=tuple(study.problem.alpha_window_deg),
+                              x_is_alpha=study.problem.cp_name == "alpha_com")
+
+
+@styled
+def schedule_figure(sched, title=""):
+    """Gain schedule as grouped panels: one panel per command, one line style per fed-back signal.
+
+    Legends sit outside the axes; zero gains are omitted.
+
+    Parameters
+    ----------
+    sched : GainSchedule
+        The schedule (``alpha_com_deg``, ``K`` of shape (N, commands, signals)).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    a = np.asarray(sched.alpha_com_deg, float)
+    K = np.asarray(sched.K, float)
+    cmds, sigs = list(sched.commands), list(sched.signals)
+    styles = ["-", "--", ":", "-."]
+    fig, axs = plt.subplots(len(cmds), 1, figsize=(8, 2.6 * len(cmds) + 0.6), sharex=True, squeeze=False,
+                            layout="constrained")
+    for i, c in enumerate(cmds):
+        ax = axs[i, 0]
+        for j, s in enumerate(sigs):
+            v = K[:, i, j]
+            if np.any(v != 0):
+                ax.plot(a, v, styles[(j // 10) % 4], color=f"C{j % 10}", lw=1.3, label=s)
+        ax.set_ylabel("gain [SI]")
+        ax.set_title(f"command {c}", fontsize=9, loc="left")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0,
+                      title="signal", title_fontsize=7)
+    axs[-1, 0].set_xlabel("alpha_com [deg]")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def overlapping_texts(fig, pad_px=0.0):
+    """Pairs of visible, non-empty text artists of a figure whose bounding boxes overlap.
+
+    Tick labels of one axis are compared with the other texts but not among themselves (matplotlib
+    spaces them); legend texts are compared with texts outside their legend.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A drawn or undrawn figure (it is drawn on an Agg canvas).
+    pad_px : float
+        Shrink each box by this many pixels before testing (tolerance for touching boxes).
+
+    Returns
+    -------
+    list of (str, str)
+        Texts of the overlapping pairs.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    items = []
+    for t in fig.findobj(Text):
+        if not t.get_visible() or not t.get_text().strip():
+            continue
+        bb = t.get_window_extent(r)
+        if bb.width <= 0 or bb.height <= 0:
+            continue
+        parent = t.axes
+        group = "tick" if any(t in ax_.get_xticklabels() + ax_.get_yticklabels() for ax_ in fig.axes) else "text"
+        leg = None
+        for ax_ in fig.axes:
+            lg = ax_.get_legend()
+            if lg is not None and t in lg.get_texts() + [lg.get_title()]:
+                leg = id(lg)
+        items.append((t.get_text(), bb.expanded(1, 1).padded(-pad_px), group, id(parent), leg))
+    out = []
+    for i in range(len(items)):
+        for j in range(i + 1, len(items)):
+            a, b = items[i], items[j]
+            if a[2] == b[2] == "tick":
+                continue
+            if a[4] is not None and a[4] == b[4]:
+                continue
+            if a[1].overlaps(b[1]):
+                out.append((a[0], b[0]))
+    return out
