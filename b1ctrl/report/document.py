@@ -334,23 +334,32 @@ def _esc(s: str) -> str:
 
 
 def _col_widths(header, rows, total, font_size):
-    """Column widths proportional to a robust content length, each at least one short word wide."""
+    """Column widths for a table of ``total`` points.
+
+    Every column gets at least the width of its longest word (cells wrap between words only, so a
+    narrower column would split numbers), capped at a quarter of the page; the rest is shared in
+    proportion to the typical (90th-percentile) cell length.
+    """
+    from reportlab.pdfbase.pdfmetrics import stringWidth
+
     n = len(header)
-    need = []
+    pad = 5.0
+    floor, need = [], []
     for j in range(n):
-        lens = sorted(len(r[j]) for r in rows) or [0]
-        typical = lens[int(0.9 * (len(lens) - 1))]
-        longest_word = max([len(w) for w in header[j].split()] + [1])
-        need.append(max(typical, longest_word, 3) + 1)
-    width = [total * k / sum(need) for k in need]
-    floor = 3.2 * font_size  # a few characters: wrapping below that only makes tall rows
-    short = [j for j in range(n) if width[j] < floor]
-    if short and len(short) < n:
-        deficit = sum(floor - width[j] for j in short)
-        rest = [j for j in range(n) if j not in short]
-        scale = (sum(width[j] for j in rest) - deficit) / sum(width[j] for j in rest)
-        width = [floor if j in short else width[j] * scale for j in range(n)]
-    return width
+        cells = [r[j] for r in rows]
+        words = [w for c in cells for w in c.split()] + header[j].split()
+        wmax = max([stringWidth(w, _FONT, font_size) for w in words] + [stringWidth("0000", _FONT, font_size)])
+        hmax = max([stringWidth(w, _FONT_BOLD, font_size) for w in header[j].split()] + [0.0])
+        floor.append(min(max(wmax, hmax) + pad, total / 4))
+        lens = sorted(stringWidth(c, _FONT, font_size) for c in cells) or [0.0]
+        need.append(max(lens[int(0.9 * (len(lens) - 1))] + pad, floor[-1]))
+    if sum(need) <= total:
+        return [w * total / sum(need) for w in need]
+    if sum(floor) >= total:
+        return [w * total / sum(floor) for w in floor]
+    spare = total - sum(floor)
+    extra = [nd - fl for nd, fl in zip(need, floor)]
+    return [fl + spare * e / sum(extra) for fl, e in zip(floor, extra)]
 
 
 def _build_pdf(rep: Report):

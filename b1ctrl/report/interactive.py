@@ -164,33 +164,35 @@ def bifurcation_plotly(branches, special=(), *, x_label="continuation parameter 
 
 
 def _special_with_eigs(study):
-    """Special points of a study with the eigenvalues of the Jacobian (equilibria) or the multipliers."""
-    out = []
-    sp = study.special_points()
-    eq = study.equilibrium.special
-    prob = study.problem
-    k_eq = 0
-    for i, s in enumerate(sp):
-        s = dict(s, label=f"{i + 1} {s['type']}")
-        if s["branch"] == "equilibrium" and k_eq < len(eq):
-            row = eq.iloc[k_eq]
-            k_eq += 1
+    """Special points of a study, numbered as in Table 3 (ascending alpha), with the eigenvalues of the
+    Jacobian (equilibrium points) or the Floquet multipliers (periodic points) where available."""
+    from b1ctrl.report.figures import number_special_points
+
+    sp = [dict(s) for s in study.special_points()]
+    eq = getattr(getattr(study, "equilibrium", None), "special", None)
+    jac = getattr(study.problem, "jac", None)
+    eq_sp = [s for s in sp if s.get("branch") == "equilibrium"]
+    # special_points() lists the equilibrium branch's special rows first and in order
+    if eq is not None and jac is not None and len(eq) == len(eq_sp):
+        for s, (_, row) in zip(eq_sp, eq.iterrows()):
             try:
-                J = np.asarray(prob.jac(np.asarray(row["x"], float), float(row["p"])), float)
-                s["eigenvalues"] = np.linalg.eigvals(J)
-            except Exception:  # noqa: BLE001 - hover extras must never break a report
-                pass
-        else:
-            for label, po, _parent in study.periodic:
-                if label != s["branch"] or "multipliers" not in po.points:
-                    continue
-                j = np.argmin(np.abs(np.degrees(po.points["p"].to_numpy()) - s["cp"]))
-                mu = po.points["multipliers"].iloc[j]
-                if mu is not None:
-                    s["eigenvalues"] = mu
-                    s["eig_name"] = "Floquet multipliers"
-        out.append(s)
-    return out
+                s["eigenvalues"] = np.linalg.eigvals(np.asarray(jac(np.asarray(row["x"], float), float(row["p"])),
+                                                                float))
+            except (ValueError, TypeError, np.linalg.LinAlgError):
+                pass  # hover extras only: the point is still drawn
+    for s in sp:
+        if s.get("branch") == "equilibrium":
+            continue
+        for label, po, _parent in getattr(study, "periodic", []):
+            pts = getattr(po, "points", None)
+            if label != s["branch"] or pts is None or "multipliers" not in pts:
+                continue
+            j = int(np.argmin(np.abs(np.degrees(pts["p"].to_numpy()) - s["cp"])))
+            mu = pts["multipliers"].iloc[j]
+            if mu is not None:
+                s["eigenvalues"] = mu
+                s["eig_name"] = "Floquet multipliers"
+    return number_special_points(sp)
 
 
 def study_plotly(study, *, title="", y_key="alpha_deg", y_label="alpha [deg]", validity_deg=None, x_range=None):
