@@ -14,15 +14,149 @@ def test_reports_and_csvs_exist(paper):
         assert (out / f).stat().st_size > 100, f
 
 
+def _outside_plotly(html):
+    """The HTML without the inlined plotly.js bundle (asserted to be there exactly once)."""
+    assert html.count("plotly.js v") == 1
+    start = html.index("plotly.js v")
+    return html[:html.rfind("<script>", 0, start)] + html[html.index("</script>", start):]
+
+
 def test_html_is_self_contained(paper):
     out, _ = paper
     html = (out / "b1ctrl_report.html").read_text()
-    assert not re.search(r"""(src|href)\s*=\s*['"]?(https?:)?//""", html)
-    assert "<script" not in html and "@import" not in html
-    assert html.count("data:image/png;base64,") >= 10
+    outside = _outside_plotly(html)
+    assert not re.search(r"""(src|href)\s*=\s*['"]?(https?:)?//""", outside)
+    assert not re.search(r"https?://", outside) and "@import" not in outside
+    assert html.count("data:image/png;base64,") >= 5
     for title in ("Unaugmented rigid model C0", "Unaugmented flexible models", "SCAS-C0", "Time histories",
-                  "SCAS-C1", "Linear prediction vs continuation", "Efficiency", "Paper vs workbench"):
+                  "SCAS-C1", "Linear prediction vs continuation", "Efficiency", "Paper vs workbench",
+                  "Appendix: data dictionary"):
         assert title in html
+
+
+def test_html_has_interactive_diagrams_and_clean_cells(paper):
+    out, _ = paper
+    html = (out / "b1ctrl_report.html").read_text()
+    assert html.count("Plotly.newPlot(") >= 10
+    for what in ("C0 open loop: alpha vs delta_sht", "C2+SCAS-C0: alpha vs alpha_com", "eigenvalue migration",
+                 "gain schedule", "time histories", "Floquet multipliers", "eigenvalues: "):
+        assert what in html, what
+    cells = re.findall(r"<td>(.*?)</td>", html)
+    assert len(cells) > 500
+    assert not {"None", "nan", "NaN", "True", "False", "inf"} & set(cells)
+    # ranges read "a to b", never "-0.26-0.32"
+    assert not any(re.fullmatch(r"[\u2212-]?\d+\.\d+-\d+\.\d+", c) for c in cells)
+
+
+def _pdf_pages(out):
+    pypdf = pytest.importorskip("pypdf")
+    return [p.extract_text() for p in pypdf.PdfReader(str(out / "b1ctrl_report.pdf")).pages]
+
+
+def _squash(text):
+    return re.sub(r"\s+", "", text)
+
+
+def test_pdf_shows_every_column_of_every_table(paper):
+    from b1ctrl.report.document import table_cells
+
+    out, r = paper
+    pages = _pdf_pages(out)
+    assert len(pages) == r.pages >= 15
+    flat = _squash("".join(pages))
+    n_tables = 0
+    for sec in r.report.sections:
+        for kind, payload, cap in sec.items:
+            if kind != "table":
+                continue
+            header, rows = table_cells(*payload)
+            n_tables += 1
+            assert _squash(header[-1]) in flat, (cap, header[-1])
+            if rows:
+                assert _squash(rows[-1][-1]) in flat, (cap, rows[-1][-1])
+    assert n_tables >= 15
+    # the paper-versus-workbench page shows the workbench values, not just item and paper
+    pvw = r.report.sections[[s.title for s in r.report.sections].index("Paper vs workbench")]
+    df = [p for k, p, _ in pvw.items if k == "table"][0][0]
+    for v in df["workbench"]:
+        assert _squash(str(v)) in flat, v
+
+
+def test_pdf_multi_page_tables_repeat_their_header(paper):
+    out, r = paper
+    pages = _pdf_pages(out)
+    start = next(i for i, t in enumerate(pages) if "Columns of every CSV file" in t)
+    assert len(pages) - start >= 2  # the data dictionary spans pages
+    for t in pages[start:]:  # no page holds a tail of the table without its header row
+        assert "file" in t and "column" in t and "meaning" in t
+
+
+def test_pdf_bookmarks_and_running_header(paper):
+    pypdf = pytest.importorskip("pypdf")
+    out, r = paper
+    rd = pypdf.PdfReader(str(out / "b1ctrl_report.pdf"))
+    titles = [o["/Title"] for o in rd.outline]
+    assert titles == [f"{i + 1}. {s.title}" for i, s in enumerate(r.report.sections)]
+    for t in _pdf_pages(out):
+        assert "data: b1 (" in t
+
+
+def test_every_csv_has_units_and_no_machine_path(paper):
+    from pathlib import Path
+
+    import pandas as pd
+
+    from b1ctrl.report.dataproducts import HEADER_RE
+
+    out, r = paper
+    csvs = sorted(out.glob("*.csv"))
+    names = {p.name for p in csvs}
+    for f in ("branch_c0_open_loop.csv", "branch_c1_open_loop.csv", "branch_c2_open_loop.csv",
+              "branch_c1_scas_c1.csv", "branch_c2_scas_c1.csv", "hopf_curve_stiffness.csv", "history_ramp.csv",
+              "history_a.csv", "hq_scas_c1.csv", "special_points.csv", "data_dictionary.csv"):
+        assert f in names, f
+    assert any(n.startswith("branch_c1x") for n in names)
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    for p in csvs:
+        if p.name.startswith("schedule_"):
+            continue  # the gain-schedule format is documented on its own
+        df = pd.read_csv(p)
+        bad = [c for c in df.columns if not HEADER_RE.match(c)]
+        assert not bad, (p.name, bad)
+        assert p.name.split("_")[0] in readme, p.name
+        if p.name.startswith("branch_") and "periodic" not in p.name:
+            assert "in_validity_range [-]" in df.columns
+    c0 = pd.read_csv(out / "branch_c0_open_loop.csv")
+    assert c0["alpha [deg]"].max() < 30 and c0["in_validity_range [-]"].mean() > 0.5
+    dd = pd.read_csv(out / "data_dictionary.csv")
+    assert set(dd["file [-]"]) >= names - {"data_dictionary.csv", "schedule_scas_c0.csv", "schedule_scas_c1.csv"}
+    forbidden = [str(out), str(Path.cwd()), str(Path.home()) + "/", "/tmp/", "/work/"]
+    for p in list(out.iterdir()):
+        if p.suffix in (".csv", ".html", ".json"):
+            text = p.read_text(errors="replace")
+            if p.suffix == ".html":
+                text = _outside_plotly(text)
+            for s in forbidden:
+                assert s not in text, (p.name, s)
+
+
+def test_crosscheck_has_no_duplicate_rows(paper):
+    import pandas as pd
+
+    from b1ctrl.report.document import table_cells
+
+    out, r = paper
+    cc = pd.read_csv(out / "crosscheck.csv")
+    assert len(cc) and not cc.duplicated().any()
+    sec = r.report.sections[[s.title for s in r.report.sections].index("Linear prediction vs continuation "
+                                                                          "(cross-check)")]
+    payload = [p for k, p, _ in sec.items if k == "table"][0]
+    assert len(table_cells(*payload)[1]) == len(cc)  # what is rendered is what is exported
+
+
+def test_report_figures_have_no_colliding_text(paper):
+    _, r = paper
+    assert r.report.text_overlaps() == []
 
 
 def test_pdf_has_expected_pages(paper):

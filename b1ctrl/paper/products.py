@@ -11,11 +11,29 @@ import pandas as pd
 from b1ctrl.report.dataproducts import DataProducts, branch_table
 
 __all__ = ["write_rigid", "write_flexible", "write_scas_c0", "write_time_histories", "write_scas_c1",
-           "write_margin", "write_softer", "write_all", "OPEN_LOOP_KEEP_BEYOND_DEG"]
+           "write_margin", "write_softer", "write_all", "OPEN_LOOP_KEEP_BEYOND_DEG", "MAX_HISTORY_ROWS"]
+
+#: Time-history files keep at most this many samples (evenly thinned): the full Fig. 19 ramp has
+#: 46,700 s of flight and would make a CSV of hundreds of MB.
+MAX_HISTORY_ROWS = 50_000
 
 #: Open-loop branch files keep points up to this far outside the data's alpha window, deg: the
 #: continuation in delta_sht runs on to alpha of several hundred degrees, which no reader needs.
 OPEN_LOOP_KEEP_BEYOND_DEG = 5.0
+
+
+def _thin(df: pd.DataFrame):
+    """Every k-th row so that at most MAX_HISTORY_ROWS remain (the last row always kept); k."""
+    k = max(1, -(-len(df) // MAX_HISTORY_ROWS))
+    if k == 1:
+        return df, 1
+    idx = sorted(set(range(0, len(df), k)) | {len(df) - 1})
+    return df.iloc[idx], k
+
+
+def _history(dp, name, df, what):
+    thin, k = _thin(df)
+    dp.write(name, thin, what + ("" if k == 1 else f" (every {k}th output sample)"))
 
 
 def _slug(text: str) -> str:
@@ -115,8 +133,8 @@ def write_time_histories(dp: DataProducts, res):
         The study.
     """
     for k, df in res.runs.items():
-        dp.write(f"history_{_slug(k.split()[0])}.csv", df, f"time history of C2+SCAS-C0 at point {k}")
-    dp.write("history_ramp.csv", res.ramp, "Fig. 19: the slow alpha_com ramp of C2+SCAS-C0")
+        _history(dp, f"history_{_slug(k.split()[0])}.csv", df, f"time history of C2+SCAS-C0 at point {k}")
+    _history(dp, "history_ramp.csv", res.ramp, "Fig. 19: the slow alpha_com ramp of C2+SCAS-C0")
     if res.lco_compare is not None:
         dp.write("lco_point_B.csv", res.lco_compare, "LCO at point B: simulation vs periodic branch")
 
@@ -168,7 +186,7 @@ def write_softer(dp: DataProducts, res):
     name = f"c1x{res.k:g}".replace(".", "p") + "_scas_c0"
     _branches(dp, name, res.study, f"C1x{res.k:g}+SCAS-C0 in alpha_com")
     if res.history is not None:
-        dp.write(f"history_{name}.csv", res.history, f"C1x{res.k:g}+SCAS-C0: start just outside the unstable LCO")
+        _history(dp, f"history_{name}.csv", res.history, f"C1x{res.k:g}+SCAS-C0: start just outside the unstable LCO")
 
 
 def write_all(dp: DataProducts, r, fleet):

@@ -241,6 +241,8 @@ class PaperResults:
         Pages of the PDF report.
     seconds : float
         Wall-clock time of the job, s.
+    report : Report or None
+        The document the job rendered (its sections, tables and figures).
     """
 
     rigid: RigidStudyResult | None = None
@@ -257,3 +259,4 @@ class PaperResults:
     uncertainty: object = None
     pages: int = 0
     seconds: float = 0.0
+    report: object = None

@@ -119,6 +119,8 @@ class Report:
         Line under the title.
     provenance : str
         Running header of every PDF page and line under the HTML title (see :func:`data_provenance`).
+    check_overlaps : bool
+        Record colliding text artists of every figure (:meth:`text_overlaps`).
 
     Examples
     --------
@@ -129,8 +131,9 @@ class Report:
     True
     """
 
-    def __init__(self, title: str, subtitle: str = "", provenance: str = ""):
+    def __init__(self, title: str, subtitle: str = "", provenance: str = "", check_overlaps: bool = True):
         self.title = title
+        self.check_overlaps = check_overlaps
         self.subtitle = subtitle
         self.provenance = provenance
         self.sections: list[Section] = []
@@ -212,12 +215,26 @@ class Report:
         """
         import matplotlib.pyplot as plt
 
+        from b1ctrl.report.figures import overlapping_texts
+
         buf = io.BytesIO()
         fig.savefig(buf, format="png", bbox_inches="tight", dpi=110)
         w, h = fig.get_size_inches()
+        # recorded so tests can check every figure of a whole report for colliding labels
+        overlaps = overlapping_texts(fig) if self.check_overlaps else []
         plt.close(fig)
         self._cur().items.append(("figure", {"png": buf.getvalue(), "size_in": (float(w), float(h)),
-                                             "plotly": interactive}, caption))
+                                             "plotly": interactive, "overlaps": overlaps}, caption))
+
+    def text_overlaps(self) -> list:
+        """Figures whose text artists overlap: list of (caption, [(text, text), ...]).
+
+        Returns
+        -------
+        list
+        """
+        return [(cap, p["overlaps"]) for s in self.sections for kind, p, cap in s.items
+                if kind == "figure" and p.get("overlaps")]
 
     def interactive(self, pfig, caption: str = ""):
         """Add an HTML-only interactive figure (the PDF carries its static counterpart elsewhere).

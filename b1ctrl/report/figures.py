@@ -371,15 +371,23 @@ def overlapping_texts(fig, pad_px=0.0):
         FigureCanvasAgg(fig)
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
+    ticks, stale = set(), set()
+    for ax_ in fig.axes:
+        for labels, lim in ((ax_.get_xticklabels(), ax_.get_xlim()), (ax_.get_yticklabels(), ax_.get_ylim())):
+            lo, hi = min(lim), max(lim)
+            for t in labels:
+                pos = t.get_position()[0 if labels is not None and t in ax_.get_xticklabels() else 1]
+                # labels of ticks outside the view interval are kept by matplotlib but never drawn
+                (ticks if lo - 1e-9 * (hi - lo) <= pos <= hi + 1e-9 * (hi - lo) else stale).add(id(t))
     items = []
     for t in fig.findobj(Text):
-        if not t.get_visible() or not t.get_text().strip():
+        if not t.get_visible() or not t.get_text().strip() or id(t) in stale:
             continue
         bb = t.get_window_extent(r)
         if bb.width <= 0 or bb.height <= 0:
             continue
         parent = t.axes
-        group = "tick" if any(t in ax_.get_xticklabels() + ax_.get_yticklabels() for ax_ in fig.axes) else "text"
+        group = "tick" if id(t) in ticks else "text"
         leg = None
         for ax_ in fig.axes:
             lg = ax_.get_legend()
