@@ -258,7 +258,8 @@ def design_schedule(law, ac=None, alpha_com_deg=None, *, integrator_eig: float =
         trim_feedforward=law.trim_feedforward,
         meta={"integrator_eig": float(integrator_eig), "build_seconds": round(build_s, 3),
               "actuators": {a[0]: f"{a[2]:g}/(s+{a[2]:g})" for a in law.actuators},
-              "data_dir": str(ac.data_dir)})
+              # the directory name only: no output carries a path of the machine that made it
+              "data_dir": Path(ac.data_dir).name})
 
 
 class OnTheFlyGains:
