@@ -88,7 +88,7 @@ def test_pdf_multi_page_tables_repeat_their_header(paper):
     start = next(i for i, t in enumerate(pages) if "Columns of every CSV file" in t)
     assert len(pages) - start >= 2  # the data dictionary spans pages
     for t in pages[start:]:  # no page holds a tail of the table without its header row
-        assert "file" in t and "column" in t and "meaning" in t
+        assert "column" in t and "meaning" in t and "files" in t
 
 
 def test_pdf_bookmarks_and_running_header(paper):

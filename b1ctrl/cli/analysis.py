@@ -203,7 +203,7 @@ def cmd_study(args):
         products.write_scas_c1(dp, res)
         res.schedule.to_csv(out / "schedule_scas_c1.csv")
     rep.section("Appendix: data dictionary")
-    rep.table(dp.dictionary()[["file", "column", "meaning"]], "Columns of every CSV file written by this study")
+    rep.table(dp.column_table(), "Columns of every CSV file written by this study")
     write_atomic(out / "data_dictionary.csv",
                  dp.dictionary().rename(columns=lambda c: f"{c} [-]").to_csv(index=False))
     stem = f"report_{args.name.replace('-', '_')}"

@@ -252,6 +252,19 @@ class DataProducts:
                              "file description": f["description"]})
         return pd.DataFrame(rows, columns=["file", "column", "meaning", "file description"])
 
+    def column_table(self) -> pd.DataFrame:
+        """One row per distinct column header and meaning, with the files that have it (report appendix).
+
+        Returns
+        -------
+        DataFrame
+        """
+        d = self.dictionary()
+        if not len(d):
+            return pd.DataFrame(columns=["column", "meaning", "files"])
+        g = d.groupby(["column", "meaning"], sort=True)["file"].apply(lambda f: ", ".join(dict.fromkeys(f)))
+        return g.reset_index().rename(columns={"file": "files"})
+
     def file_table(self) -> pd.DataFrame:
         """One row per file: name, rows, description.
 

@@ -62,9 +62,9 @@ def bode_figure(results, title=""):
     for r in results:
         a1.semilogx(r.omega, r.mag_db, label=r.label)
         a2.semilogx(r.omega, r.phase_deg, label=r.label)
-    a1.set_ylabel("magnitude, dB")
-    a2.set_ylabel("phase, deg")
-    a2.set_xlabel("frequency, rad/s")
+    a1.set_ylabel("magnitude [dB]")
+    a2.set_ylabel("phase [deg]")
+    a2.set_xlabel("frequency [rad/s]")
     a1.legend()
     a1.set_title(title)
     return fig
@@ -78,10 +78,10 @@ def root_locus_figure(k, roots, title=""):
         sc = ax.scatter(roots[:, j].real, roots[:, j].imag, c=k, s=4, cmap="viridis")
     ax.plot(roots[0].real, roots[0].imag, "kx", label="k = %.3g" % k[0])
     ax.axvline(0, color="k", lw=0.8)
-    ax.set_xlabel("real, 1/s")
-    ax.set_ylabel("imag, rad/s")
+    ax.set_xlabel("real [1/s]")
+    ax.set_ylabel("imag [rad/s]")
     if sc is not None:
-        fig.colorbar(sc, ax=ax, label="gain k")
+        fig.colorbar(sc, ax=ax, label="gain k [SI]")
     ax.legend()
     ax.set_title(title)
     return fig
@@ -94,8 +94,8 @@ def migration_figure(df, title="", cp_label="continuation parameter", xlim=None,
     sc = ax.scatter(df["real"], df["imag"], c=df["cp"], s=6, cmap="viridis")
     fig.colorbar(sc, ax=ax, label=cp_label)
     ax.axvline(0, color="k", lw=0.8)
-    ax.set_xlabel("real, 1/s")
-    ax.set_ylabel("imag, rad/s")
+    ax.set_xlabel("real [1/s]")
+    ax.set_ylabel("imag [rad/s]")
     if xlim:
         ax.set_xlim(xlim)
     if ylim:
@@ -243,8 +243,6 @@ def bifurcation_figure(branches, special=(), ylabel="alpha [deg]", xlabel="conti
             ax.scatter(cp[~st], y[~st], s=10, facecolors="none", edgecolors=col)
     for sp in special:
         ax.plot(sp["cp"], sp[y_key], "k^" if sp["type"] in ("LP", "LPC") else "ks", ms=5)
-        ax.annotate(sp.get("label", sp["type"]), (sp["cp"], sp[y_key]), textcoords="offset points",
-                    xytext=(4, 4), fontsize=8)
     if validity_deg is not None:
         shade_validity(ax, validity_deg, y=y_key.startswith("alpha"), x=x_is_alpha)
     ax.set_xlabel(xlabel)
@@ -256,8 +254,59 @@ def bifurcation_figure(branches, special=(), ylabel="alpha [deg]", xlabel="conti
     if title:
         ax.set_title(title)
     if any(br.get("label") for br in branches):
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+        from matplotlib.lines import Line2D
+
+        # one entry per branch by colour, and the Fig. 5 line/marker conventions once
+        handles = []
+        for k, br in enumerate(branches):
+            col = br.get("color", f"C{k % 10}")
+            if br["kind"] == "equilibrium":
+                handles.append(Line2D([], [], color=col, lw=1.4, label=br.get("label") or "equilibria"))
+            else:
+                handles.append(Line2D([], [], color=col, marker="o", ls="none", ms=4,
+                                      label=br.get("label") or "periodic"))
+        handles += [Line2D([], [], color="k", ls="-", label="stable"), Line2D([], [], color="k", ls="--",
+                                                                            label="unstable")]
+        if any(br["kind"] == "periodic" for br in branches):
+            handles += [Line2D([], [], color="k", marker="o", ls="none", ms=4, label="stable LCO max"),
+                        Line2D([], [], color="k", marker="o", mfc="none", ls="none", ms=4, label="unstable LCO max")]
+        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    _place_labels(ax, [(sp.get("label", sp["type"]), sp["cp"], sp[y_key]) for sp in special])
     return fig
+
+
+#: Offsets (points) tried in turn for a special-point label until it collides with no other text.
+_LABEL_OFFSETS = [(4, 4), (4, -11), (-4, 4), (-4, -11), (6, 12), (6, -19), (-6, 12), (-6, -19), (12, 0), (-12, 0)]
+
+
+def _place_labels(ax, labels):
+    """Annotate points, moving each label to the first offset where it overlaps no other text.
+
+    A label that fits nowhere is left out (the marker stays; tables and the interactive figure
+    carry every point).
+    """
+    if not labels:
+        return
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    fig = ax.figure
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    fig.canvas.draw()  # settle the layout so extents are final
+    r = fig.canvas.get_renderer()
+    taken = [t.get_window_extent(r) for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+    for text, x, y in labels:
+        for dx, dy in _LABEL_OFFSETS:
+            a = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=8,
+                            ha="left" if dx >= 0 else "right")
+            bb = a.get_window_extent(r)
+            box = ax.get_window_extent(r)
+            inside = box.contains(bb.x0, bb.y0) and box.contains(bb.x1, bb.y1)
+            if inside and not any(bb.overlaps(o) for o in taken):
+                taken.append(bb)
+                break
+            a.remove()
 
 def branches_for_plot(study, y_key="alpha_deg"):
     eqp = study.equilibrium_points()
