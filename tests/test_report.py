@@ -237,3 +237,15 @@ def test_interactive_bifurcation_conventions():
     sp = [t for t in fig.data if t.name == "special points"][0]
     assert any("HB" in h and "supercritical" in h for h in sp.hovertext)
     assert any(s["type"] == "rect" for s in fig.layout.shapes)  # validity window shaded
+
+
+def test_column_table_lists_each_column_once(tmp_path):
+    dp = DataProducts(tmp_path)
+    for i in range(6):
+        dp.write(f"branch_{i}.csv", pd.DataFrame({"alpha_deg": [1.0], "stable": [True]}), "demo")
+    dp.write("other.csv", pd.DataFrame({"period_s": [2.0]}), "demo")
+    t = dp.column_table()
+    assert list(t["column"]) == ["alpha [deg]", "period [s]", "stable [-]"]
+    assert t.set_index("column").loc["alpha [deg]", "files"].startswith("6 files, e.g. branch_0.csv")
+    assert t.set_index("column").loc["period [s]", "files"] == "other.csv"
+    assert len(dp.dictionary()) == 13  # the full listing keeps every file and column

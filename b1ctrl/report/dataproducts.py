@@ -255,6 +255,8 @@ class DataProducts:
     def column_table(self) -> pd.DataFrame:
         """One row per distinct column header and meaning, with the files that have it (report appendix).
 
+        More than four files are summarised as a count and three examples.
+
         Returns
         -------
         DataFrame
@@ -262,7 +264,12 @@ class DataProducts:
         d = self.dictionary()
         if not len(d):
             return pd.DataFrame(columns=["column", "meaning", "files"])
-        g = d.groupby(["column", "meaning"], sort=True)["file"].apply(lambda f: ", ".join(dict.fromkeys(f)))
+        def files(f):
+            f = list(dict.fromkeys(f))
+            # long lists belong to data_dictionary.csv; the appendix names a few and the count
+            return ", ".join(f) if len(f) <= 4 else f"{len(f)} files, e.g. {', '.join(f[:3])}"
+
+        g = d.groupby(["column", "meaning"], sort=True)["file"].apply(files)
         return g.reset_index().rename(columns={"file": "files"})
 
     def file_table(self) -> pd.DataFrame:
