@@ -209,13 +209,18 @@ def test_paper_vs_workbench_has_a_reason_everywhere(paper):
         assert fmt_number(a, 2) in hopf["workbench"]
     if hopf["agrees"] == "no":
         assert "calibration target not met" in hopf["reason"] and fmt_number(hb["alpha_com_deg"].iloc[0], 2) in hopf["reason"]
-    # the csv written by the job is the same table
-    pd.testing.assert_frame_equal(pd.read_csv(out / "paper_vs_workbench.csv", keep_default_na=False),
+    # the csv written by the job is the same table (its headers carry units: 'name [unit]')
+    pd.testing.assert_frame_equal(_plain_headers(pd.read_csv(out / "paper_vs_workbench.csv", keep_default_na=False)),
                                   pvw.astype(str), check_dtype=False)
+
+
+def _plain_headers(df):
+    """Column names without their ' [unit]' suffix (the job's CSVs have unit headers)."""
+    return df.rename(columns=lambda c: re.sub(r"\s*\[[^\]]*\]$", "", c))
 
 
 def test_report_crosscheck_table_has_no_duplicates(paper):
     out, _ = paper
-    cr = pd.read_csv(out / "crosscheck.csv")
+    cr = _plain_headers(pd.read_csv(out / "crosscheck.csv"))
     assert not cr.duplicated(subset=["model", "type", "continuation_cp"]).any()
     assert (cr.groupby("model").size() > 0).all() and {"C0", "C1", "C2", "C2+SCAS-C0"} <= set(cr["model"])

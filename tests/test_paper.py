@@ -102,7 +102,7 @@ def test_pdf_bookmarks_and_running_header(paper):
 
 
 #: CSV files of the main job with formats owned elsewhere (not yet in the unit-header data dictionary).
-FOREIGN_FORMATS = ("schedule_", "control_laws_", "findings.csv", "uncertainty_samples.csv")
+FOREIGN_FORMATS = ("schedule_",)
 
 
 def test_every_csv_has_units_and_no_machine_path(paper):
@@ -123,7 +123,7 @@ def test_every_csv_has_units_and_no_machine_path(paper):
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     for p in csvs:
         if p.name.startswith(FOREIGN_FORMATS):
-            continue  # formats documented on their own (gain schedules, control-law, findings, sweep files)
+            continue  # the gain schedules have their own documented format (docs/control_laws.md)
         df = pd.read_csv(p)
         bad = [c for c in df.columns if not HEADER_RE.match(c)]
         assert not bad, (p.name, bad)

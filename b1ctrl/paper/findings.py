@@ -372,8 +372,8 @@ def findings(r):
             "uncertainty",
             f"Under model uncertainty ({s['tasks']} Monte Carlo samples of the flown C2, gains designed on the nominal "
             f"C0) C2+SCAS-C0 has a Hopf point in the envelope in {fmt_number(100 * s['hopf_fraction'], 0)} % of the "
-            f"samples; onset median {fmt_number(on['median'], 2)} deg, 5-95 % {fmt_number(on['p05'], 2)}.."
-            f"{fmt_number(on['p95'], 2)} deg.",
+            f"samples; onset median {fmt_number(on['median'], 2)} deg, 5-95 % range "
+            f"{fmt_range(on['p05'], on['p95'], 2, 'deg')}.",
             None, "uncertainty.summary (hopf_fraction, hopf_onset_deg)", {"hopf_fraction": s["hopf_fraction"], **on}))
     return out
 

@@ -174,17 +174,19 @@ def run_paper(out_dir="reports", quick=False, data=None):
     write_all(dp, r, fleet)
     dp.write("crosscheck.csv", cross, "linear prediction vs continuation for every equilibrium special point")
     dp.write("paper_vs_workbench.csv", pvw, "every number of Tables 3-5 beside the workbench's")
-    for name in ("margins", "hq", "flexibility"):
-        write_atomic(out / f"control_laws_{name}.csv", getattr(r.laws, name).to_csv(index=False))
-    write_atomic(out / "findings.csv", pd.DataFrame([{"key": f.key, "holds": f.holds, "sentence": f.sentence,
-                                                       "source": f.source} for f in r.findings]).to_csv(index=False))
-    write_atomic(out / "uncertainty_samples.csv", r.uncertainty.results.to_csv(index=False))
+    for name, what in (("margins", "single-loop and disk margins of every law and configuration along alpha_com"),
+                       ("hq", "short-period handling qualities (MIL-F-8785C) of every law and configuration"),
+                       ("flexibility", "flexibility margin of every law (lowest stiffness factor free of Hopf points)")):
+        dp.write(f"control_laws_{name}.csv", getattr(r.laws, name), what, cp_name="alpha_com")
+    dp.write("findings.csv", pd.DataFrame([{"key": f.key, "holds": f.holds, "sentence": f.sentence, "source": f.source}
+                                           for f in r.findings]), "the report's findings with the source of each")
+    dp.write("uncertainty_samples.csv", r.uncertainty.results, "Monte Carlo samples of the uncertainty study, one row per task")
     rep.section("Appendix: data dictionary")
     rep.text("Every CSV file this job wrote beside the report with unit headers, and every column. Headers are "
              "'name [unit]': [1] a dimensionless number, [-] a word or a flag, [SI] a model state in SI units. Branch "
              "files carry in_validity_range [-], false where alpha lies outside the data's validity window (the model "
-             "extrapolates there). The gain schedules, control_laws_*.csv, findings.csv and uncertainty_samples.csv "
-             "have their own formats.")
+             "extrapolates there). The gain schedules have their own format "
+             "(docs/control_laws.md).")
     rep.table(dp.file_table(), "CSV files")
     rep.table(dp.column_table(), "Columns of every CSV file (data_dictionary.csv lists them file by file)")
     ddict = dp.dictionary()

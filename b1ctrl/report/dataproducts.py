@@ -88,7 +88,8 @@ COLUMNS = {
     "|eta|": ("eta_norm [1]", "Euclidean norm of the generalized displacements"),
 }
 
-_SUFFIX = [("_degps", "deg/s"), ("_deg", "deg"), ("_radps", "rad/s"), ("_rad", "rad"), ("_s", "s")]
+_SUFFIX = [("_degps", "deg/s"), ("_deg", "deg"), ("_radps", "rad/s"), ("_rad", "rad"), ("_s", "s"), ("_db", "dB"),
+           ("_g_per_rad", "g/rad"), ("_pct", "%")]
 
 
 def unit_header(col: str, cp_name: str = "cp") -> tuple[str, str]:
