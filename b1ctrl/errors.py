@@ -5,7 +5,8 @@ Every error a user can cause (bad data file, bad argument, non-converged trim) d
 traceback.
 """
 
-__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError", "LimitError", "finite_number"]
+__all__ = ["B1ctrlError", "DataError", "InputError", "TrimError", "ScheduleError", "LimitError", "finite_number",
+           "float_or_none"]
 
 
 class B1ctrlError(Exception):
@@ -45,3 +46,31 @@ def finite_number(name, v, *, allow_none=False):
     if not math.isfinite(f):
         raise InputError(f"{name} must be finite, got {v!r}")
     return f
+
+
+def float_or_none(v):
+    """``v`` as a float, or None where it is missing, not a number or NaN (JSON and Parquet nulls).
+
+    Parameters
+    ----------
+    v : object
+        The value.
+
+    Returns
+    -------
+    float or None
+
+    Examples
+    --------
+    >>> float_or_none("1.5"), float_or_none(float("nan")), float_or_none(None)
+    (1.5, None, None)
+    """
+    import math
+
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return None if math.isnan(f) else f

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from b1ctrl.errors import DataError
 
-__all__ = ["write_atomic", "read_json", "check_output_path", "json_dumps", "json_safe", "MAX_JSON_BYTES",
+__all__ = ["check_regular_file", "write_atomic", "read_json", "check_output_path", "json_dumps", "json_safe", "MAX_JSON_BYTES",
            "MAX_JSON_DEPTH"]
 
 #: Largest JSON file :func:`read_json` accepts, bytes (a data file is a few kB).
@@ -190,6 +190,42 @@ def write_atomic(path, text: str | bytes) -> Path:
     return path
 
 
+def check_regular_file(path, max_bytes: int, *, error=DataError, what: str = "file", hint: str = "") -> os.stat_result:
+    """Refuse a missing, unreadable, non-regular (FIFO, device, directory) or oversized input file.
+
+    Checked on the path's ``stat`` before it is opened, so a FIFO can never block a read.
+
+    Parameters
+    ----------
+    path : Path
+        The input file.
+    max_bytes : int
+        Largest accepted size.
+    error : type
+        The :class:`~b1ctrl.errors.B1ctrlError` subclass raised.
+    what : str
+        What the file is, for the messages ("table", "schedule", ...).
+    hint : str
+        Appended to the "not found" message (how to create the file, where it was named).
+
+    Returns
+    -------
+    os.stat_result
+    """
+    path = Path(path)
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise error(f"{path}: file not found{hint}") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read {what} ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(f"{path}: not a regular file; a {what} must be a plain file")
+    if st.st_size > max_bytes:
+        raise error(f"{path.name}: {st.st_size} bytes, larger than the {max_bytes} accepted for a {what}")
+    return st
+
+
 def read_json(path, missing_hint=""):
     """Parse a JSON file; :class:`DataError` names the file (and line/column of a syntax error).
 
@@ -205,16 +241,7 @@ def read_json(path, missing_hint=""):
         Appended to the "file not found" message (e.g. what the file is for).
     """
     path = Path(path)
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise DataError(f"{path}: file not found{missing_hint}") from None
-    except OSError as exc:
-        raise DataError(f"{path}: cannot read ({exc.strerror})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise DataError(f"{path}: not a regular file")
-    if st.st_size > MAX_JSON_BYTES:
-        raise DataError(f"{path.name}: {st.st_size} bytes, larger than the {MAX_JSON_BYTES} accepted for a JSON file")
+    check_regular_file(path, MAX_JSON_BYTES, what="JSON file", hint=missing_hint)
     try:
         raw = path.read_bytes().decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:

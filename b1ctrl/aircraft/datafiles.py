@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from b1ctrl.errors import DataError
-from b1ctrl.fileio import read_json, write_atomic
+from b1ctrl.fileio import check_regular_file, read_json, write_atomic
 
 __all__ = [
     "AircraftData",
@@ -322,18 +322,7 @@ def _table_path(ddir: Path, rel, where) -> Path:
 
 
 def _check_regular(path: Path, where):
-    import stat as _stat
-
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise DataError(f"{path}: file not found ({where})") from None
-    except OSError as exc:
-        raise DataError(f"{path}: cannot read ({exc.strerror})") from None
-    if not _stat.S_ISREG(st.st_mode):
-        raise DataError(f"{path}: not a regular file ({where}); a table must be a plain CSV file")
-    if st.st_size > MAX_TABLE_BYTES:
-        raise DataError(f"{path.name}: {st.st_size} bytes, larger than the {MAX_TABLE_BYTES} accepted for a table")
+    check_regular_file(path, MAX_TABLE_BYTES, what="table", hint=f" ({where})")
 
 
 _TEXT_SECTIONS = ("units", "sign_conventions", "provenance")

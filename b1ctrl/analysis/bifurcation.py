@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from b1ctrl import continuation as cn
-from b1ctrl.errors import InputError
+from b1ctrl.errors import InputError, float_or_none
 
 __all__ = ["Problem", "BifurcationStudy", "system_problem", "open_loop_problem", "closed_loop_problem", "run_bifurcation"]
 
@@ -147,8 +147,8 @@ class BifurcationStudy:
             x = np.asarray(r["x"], dtype=float)
             out.append({
                 "type": r["type"], "cp": math.degrees(r["p"]), "alpha_deg": math.degrees(x[0]),
-                "q_degps": math.degrees(x[1]), "period_s": _num(r.get("period")), "l1": _num(r.get("l1")),
-                "residual": _num(r.get("residual")), "branch": "equilibrium",
+                "q_degps": math.degrees(x[1]), "period_s": float_or_none(r.get("period")), "l1": float_or_none(r.get("l1")),
+                "residual": float_or_none(r.get("residual")), "branch": "equilibrium",
             })
         for label, po, _parent in self.periodic:
             amp = po.points["amplitude"].to_numpy() if "amplitude" in po.points else None
@@ -163,7 +163,7 @@ class BifurcationStudy:
                 out.append({
                     "type": r["type"], "cp": math.degrees(r["p"]), "alpha_deg": amax,
                     "q_degps": (math.degrees(po.points["max_q"].iloc[i]) if i is not None else None),
-                    "period_s": _num(r.get("period")), "l1": None, "residual": _num(r.get("residual")),
+                    "period_s": float_or_none(r.get("period")), "l1": None, "residual": float_or_none(r.get("residual")),
                     "branch": label,
                 })
         return out
@@ -203,16 +203,6 @@ def _isnan(v):
         return v is None or (isinstance(v, float) and math.isnan(v))
     except TypeError:
         return False
-
-
-def _num(v):
-    if v is None:
-        return None
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return None if math.isnan(f) else f
 
 
 def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=4, max_points_po=200,

@@ -85,7 +85,7 @@ from pathlib import Path
 import numpy as np
 
 from b1ctrl.errors import B1ctrlError, ScheduleError
-from b1ctrl.fileio import write_atomic
+from b1ctrl.fileio import check_regular_file, write_atomic
 
 __all__ = ["GainSchedule", "SCHEMA", "INTERPOLATIONS", "META_SUFFIX", "gain_column", "u_trim_column",
            "y_trim_column", "meta_path"]
@@ -594,21 +594,10 @@ class GainSchedule:
 
 def _read_verified(path: Path, law) -> tuple:
     """Read a schedule CSV and its sidecar and verify schema, checksums and law; returns (meta, body lines)."""
-    import stat as _stat
-
     from b1ctrl.laws.definitions import LAWS
 
     hint = f"create it with 'b1ctrl schedule --law ... --out {path}'"
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise ScheduleError(f"{path}: schedule file not found; {hint}") from None
-    except OSError as exc:
-        raise ScheduleError(f"{path}: cannot read schedule ({exc.strerror})") from None
-    if not _stat.S_ISREG(st.st_mode):
-        raise ScheduleError(f"{path}: not a regular file")
-    if st.st_size > MAX_SCHEDULE_BYTES:
-        raise ScheduleError(f"{path}: {st.st_size} bytes, larger than the {MAX_SCHEDULE_BYTES} accepted")
+    check_regular_file(path, MAX_SCHEDULE_BYTES, error=ScheduleError, what="schedule file", hint=f"; {hint}")
     try:
         raw = path.read_bytes()
         text = raw.decode("utf-8")

@@ -15,6 +15,8 @@ import time
 
 import numpy as np
 
+from b1ctrl.errors import float_or_none
+
 __all__ = ["RECORD_FIELDS", "run_task"]
 
 #: Columns of every record besides the ``p_<name>`` inputs (see :mod:`b1ctrl.sweep.store` for types).
@@ -157,12 +159,4 @@ def _study(task):
     return out
 
 
-def _r(v):
-    """A float or None (NaN and missing values become None: JSON and Parquet nulls)."""
-    if v is None:
-        return None
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return None
-    return None if math.isnan(f) else f
+_r = float_or_none  # NaN and missing values become None: JSON and Parquet nulls
