@@ -33,13 +33,12 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from b1ctrl.errors import InputError
+from b1ctrl.errors import InputError, finite_number
 from b1ctrl.sweep.perturb import check_target
 
 __all__ = ["SPEC_SCHEMA", "GridAxis", "Perturbation", "SweepSpec", "load_spec", "parse_vary", "task_key"]
@@ -50,14 +49,7 @@ _CONFIGS = ("C0", "C1", "C2")
 _LAWS = ("scas-c0", "scas-c1")
 
 
-def _num(name, v):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(f):
-        raise InputError(f"{name} must be finite, got {v!r}")
-    return f
+_num = finite_number  # the package's one finite-number check
 
 
 @dataclass(frozen=True)
