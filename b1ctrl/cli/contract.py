@@ -43,6 +43,23 @@ def _describe(key):
     return f"{span}{' ' + unit if unit else ''}"
 
 
+def finite_float(text):
+    """argparse type: a finite float (rejects nan, inf and non-numbers with a clear message).
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    """
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
 def bounded_float(key):
     """argparse type: a finite float inside ``RANGES[key]``.
 
@@ -54,12 +71,7 @@ def bounded_float(key):
     lo, hi, open_lo, unit = RANGES[key]
 
     def conv(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+        v = finite_float(text)
         if (v <= lo if open_lo else v < lo) or v > hi:
             raise argparse.ArgumentTypeError(f"{text} outside the accepted range: must be {_describe(key)}")
         return v

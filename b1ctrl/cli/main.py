@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from b1ctrl.cli.contract import bounded_float, bounded_int
+from b1ctrl.cli.contract import bounded_float, bounded_int, finite_float
 from b1ctrl.errors import B1ctrlError
 
 __all__ = ["main", "build_parser"]
@@ -38,15 +38,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"b1ctrl: error: {message} (see '{self.prog} --help')\n")
 
 
-def finite_float(text):
-    """argparse type: a finite float (rejects nan, inf and non-numbers with a clear message)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return v
 
 
 def positive_float(text):
