@@ -70,27 +70,50 @@ class _NaturalSplineTable:
     def __init__(self, alpha_rad, values):
         from scipy.interpolate import CubicSpline
 
+        from b1ctrl.interp import PiecewisePolynomial
+
         self.a0 = float(alpha_rad[0])
         self.a1 = float(alpha_rad[-1])
         self.spline = CubicSpline(alpha_rad, values, axis=0, bc_type="natural")
-        self.d1 = self.spline.derivative(1)
+        # the right-hand side evaluates the table millions of times in a simulation: fast pieces
+        self._pp = PiecewisePolynomial(self.spline)
         self.v_lo, self.v_hi = self.spline(self.a0), self.spline(self.a1)
-        self.s_lo, self.s_hi = self.d1(self.a0), self.d1(self.a1)
+        d1 = self.spline.derivative(1)
+        self.s_lo, self.s_hi = d1(self.a0), d1(self.a1)
 
-    def __call__(self, alpha):
-        """Values and alpha-derivatives, shapes (k, ncol)."""
-        a = np.atleast_1d(np.asarray(alpha, dtype=float))
-        ac = np.clip(a, self.a0, self.a1)
-        v = self.spline(ac)
-        d = self.d1(ac)
+    def _extend(self, a, v, d):
         lo = a < self.a0
         hi = a > self.a1
         if lo.any():
             v[lo] = self.v_lo + np.outer(a[lo] - self.a0, self.s_lo)
-            d[lo] = self.s_lo
+            if d is not None:
+                d[lo] = self.s_lo
         if hi.any():
             v[hi] = self.v_hi + np.outer(a[hi] - self.a1, self.s_hi)
-            d[hi] = self.s_hi
+            if d is not None:
+                d[hi] = self.s_hi
+
+    def values_point(self, a):
+        """Values only at one float ``a``, shape (ncol,) (the single-point right-hand side)."""
+        if a < self.a0:
+            return self.v_lo + (a - self.a0) * self.s_lo
+        if a > self.a1:
+            return self.v_hi + (a - self.a1) * self.s_hi
+        return self._pp(a)
+
+    def values(self, alpha):
+        """Values only, shape (k, ncol) (the right-hand side needs no derivatives)."""
+        a = np.atleast_1d(np.asarray(alpha, dtype=float))
+        v = self._pp(a)
+        self._extend(a, v, None)
+        return v
+
+    def __call__(self, alpha):
+        """Values and alpha-derivatives, shapes (k, ncol)."""
+        a = np.atleast_1d(np.asarray(alpha, dtype=float))
+        v = self._pp(a)
+        d = self._pp(a, 1)
+        self._extend(a, v, d)
         return v, d
 
 
@@ -158,6 +181,15 @@ class Aircraft:
             self.G_eta = G[:, 6:6 + nm]
             self.G_etad = G[:, 6 + nm:6 + 2 * nm]
             self.s_eta = self.qbar * self.S * self.c / self.mgen  # 1/s^2 per unit coefficient
+            ch = self.chat
+            # Eqs. (4)-(6) regrouped for the right-hand side: the elastic C_Z/C_M increments and the
+            # generalized force are linear in [eta; eta_dot] and in the basis [1, a, d, dcv, chat q]
+            # (the frequencies, which stiffness studies change in place, stay out of these)
+            self._W_el = np.vstack([np.concatenate([self.Z_eta, ch * self.Z_etad]),
+                                    np.concatenate([self.M_eta, ch * self.M_etad])])
+            self._G_basis = np.column_stack([self.g0, self.ga, self.gd, self.gcv, self.gq])
+            self._G_el = np.hstack([self.G_eta, ch * self.G_etad])
+            self._g_adot = ch * self.gad
             self.states = ["alpha", "q"] + [f"eta{i + 1}" for i in range(nm)] + [f"eta{i + 1}_dot" for i in range(nm)]
         else:
             self.n_modes = 0
@@ -241,19 +273,20 @@ class Aircraft:
         return X, np.broadcast_to(U, (2, X.shape[1])), single
 
     def _aero(self, X, U):
-        """Total C_Z and C_M of Eqs. (4)-(5) (rigid tables + elastic terms) and the table values."""
-        a, q = X[0], X[1]
+        """Total C_Z and C_M of Eqs. (4)-(5) (rigid tables + elastic terms) on validated columns."""
+        CZM, _ = self._aero_basis(X, U)
+        return CZM[0], CZM[1]
+
+    def _aero_basis(self, X, U):
+        """``[C_Z; C_M]`` (2, k) and the basis ``[1, a, d, dcv, chat q]`` (5, k) of Eqs. (4)-(5)."""
+        a = X[0]
         self._check_alpha(a)
-        v, _ = self.table(a)
-        d, dcv = U[0], U[1]
-        CZ = v[:, 0] + v[:, 1] * a + v[:, 2] * d + v[:, 3] * dcv + self.chat * v[:, 4] * q
-        CM = v[:, 5] + v[:, 6] * a + v[:, 7] * d + v[:, 8] * dcv + self.chat * v[:, 9] * q
+        v = self.table.values(a)  # (k, 10): CZ0, CZ_alpha, CZ_d, CZ_cv, CZ_q, then the CM columns
+        basis = np.vstack((np.ones_like(a), a, U[0], U[1], self.chat * X[1]))
+        CZM = np.einsum("kij,jk->ik", v.reshape(-1, 2, 5), basis)
         if self.flexible:
-            nm = self.n_modes
-            eta, etad = X[2:2 + nm], X[2 + nm:2 + 2 * nm]
-            CZ = CZ + self.Z_eta @ eta + self.chat * (self.Z_etad @ etad)
-            CM = CM + self.M_eta @ eta + self.chat * (self.M_etad @ etad)
-        return CZ, CM
+            CZM += self._W_el @ X[2:]
+        return CZM, basis
 
     def coefficients(self, x, u):
         """Total ``C_Z`` and ``C_M`` at ``(x, u)`` (vectorized over the trailing axis of ``x``)."""
@@ -281,26 +314,58 @@ class Aircraft:
         """
         self._check_xu(x, u)
         X, U, single = self._columns(x, u)
-        a, q = X[0], X[1]
-        d, dcv = U[0], U[1]
-        CZ, CM = self._aero(X, U)
-        out = np.empty_like(X)
+        if single:
+            return self.rhs_point(X[:, 0], U[:, 0])
+        return self.rhs_columns(X, U)
+
+    def rhs_point(self, x, u):
+        """:meth:`rhs` at one point already validated: ``x`` (n,), ``u`` (2,) float arrays.
+
+        The same regrouped Eqs. (1)-(6) as :meth:`rhs_columns`, written for one point because an
+        integrator calls it millions of times and every small-array operation costs a microsecond
+        (tests/test_model.py checks both paths agree).
+        """
+        a = float(x[0])
+        if not self.extrapolate:
+            self._check_alpha(a)
+        v = self.table.values_point(a)
+        basis = np.array((1.0, a, u[0], u[1], self.chat * x[1]))
+        CZM = v.reshape(2, 5) @ basis
+        out = np.empty(self.n)
         if self.flexible:
             nm = self.n_modes
-            eta, etad = X[2:2 + nm], X[2 + nm:2 + 2 * nm]
-            adot = q + self.kz * CZ
-            Ceta = (self.g0[:, None] + self.ga[:, None] * a + self.gd[:, None] * d + self.gcv[:, None] * dcv
-                    + self.G_eta @ eta
-                    + self.chat * (self.gq[:, None] * q + self.gad[:, None] * adot + self.G_etad @ etad))
-            out[0] = adot
-            out[1] = self.km * CM + self.M_T / self.Iyy
+            xe = x[2:]
+            CZM += self._W_el @ xe
+            adot = x[1] + self.kz * CZM[0]
+            Ceta = self._G_basis @ basis + self._G_el @ xe + self._g_adot * adot
+            etad = x[2 + nm:]
             out[2:2 + nm] = etad
-            out[2 + nm:] = (-2.0 * (self.zeta * self.omega)[:, None] * etad - (self.omega ** 2)[:, None] * eta
-                            + self.s_eta[:, None] * Ceta)
+            zw = self.zeta * self.omega
+            out[2 + nm:] = self.s_eta * Ceta - 2.0 * zw * etad - self.omega * self.omega * x[2:2 + nm]
         else:
-            out[0] = q + self.kz * CZ
-            out[1] = self.km * CM + self.M_T / self.Iyy
-        return out[:, 0] if single else out
+            adot = x[1] + self.kz * CZM[0]
+        out[0] = adot
+        out[1] = self.km * CZM[1] + self.M_T / self.Iyy
+        return out
+
+    def rhs_columns(self, X, U):
+        """:meth:`rhs` on columns already validated: ``X`` (n, k), ``U`` (2, k) float arrays.
+
+        For callers that check their own arguments (the closed loop calls it on every
+        integrator step); returns (n, k).
+        """
+        CZM, basis = self._aero_basis(X, U)
+        out = np.empty_like(X, dtype=float)
+        adot = X[1] + self.kz * CZM[0]
+        out[0] = adot
+        out[1] = self.km * CZM[1] + self.M_T / self.Iyy
+        if self.flexible:
+            nm = self.n_modes
+            Ceta = self._G_basis @ basis + self._G_el @ X[2:] + self._g_adot[:, None] * adot
+            out[2:2 + nm] = X[2 + nm:]
+            out[2 + nm:] = (-2.0 * (self.zeta * self.omega)[:, None] * X[2 + nm:]
+                            - (self.omega ** 2)[:, None] * X[2:2 + nm] + self.s_eta[:, None] * Ceta)
+        return out
 
     def jacobian(self, x, u):
         """Analytic Jacobians ``A = df/dx`` and ``B = df/du``.

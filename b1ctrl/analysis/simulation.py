@@ -307,6 +307,13 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
         kw["jac"] = lambda t, x: cl.jacobian(x, math.radians(float(cmd(t))))
     t0 = time.perf_counter()
+    if method == "LSODA":
+        T, X, status, message, stats = _lsoda_outputs(rhs, kw.get("jac"), x0, t_eval, t_end, rtol, atol, max_step,
+                                                      max_steps, max_wall_s, t0)
+        return SimulationResult(t=T, x=X, state_names=list(cl.states),
+                                alpha_com_deg=np.array([float(cmd(t)) for t in T]) if ramp else np.full(T.shape, a0),
+                                status=status, message=message, wall_s=time.perf_counter() - t0, method=method,
+                                rtol=rtol, atol=atol, **stats)
     # solve_ivp's own loop, written out so that the step and wall-clock guards can stop the run
     # between steps and keep what was computed (solve_ivp offers neither)
     solver = METHODS[method](rhs, 0.0, x0, t_end, rtol=rtol, atol=atol, max_step=max_step, **kw)
@@ -350,6 +357,89 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
                             status=int(status), message=message, nfev=int(solver.nfev),
                             njev=int(getattr(solver, "njev", 0) or 0), nlu=int(getattr(solver, "nlu", 0) or 0),
                             wall_s=wall, method=method, rtol=rtol, atol=atol, steps=steps)
+
+
+def _lsoda_outputs(rhs, jac, x0, t_eval, t_end, rtol, atol, max_step, max_steps, max_wall_s, t0):
+    """LSODA driven from one output time to the next (``scipy.integrate.ode``, ``itask=1``).
+
+    solve_ivp's LSODA returns to Python after every internal step and builds a dense-output
+    object for every step that passes an output time; on a long run that bookkeeping costs as
+    much as the right-hand side. Here Python is entered only per output sample (the ramp: 20,000
+    samples for about a million steps), and the guards are checked there, so they stop the run
+    at most one output interval late. Same Fortran solver, same tolerances and Jacobian.
+
+    Returns
+    -------
+    T, X, status, message, stats
+        Sampled times and states (n, len(T)), status (0 / -1 / -2 as :func:`simulate`), message,
+        and ``nfev``, ``njev``, ``nlu`` (LSODA factorises once per Jacobian), ``steps``.
+    """
+    import time
+    import warnings
+
+    from scipy.integrate import ode
+
+    n = x0.size
+    solver = ode(rhs, jac).set_integrator("lsoda", rtol=rtol, atol=atol,
+                                          max_step=0.0 if not math.isfinite(max_step) else max_step,
+                                          nsteps=min(max_steps, 500_000))  # per output interval
+    solver.set_initial_value(x0, 0.0)
+    it = solver._integrator
+    ts, ys = [], []
+    status, message = None, ""
+    n_rec = t_eval.size
+    targets = t_eval if n_rec and t_eval[-1] >= t_end else np.append(t_eval, t_end)
+    for k, t_out in enumerate(targets.tolist()):
+        if t_out <= 0.0:
+            ts.append(0.0)
+            ys.append(x0.copy())
+            continue
+        remaining = max_steps - int(it.iwork[10])
+        if remaining < it.iwork[5]:
+            # the step guard is exact: lower this call's step limit (istate 3 re-reads the
+            # optional inputs without restarting the method)
+            it.iwork[5] = remaining
+            it.call_args[3] = 3
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            y = solver.integrate(t_out)
+        steps = int(it.iwork[10])
+        if not solver.successful() and steps >= max_steps:
+            status, message = -2, (f"step guard: stopped after {steps} steps at t = {solver.t:.6g} s of {t_end:g} s "
+                                   "(raise max_steps, loosen rtol/atol or shorten t_end)")
+            break
+        if not solver.successful():
+            why = {-1: "too many steps in one output interval", -2: "tolerances too tight for machine precision",
+                   -3: "illegal input", -4: "repeated error-test failures", -5: "repeated convergence failures",
+                   -6: "a solution component vanished with pure relative tolerance",
+                   -7: "work space too small"}.get(int(it.istate), "unknown")
+            status, message = -1, f"LSODA failed at t = {solver.t:.6g} s: {why} (istate {it.istate})"
+            break
+        if not np.all(np.isfinite(y)) or abs(y[0]) > math.pi:
+            status, message = -2, (f"the state diverged at t = {t_out:.6g} s (alpha beyond 180 deg or not finite); "
+                                   "the closed loop is unstable from this start")
+            break
+        if k < n_rec:
+            ts.append(t_out)
+            ys.append(np.array(y))
+        if t_out >= t_end:
+            status, message = 0, "reached t_end"
+            break
+        if steps >= max_steps:
+            status, message = -2, (f"step guard: stopped after {steps} steps at t = {t_out:.6g} s of {t_end:g} s "
+                                   "(raise max_steps, loosen rtol/atol or shorten t_end)")
+            break
+        if time.perf_counter() - t0 > max_wall_s:
+            status, message = -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t_out:.6g} s of "
+                                   f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
+            break
+    if status is None:
+        status, message = 0, "reached t_end"
+    T = np.array(ts, dtype=float)
+    X = np.array(ys, dtype=float).T if ys else np.zeros((n, 0))
+    stats = {"nfev": int(it.iwork[11]), "njev": int(it.iwork[12]), "nlu": int(it.iwork[12]),
+             "steps": int(it.iwork[10])}
+    return T, X, int(status), message, stats
 
 
 def _num(name, v):

@@ -90,6 +90,7 @@ class ClosedLoop:
         self.wo_idx = np.arange(npl + na, npl + na + len(self.law.washouts), dtype=int)
         self.wo_ch = np.array([j for j, _ in self.law.washouts], dtype=int)
         self.wo_w = np.array([w for _, w in self.law.washouts], dtype=float)
+        self._law_memo = None
         self._B = np.zeros((self.n, na))
         self._B[self.act_idx, np.arange(na)] = self.act_w
         self._B[self.wo_idx, self.wo_ch] = self.wo_w
@@ -172,10 +173,14 @@ class ClosedLoop:
         -------
         ndarray, shape like ``x``
         """
+        if isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0:
+            xa = np.asarray(x, dtype=float)
+            if xa.shape == (self.n,):
+                return self._rhs_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
         F = np.empty_like(X)
-        F[:self.n_plant] = self.aircraft.rhs(X[:self.n_plant], U)
+        F[:self.n_plant] = self.aircraft.rhs_columns(X[:self.n_plant], U)  # shapes checked by _split
         uc = self.command(X, p)
         F[self.act_idx] = self.act_w[:, None] * (uc - X[self.act_idx])
         if self.wo_idx.size:
@@ -184,6 +189,44 @@ class ClosedLoop:
             F[self.wo_idx] = self.wo_w[:, None] * (uc[self.wo_ch] - Z)
         F[self.i_int] = p - X[0]
         return F[:, 0] if single else F
+
+    def _law_point(self, p):
+        """``(K, u_trim, y_trim)`` at one alpha_com (rad), memoised on the last value.
+
+        A constant-command simulation asks for the same command on every call; the memo holds
+        one entry (the gains depend on alpha_com only, so a hit is exact).
+        """
+        memo = self._law_memo
+        if memo is not None and memo[0] == p:
+            return memo[1]
+        at_point = getattr(self.provider, "at_point", None)
+        if at_point is not None:
+            law = at_point(p * (180.0 / math.pi))
+        else:
+            K = np.asarray(self._K(p), dtype=float)
+            ut, yt = self._ff(p)
+            law = (K, ut[:, 0], yt[:, 0])
+        self._law_memo = (p, law)
+        return law
+
+    def _rhs_point(self, x, p):
+        """:meth:`rhs` at one point ``x`` (n,) and one command ``p`` (rad); the integrators' path."""
+        K, ut, yt = self._law_point(p)
+        ai = self.act_idx
+        xa = x[ai]
+        u = np.zeros(2)
+        u[self.act_in] = xa
+        F = np.empty(self.n)
+        npl = self.n_plant
+        F[:npl] = self.aircraft.rhs_point(x[:npl], u)
+        uc = ut - K @ (x[self.sig_idx] - yt)
+        F[ai] = self.act_w * (uc - xa)
+        if self.wo_idx.size:
+            z = x[self.wo_idx]
+            F[ai[self.wo_ch]] -= self.act_w[self.wo_ch] * z
+            F[self.wo_idx] = self.wo_w * (uc[self.wo_ch] - z)
+        F[self.i_int] = p - x[0]
+        return F
 
     def jacobian(self, x, alpha_com_rad):
         """Analytic ``df/dx`` (exact: the gains depend on alpha_com only).

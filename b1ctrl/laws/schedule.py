@@ -282,14 +282,44 @@ class GainSchedule:
                 return PchipInterpolator(a, v, axis=0)
             return CubicSpline(a, v, axis=0, bc_type="not-a-knot")
 
-        f = build(self.K)
+        from b1ctrl.interp import PiecewisePolynomial
+
+        # evaluated on every right-hand-side call of a simulation: the fast piecewise evaluator
+        # (same pieces as scipy's; arguments are clipped to the breakpoints before the call)
+        f = PiecewisePolynomial(build(self.K))
         self._f = f
-        self._df = f.derivative(1)
+        self._df = lambda a: f(a, 1)
         m = len(self.commands)
         self._m = m
-        g = build(np.concatenate([self.u_trim, self.y_trim], axis=1))   # same method as the gains
+        g = PiecewisePolynomial(build(np.concatenate([self.u_trim, self.y_trim], axis=1)))   # same method as the gains
         self._g = g
-        self._dg = g.derivative(1)
+        self._dg = lambda a: g(a, 1)
+        # gains and feed-forward in one table for the one-point path (columns are interpolated
+        # independently, so the values equal those of _f and _g)
+        N = a.size
+        self._nK = self.K[0].size
+        self._fg = PiecewisePolynomial(build(np.concatenate(
+            [self.K.reshape(N, -1), self.u_trim, self.y_trim], axis=1)))
+        self._lo, self._hi = float(a[0]), float(a[-1])
+
+    def at_point(self, alpha_com_deg: float):
+        """``(K, u_trim, y_trim)`` at one ``alpha_com`` (deg, a float), clipped like :meth:`gains`.
+
+        The integrators' path: one piecewise evaluation for all three.
+
+        Parameters
+        ----------
+        alpha_com_deg : float
+            Commanded angle of attack, deg.
+
+        Returns
+        -------
+        (ndarray (m, p), ndarray (m,), ndarray (p,))
+        """
+        a = min(max(float(alpha_com_deg), self._lo), self._hi)
+        v = self._fg(a)
+        nK, m = self._nK, self._m
+        return v[:nK].reshape(self.K.shape[1:]), v[nK:nK + m], v[nK + m:]
 
     @property
     def range_deg(self) -> tuple:

@@ -1,0 +1,73 @@
+"""The one-point fast paths (piecewise tables, aircraft and closed-loop right-hand sides, LSODA
+driven per output sample) agree with the column paths and scipy."""
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
+
+import b1ctrl
+from b1ctrl.analysis.simulation import Ramp, simulate
+from b1ctrl.interp import PiecewisePolynomial
+from b1ctrl.laws import closed_loop, design_schedule
+
+
+@pytest.mark.parametrize("kind", ["cubic", "pchip", "linear"])
+def test_piecewise_polynomial_equals_scipy(kind):
+    rng = np.random.default_rng(3)
+    x = np.sort(rng.uniform(-1, 2, 9))
+    y = rng.normal(size=(9, 3, 2))
+    sp = {"cubic": CubicSpline(x, y, axis=0), "pchip": PchipInterpolator(x, y, axis=0),
+          "linear": make_interp_spline(x, y, k=1, axis=0)}[kind]
+    pp = PiecewisePolynomial(sp)
+    pts = np.concatenate([rng.uniform(x[0], x[-1], 50), x])
+    for nu in (0, 1):
+        ref = sp(pts, nu)
+        np.testing.assert_allclose(pp(pts, nu), ref, rtol=1e-12, atol=1e-12)
+        for a, r in zip(pts[:10], ref[:10]):
+            np.testing.assert_allclose(pp(float(a), nu), r, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(pp(pts[:1], nu), ref[:1], rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError):
+        pp(0.0, 2)
+
+
+@pytest.mark.parametrize("config", ["C0", "C2"])
+def test_aircraft_point_rhs_equals_columns(config):
+    ac = b1ctrl.aircraft(config)
+    rng = np.random.default_rng(1)
+    X = rng.normal(0, 0.05, (ac.n, 40))
+    X[0] = np.radians(rng.uniform(-25, 35, 40))   # inside and outside the tables (extrapolation)
+    U = np.radians(rng.uniform(-20, 10, (2, 40)))
+    cols = ac.rhs(X, U)
+    for k in range(40):
+        np.testing.assert_allclose(ac.rhs(X[:, k], U[:, k]), cols[:, k], rtol=1e-12, atol=1e-12)
+
+
+def test_closed_loop_point_rhs_equals_columns():
+    c0, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C2")
+    cl = closed_loop(c2, "scas-c0", schedule=design_schedule("scas-c0", c0, alpha_com_deg=np.arange(-10, 20.1, 1.0)))
+    x, _ = cl.trim(12.0)
+    rng = np.random.default_rng(2)
+    for a_deg in (-15.0, -10.0, 3.3, 12.0, 12.0, 19.7, 20.0, 26.0):   # repeated: the gain memo
+        xx = x + rng.normal(0, 0.01, x.size)
+        p = math.radians(a_deg)
+        np.testing.assert_allclose(cl.rhs(xx, p), cl.rhs(xx[:, None], np.array([p]))[:, 0], rtol=1e-12, atol=1e-12)
+
+
+def test_lsoda_per_output_matches_tight_reference_and_guards():
+    c0 = b1ctrl.aircraft("C0")
+    cl = closed_loop(c0, "scas-c0", "on-the-fly")
+    r = simulate(cl, alpha_com_deg=5.0, t_end=20.0, perturb={"alpha": 0.02}, rtol=1e-9, atol=1e-11)
+    ref = simulate(cl, alpha_com_deg=5.0, t_end=20.0, perturb={"alpha": 0.02}, method="DOP853", rtol=1e-11,
+                   atol=1e-13)
+    assert r.status == 0 and r.t.size == ref.t.size and r.nfev > 0 and r.steps > 0
+    np.testing.assert_allclose(r.x, ref.x, atol=1e-7)
+    # a ramp passes through the one-point path with a changing command
+    rr = simulate(cl, ramp=Ramp(4.0, 4.5, 0.05), rtol=1e-9, atol=1e-11)
+    rref = simulate(cl, ramp=Ramp(4.0, 4.5, 0.05), method="DOP853", rtol=1e-11, atol=1e-13)
+    assert rr.status == 0 and abs(rr.t[-1] - 10.0) < 1e-9 and rr.t.size == rref.t.size
+    np.testing.assert_allclose(rr.x, rref.x, atol=1e-7)
+    np.testing.assert_allclose(rr.alpha_com_deg, rref.alpha_com_deg, atol=1e-12)
+    # the step guard stops exactly at its count and keeps the samples so far
+    g = simulate(cl, alpha_com_deg=5.0, t_end=100.0, perturb={"alpha": 0.01}, max_steps=37)
+    assert g.status == -2 and g.steps == 37 and "step guard" in g.message and 0 < g.t.size
