@@ -96,3 +96,38 @@ def test_twopar_errors():
         cn.fold_curve(cusp, 3.0, 3.0)
     with pytest.raises(ContinuationError, match="no fold point"):
         cn.fold_curve(lambda x, a, b: np.array([x[0] - a + b]), ([0.0], 0.0), 0.0)
+
+
+def test_dav_block_jac_equals_point_jac():
+    """A user jac that takes state columns is called once per dAv; same result as point calls."""
+    from b1ctrl.continuation.testfunctions import FunctionSystem as System
+
+    def f(x, p1, p2):
+        return np.array([p1 * x[0] - x[1] ** 3 + p2 * x[0] * x[1], x[0] ** 2 * x[1] - p2 * x[1]])
+
+    def jac_cols(x, p1, p2):
+        x = np.asarray(x, float)
+        X = x[:, None] if x.ndim == 1 else x
+        J = np.empty((X.shape[1], 2, 2))
+        J[:, 0, 0] = p1 + p2 * X[1]
+        J[:, 0, 1] = -3 * X[1] ** 2 + p2 * X[0]
+        J[:, 1, 0] = 2 * X[0] * X[1]
+        J[:, 1, 1] = X[0] ** 2 - p2
+        return J[0] if x.ndim == 1 else J
+
+    calls = {"n": 0}
+
+    def jac_point(x, p1, p2):
+        calls["n"] += 1
+        return jac_cols(np.asarray(x, float).reshape(2), p1, p2)
+
+    x, pr, v = np.array([0.3, -0.7]), np.array([0.2, 1.1]), np.array([0.6, 0.8])
+    a = System(f, 2, 2, jac=jac_cols).dAv(x, pr, v)
+    sp = System(f, 2, 2, jac=jac_point)
+    b = sp.dAv(x, pr, v)
+    # analytic d(J v)/d(x, p1, p2)
+    ref = np.array([[pr[1] * v[1], pr[1] * v[0] - 6 * x[1] * v[1], v[0], x[1] * v[0] + x[0] * v[1]],
+                    [2 * x[1] * v[0] + 2 * x[0] * v[1], 2 * x[0] * v[0], 0.0, -v[1]]])
+    np.testing.assert_allclose(a, ref, atol=1e-7)
+    np.testing.assert_allclose(b, ref, atol=1e-7)
+    assert sp._jac_cols is False and calls["n"] > 2 * 2

@@ -72,6 +72,7 @@ class FunctionSystem:
         self.vectorized = bool(vectorized)
         self._probed = self.vectorized
         self._auto = False  # vectorized by detection, not by declaration
+        self._jac_cols = None  # does the user jac take state columns? (probed on first use)
         self.nfev = 0
 
     # ------------------------------------------------------------------ evaluation
@@ -151,6 +152,29 @@ class FunctionSystem:
             J[:, cols] = (Y[:, :k] - Y[:, k:]) / (2.0 * h)
         return J
 
+    def jac_columns(self, X, pr):
+        """User ``jac`` at the columns of ``X`` (n, k) with one parameter vector: (k, n, n).
+
+        A ``jac`` that accepts an (n, k) state and returns (k, n, n) is called once (checked on
+        the first use against point calls, silent fallback to point calls otherwise).
+        """
+        n, k = self.n, X.shape[1]
+        args = [float(v) for v in pr]
+        if self._jac_cols is None:
+            self._jac_cols = False
+            if k >= 2:
+                try:
+                    Jb = np.asarray(self.user_jac(X[:, :2], *args), dtype=float)
+                    J0 = np.asarray(self.user_jac(X[:, 0], *args), dtype=float).reshape(n, n)
+                    J1 = np.asarray(self.user_jac(X[:, 1], *args), dtype=float).reshape(n, n)
+                    self._jac_cols = bool(Jb.shape == (2, n, n) and np.allclose(Jb[0], J0, rtol=1e-12, atol=0)
+                                          and np.allclose(Jb[1], J1, rtol=1e-12, atol=0))
+                except Exception:  # noqa: BLE001 - any failure means: not column-capable
+                    self._jac_cols = False
+        if self._jac_cols:
+            return np.asarray(self.user_jac(X, *args), dtype=float).reshape(k, n, n)
+        return np.stack([np.asarray(self.user_jac(X[:, j], *args), dtype=float).reshape(n, n) for j in range(k)])
+
     # ------------------------------------------------------------------ second derivatives
     def dAv(self, x, pr, v):
         """Derivative of ``f_x(x, pr) v`` with respect to ``(x, pr)``, shape (n, n + m).
@@ -166,7 +190,13 @@ class FunctionSystem:
         h = _H2 * np.maximum(1.0, np.abs(u))
         if self.user_jac is not None:
             out = np.empty((n, N))
-            for k in range(N):
+            # the n state directions share the parameters: one block call of a jac that takes
+            # columns (probed once), else 2n point calls
+            hx = h[:n]
+            Xs = np.concatenate([x[:, None] + np.diag(hx), x[:, None] - np.diag(hx)], axis=1)
+            Js = self.jac_columns(Xs, u[n:])
+            out[:, :n] = ((Js[:n] - Js[n:]) @ v).T / (2.0 * hx)
+            for k in range(n, N):
                 up = u.copy(); up[k] += h[k]
                 um = u.copy(); um[k] -= h[k]
                 out[:, k] = (np.asarray(self.user_jac(up[:n], *up[n:])) @ v
