@@ -26,6 +26,15 @@ def write_synthetic_elastic(ddir, seed=0, scale=1.0):
     write_csv_table(ddir / "aero_elastic.csv", cols, units)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _one_blas_thread():
+    """The suite runs with one BLAS thread, as the command line does (b1ctrl.runtime)."""
+    from b1ctrl.runtime import limit_blas_threads
+
+    with limit_blas_threads(1):
+        yield
+
+
 @pytest.fixture
 def synthetic_dir(tmp_path):
     """Copy of the bundled data with synthetic elastic coefficients."""

@@ -412,6 +412,7 @@ def main(argv=None):
     import matplotlib
 
     from b1ctrl.cli.contract import check, check_outputs, resolve_defaults
+    from b1ctrl.runtime import limit_blas_threads
 
     matplotlib.use("Agg")  # headless: the only place a backend is chosen
     parser = build_parser()
@@ -425,7 +426,8 @@ def main(argv=None):
             check(args)
             resolve_defaults(args)
             check_outputs(args)
-            args.func(args)
+            with limit_blas_threads():  # small matrices, processes in parallel (b1ctrl.runtime)
+                args.func(args)
             sys.stdout.flush()
         _warning_note([w for w in caught if issubclass(w.category, (RuntimeWarning, UserWarning))
                        and not issubclass(w.category, DeprecationWarning)])

@@ -98,7 +98,9 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog = Progress(12)
     r = PaperResults()
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
-    pool = ProcessPoolExecutor(max_workers=1)
+    from b1ctrl.runtime import limit_blas_threads
+
+    pool = ProcessPoolExecutor(max_workers=1, initializer=limit_blas_threads)
     ramp_future = pool.submit(ramp_job, data, quick)
     prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp started in a worker process")
     r.rigid = rigid_study(rep, data=fleet)
