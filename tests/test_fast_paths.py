@@ -71,3 +71,40 @@ def test_lsoda_per_output_matches_tight_reference_and_guards():
     # the step guard stops exactly at its count and keeps the samples so far
     g = simulate(cl, alpha_com_deg=5.0, t_end=100.0, perturb={"alpha": 0.01}, max_steps=37)
     assert g.status == -2 and g.steps == 37 and "step guard" in g.message and 0 < g.t.size
+
+
+@pytest.mark.parametrize("config", ["C0", "C2"])
+def test_aircraft_point_jacobian_equals_columns(config):
+    ac = b1ctrl.aircraft(config)
+    rng = np.random.default_rng(4)
+    X = rng.normal(0, 0.05, (ac.n, 12))
+    X[0] = np.radians(rng.uniform(-25, 35, 12))
+    U = np.radians(rng.uniform(-20, 10, (2, 12)))
+    A, B = ac.jacobian(X, U)
+    for k in range(12):
+        a, b = ac.jacobian(X[:, k], U[:, k])
+        np.testing.assert_allclose(a, A[k], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(b, B[k], rtol=1e-12, atol=1e-12)
+    if config == "C2":   # the frequencies may be changed in place by stiffness studies
+        ac.omega = 0.7 * ac.omega
+        A, _ = ac.jacobian(X, U)
+        np.testing.assert_allclose(ac.jacobian(X[:, 0], U[:, 0])[0], A[0], rtol=1e-12, atol=1e-12)
+
+
+def test_closed_loop_point_jacobian_and_dfdp_equal_columns():
+    c0, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C2")
+    for law, ac in (("scas-c0", c2), ("scas-c0", c0)):
+        cl = closed_loop(ac, law, schedule=design_schedule(law, c0, alpha_com_deg=np.arange(-10, 20.1, 1.0)))
+        x, _ = cl.trim(12.0)
+        rng = np.random.default_rng(5)
+        for a_deg in (-15.0, 3.3, 12.0, 19.99, 26.0):
+            xx = x + rng.normal(0, 0.01, x.size)
+            p = math.radians(a_deg)
+            np.testing.assert_allclose(cl.jacobian(xx, p), cl.jacobian(xx[:, None], np.array([p]))[0],
+                                       rtol=1e-11, atol=1e-11)
+            np.testing.assert_allclose(cl.dfdp(xx, p), cl.dfdp(xx[:, None], np.array([p]))[:, 0],
+                                       rtol=1e-11, atol=1e-11)
+            # and against central differences of the right-hand side
+            h = 1e-7
+            fd = (cl.rhs(xx, p + h) - cl.rhs(xx, p - h)) / (2 * h)
+            np.testing.assert_allclose(cl.dfdp(xx, p), fd, rtol=1e-5, atol=1e-6)

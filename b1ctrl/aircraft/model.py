@@ -384,6 +384,8 @@ class Aircraft:
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         single = x.ndim == 1
+        if single and u.ndim == 1:
+            return self.jacobian_point(x, u)
         X = x[:, None] if single else x
         U = u[:, None] if u.ndim == 1 else u
         k = X.shape[1]
@@ -437,6 +439,71 @@ class Aircraft:
             B[:, ied, :] = s[None] * dCu
         if single:
             return A[0], B[0]
+        return A, B
+
+    def _jacobian_templates(self):
+        """The alpha-independent entries of ``A`` and ``B`` (frequencies excluded), built once."""
+        n = self.n
+        A = np.zeros((n, n))
+        B = np.zeros((n, 2))
+        if self.flexible:
+            nm = self.n_modes
+            ie = slice(2, 2 + nm)
+            ied = slice(2 + nm, 2 + 2 * nm)
+            ch = self.chat
+            A[0, ie] = self.kz * self.Z_eta
+            A[0, ied] = self.kz * ch * self.Z_etad
+            A[1, ie] = self.km * self.M_eta
+            A[1, ied] = self.km * ch * self.M_etad
+            A[ie, ied] = np.eye(nm)
+            s = self.s_eta[:, None]
+            c = ch * self.gad[:, None]
+            A[ied, 0] = self.s_eta * self.ga
+            A[ied, 1] = self.s_eta * ch * self.gq
+            A[ied, ie] = s * (self.G_eta + c * A[0, ie][None, :])
+            A[ied, ied] = s * (ch * self.G_etad + c * A[0, ied][None, :])
+            B[ied, 0] = self.s_eta * self.gd
+            B[ied, 1] = self.s_eta * self.gcv
+            self._jt_coupling = self.s_eta * ch * self.gad   # d(eta_ddot)/d(alpha_dot)
+            self._jt_ie = np.arange(2, 2 + nm)
+            self._jt_ied = np.arange(2 + nm, 2 + 2 * nm)
+        self._jt = (A, B)
+        return self._jt
+
+    def jacobian_point(self, x, u):
+        """:meth:`jacobian` at one point already validated: ``x`` (n,), ``u`` (2,) float arrays.
+
+        Fills only the alpha-dependent entries into a precomputed template (tests/test_fast_paths.py
+        checks it against the column path). Returns ``A`` (n, n), ``B`` (n, 2).
+        """
+        A0, B0 = getattr(self, "_jt", None) or self._jacobian_templates()
+        a = float(x[0])
+        if not self.extrapolate:
+            self._check_alpha(a)
+        v, dv = self.table(np.array([a]))
+        v, dv = v[0].tolist(), dv[0].tolist()
+        d, dcv, q = float(u[0]), float(u[1]), float(x[1])
+        ch, kz, km = self.chat, self.kz, self.km
+        dCZ_da = dv[0] + dv[1] * a + v[1] + dv[2] * d + dv[3] * dcv + ch * dv[4] * q
+        dCM_da = dv[5] + dv[6] * a + v[6] + dv[7] * d + dv[8] * dcv + ch * dv[9] * q
+        A = A0.copy()
+        B = B0.copy()
+        A[0, 0] = kz * dCZ_da
+        A[0, 1] = 1.0 + kz * ch * v[4]
+        A[1, 0] = km * dCM_da
+        A[1, 1] = km * ch * v[9]
+        B[0, 0] = kz * v[2]
+        B[0, 1] = kz * v[3]
+        B[1, 0] = km * v[7]
+        B[1, 1] = km * v[8]
+        if self.flexible:
+            ie, ied, c = self._jt_ie, self._jt_ied, self._jt_coupling
+            A[ied, 0] += c * A[0, 0]
+            A[ied, 1] += c * A[0, 1]
+            A[ied, ie] -= self.omega ** 2
+            A[ied, ied] -= 2.0 * self.zeta * self.omega
+            B[ied, 0] += c * B[0, 0]
+            B[ied, 1] += c * B[0, 1]
         return A, B
 
     def trim(self, alpha_deg=None, delta_sht_deg=None, **options) -> TrimPoint:

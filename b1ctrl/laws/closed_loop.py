@@ -91,6 +91,7 @@ class ClosedLoop:
         self.wo_ch = np.array([j for j, _ in self.law.washouts], dtype=int)
         self.wo_w = np.array([w for _, w in self.law.washouts], dtype=float)
         self._law_memo = None
+        self._jac_template = None
         self._B = np.zeros((self.n, na))
         self._B[self.act_idx, np.arange(na)] = self.act_w
         self._B[self.wo_idx, self.wo_ch] = self.wo_w
@@ -235,6 +236,10 @@ class ClosedLoop:
         -------
         ndarray, shape (n, n) or (k, n, n)
         """
+        if isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0:
+            xa = np.asarray(x, dtype=float)
+            if xa.shape == (self.n,):
+                return self._jacobian_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         k = X.shape[1]
         J = self.open_loop_jacobian(X, U)
@@ -243,6 +248,25 @@ class ClosedLoop:
             K = np.broadcast_to(K, (k,) + K.shape)
         J[:, :, self.sig_idx] -= np.einsum("nm,kms->kns", self._B, K)
         return J[0] if single else J
+
+    def _jacobian_point(self, x, p):
+        """:meth:`jacobian` at one point (n,) and one command (rad): a template filled in."""
+        tmpl = self._jac_template
+        if tmpl is None:
+            tmpl = self._jac_template = self.open_loop_jacobian(np.zeros((self.n, 1)), np.zeros((2, 1)))[0]
+            npl = self.n_plant
+            tmpl[:npl, :npl] = 0.0
+            tmpl[:npl, self.act_idx] = 0.0
+        K = self._law_point(p)[0]
+        u = np.zeros(2)
+        u[self.act_in] = x[self.act_idx]
+        npl = self.n_plant
+        Ap, Bp = self.aircraft.jacobian_point(x[:npl], u)
+        J = tmpl.copy()
+        J[:npl, :npl] = Ap
+        J[:npl, self.act_idx] = Bp[:, self.act_in]
+        J[:, self.sig_idx] -= self._B @ K
+        return J
 
     def open_loop_jacobian(self, X, U):
         """Jacobian of the augmented system with the loop open (K = 0), shape (k, n, n)."""
@@ -279,6 +303,17 @@ class ClosedLoop:
         -------
         ndarray, shape (n,) or (n, k)
         """
+        slopes = getattr(self.provider, "at_point_slopes", None)
+        if slopes is not None and (isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0):
+            xa = np.asarray(x, dtype=float)
+            if xa.shape == (self.n,):
+                p = float(alpha_com_rad)
+                K, _, yt = self._law_point(p)
+                dK, dut, dyt = slopes(p * (180.0 / math.pi))
+                duc = (dut - dK @ (xa[self.sig_idx] - yt) + K @ dyt) * (180.0 / math.pi)  # per rad
+                G = self._B @ duc
+                G[self.i_int] = 1.0
+                return G
         X, _, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
         dK = np.asarray(self.provider.dgains(np.degrees(p))) * (180.0 / math.pi)  # per rad

@@ -302,6 +302,22 @@ class GainSchedule:
             [self.K.reshape(N, -1), self.u_trim, self.y_trim], axis=1)))
         self._lo, self._hi = float(a[0]), float(a[-1])
 
+    def at_point_slopes(self, alpha_com_deg: float):
+        """``(dK, du_trim, dy_trim)`` per **deg** at one ``alpha_com``; zero outside the breakpoints.
+
+        Parameters
+        ----------
+        alpha_com_deg : float
+            Commanded angle of attack, deg.
+        """
+        a = float(alpha_com_deg)
+        if a < self._lo or a > self._hi:
+            v = np.zeros(self._fg.trailing)
+        else:
+            v = self._fg(a, 1)
+        nK, m = self._nK, self._m
+        return v[:nK].reshape(self.K.shape[1:]), v[nK:nK + m], v[nK + m:]
+
     def at_point(self, alpha_com_deg: float):
         """``(K, u_trim, y_trim)`` at one ``alpha_com`` (deg, a float), clipped like :meth:`gains`.
 
