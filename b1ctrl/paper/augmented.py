@@ -175,6 +175,7 @@ def ramp_job(data=None, quick=False, start_deg=15.3, end_deg=16.0, rate_degps=15
                                               alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25)))
     ramp = Ramp(start_deg, start_deg + 0.01, rate_degps) if quick else Ramp(start_deg, end_deg, rate_degps)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     lin = cl.linearize(start_deg)
     unstable = bool(np.max(np.linalg.eigvals(np.asarray(lin.A)).real) > 0)
     hb_inside = None
@@ -186,6 +187,7 @@ def ramp_job(data=None, quick=False, start_deg=15.3, end_deg=16.0, rate_degps=15
         hb_inside = True
     df = simulate(cl, ramp=ramp, method=method, rtol=1e-8, atol=1e-10).to_pandas()
     df.attrs["hb_inside"] = bool(hb_inside)
+    df.attrs["cpu_s"] = time.process_time() - c0
     return df, time.perf_counter() - t0, ramp
 
 

@@ -25,11 +25,20 @@ class Progress:
         self.total = total
         self.k = 0
         self.t0 = time.perf_counter()
+        self.marks = []  # (label, wall at start, main-process CPU at start)
 
     def step(self, what):
         self.k += 1
-        sys.stderr.write(f"[{self.k}/{self.total}] {time.perf_counter() - self.t0:6.1f} s  {what}\n")
+        now = time.perf_counter()
+        self.marks.append((what, now, time.process_time()))
+        sys.stderr.write(f"[{self.k}/{self.total}] {now - self.t0:6.1f} s  {what}\n")
         sys.stderr.flush()
+
+    def table(self):
+        """Wall and main-process CPU seconds of every step so far (the last one up to now)."""
+        ends = self.marks[1:] + [("", time.perf_counter(), time.process_time())]
+        return pd.DataFrame([{"step": k + 1, "study": m[0], "wall_s": e[1] - m[1], "main_cpu_s": e[2] - m[2]}
+                             for k, (m, e) in enumerate(zip(self.marks, ends))])
 
 
 def _findings(rep, r):
@@ -183,6 +192,18 @@ def run_paper(out_dir="reports", quick=False, data=None):
     dp.write("findings.csv", pd.DataFrame([{"key": f.key, "holds": f.holds, "sentence": f.sentence, "source": f.source}
                                            for f in r.findings]), "the report's findings with the source of each")
     dp.write("uncertainty_samples.csv", r.uncertainty.results, "Monte Carlo samples of the uncertainty study, one row per task")
+    ramp_df = ramp_result[0]
+    run_time = prog.table()
+    run_time = pd.concat([run_time, pd.DataFrame([{
+        "step": 0, "study": "Fig. 19 ramp (worker process, in parallel with steps 1-10)",
+        "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")}])], ignore_index=True)
+    run_time["worker_cpu_s"] = [float("nan")] * (len(run_time) - 1) + [float(ramp_df.attrs.get("cpu_s", float("nan")))]
+    rep.section("Appendix: run time")
+    rep.text("Wall-clock and CPU seconds of every step of this run (the last step, writing the reports, is measured "
+             "up to the start of the writing). The Fig. 19 ramp runs in a worker process on the second core while "
+             "the main process works through the studies; the job's length is the longer of the two.")
+    rep.table(run_time, "Where the time went")
+    dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
     rep.section("Appendix: data dictionary")
     rep.text("Every CSV file this job wrote beside the report with unit headers, and every column. Headers are "
              "'name [unit]': [1] a dimensionless number, [-] a word or a flag, [SI] a model state in SI units. Branch "
