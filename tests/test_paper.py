@@ -245,3 +245,16 @@ def test_control_laws_comparison_in_main_job(paper):
     assert "Control laws compared" in (out / "b1ctrl_report.html").read_text()
     # every law x configuration has margins and HQ rows
     assert len(c.margins_summary) == len(c.hq_summary) == 9
+
+
+def test_run_time_appendix_lists_every_step(paper):
+    import pandas as pd
+
+    out, r = paper
+    rt = pd.read_csv(out / "run_time.csv")
+    main = rt[rt["step [1]"] > 0]
+    assert len(main) == 11 and (main["wall [s]"] >= 0).all() and (main["main_cpu [s]"] >= 0).all()
+    # the steps cover the job up to the report writing (which follows the table)
+    assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
+    ramp = rt[rt["step [1]"] == 0]
+    assert len(ramp) == 1 and float(ramp["worker_cpu [s]"].iloc[0]) > 0

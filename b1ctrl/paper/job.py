@@ -199,8 +199,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
         "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")}])], ignore_index=True)
     run_time["worker_cpu_s"] = [float("nan")] * (len(run_time) - 1) + [float(ramp_df.attrs.get("cpu_s", float("nan")))]
     rep.section("Appendix: run time")
-    rep.text("Wall-clock and CPU seconds of every step of this run (the last step, writing the reports, is measured "
-             "up to the start of the writing). The Fig. 19 ramp runs in a worker process on the second core while "
+    rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
+             "the report's subtitle gives the total). The Fig. 19 ramp runs in a worker process on the second core while "
              "the main process works through the studies; the job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")

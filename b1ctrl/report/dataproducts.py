@@ -83,6 +83,8 @@ COLUMNS = {
     "difference_deg": ("difference [deg]", "linear prediction minus continuation"),
     "seconds": ("seconds [s]", "wall-clock time in this run (shared machine: indicative only)"),
     "task": ("task [-]", "what was timed"),
+    "step": ("step [1]", "step of the main job (0: the Fig. 19 ramp in the worker process)"),
+    "study": ("study [-]", "what the step computes"),
     "time_constant": ("time_constant [s]", "time constant of a real mode"),
     "period_s_mode": ("period [s]", "period of an oscillatory mode"),
     "|eta|": ("eta_norm [1]", "Euclidean norm of the generalized displacements"),
