@@ -74,6 +74,35 @@ class MultilinearForms:
 
         return bil(ur, vr) - bil(ui, vi) + 1j * (bil(ur, vi) + bil(ui, vr))
 
+    def B_many(self, *pairs):
+        """``[B(u, v) for (u, v) in pairs]`` with every stencil point in one batched call of ``f``.
+
+        The same polarisation as :meth:`B`; each complex pair needs up to four real bilinear terms,
+        each two second differences, so evaluating pairs one by one costs several calls of ``f``
+        where one block call does.
+        """
+        terms = []   # per pair: list of (weight, index into dirs or None)
+        dirs = []
+        for u, v in pairs:
+            u = np.asarray(u)
+            v = np.asarray(v)
+            ur, ui = u.real.astype(float), np.imag(u).astype(float)
+            vr, vi = v.real.astype(float), np.imag(v).astype(float)
+            t = []
+            for w, a, b in ((1.0, ur, vr), (-1.0, ui, vi), (1j, ur, vi), (1j, ui, vr)):
+                if np.any(a) and np.any(b):
+                    t.append((w, len(dirs)))
+                    dirs += [a + b, a - b]
+            terms.append(t)
+        vals = self.B2(*dirs) if dirs else []
+        out = []
+        for t in terms:
+            acc = np.zeros(self.f0.shape, dtype=complex)
+            for w, i in t:
+                acc += w * (vals[i] - vals[i + 1]) / 4.0
+            out.append(acc)
+        return out
+
     def C3(self, *us):
         """``C(u, u, u)`` for each real direction ``u`` (returns list)."""
         h = self.h3
@@ -137,12 +166,13 @@ def lyapunov_from_system(sys, x0, pr, A=None, omega=None, q=None):
     pv = Vh[-1].conj()
     pv = pv / np.conj(np.vdot(pv, q))
     mf = MultilinearForms(sys, x0, pr)
-    Bqqb = mf.B(q, q.conj()).real
-    Bqq = mf.B(q, q)
+    Bqqb, Bqq = mf.B_many((q, q.conj()), (q, q))
+    Bqqb = Bqqb.real
     r = np.linalg.solve(A, Bqqb)
     s = np.linalg.solve(2j * omega * np.eye(n) - A, Bqq)
     c = mf.C_qqqbar(q)
-    val = np.vdot(pv, c) - 2 * np.vdot(pv, mf.B(q, r)) + np.vdot(pv, mf.B(q.conj(), s))
+    Bqr, Bqbs = mf.B_many((q, r), (q.conj(), s))
+    val = np.vdot(pv, c) - 2 * np.vdot(pv, Bqr) + np.vdot(pv, Bqbs)
     return float(val.real / (2 * omega))
 
 
