@@ -55,7 +55,15 @@ are listed as AUTO-only and their time is not counted.
 
 How AUTO's constants are mapped
 -------------------------------
-NTST, NCOL, DS, DSMAX and NMX (as ``max_points``) are passed as they are; a UZSTOP value
+NTST, NCOL, DS, DSMAX and NMX (as ``max_points``) are passed as they are.  The mesh is
+kept at NTST intervals as in AUTO, which only redistributes its mesh points (IAD) and never
+changes NTST: every periodic branch is run with ``ntst_max=ntst`` (no refinement) and
+``mesh_tol=inf`` (b1ctrl's error estimate is recorded per orbit, ``points["error_estimate"]``,
+but neither refines nor ends the branch; AUTO has no such stop either), while b1ctrl's own
+equidistribution every ``adapt_every=3`` steps stays on (AUTO: IAD=3).  ``--refine-mesh``
+runs b1ctrl's default instead (mesh doubled up to 4 NTST whenever the estimate exceeds
+``mesh_tol=0.1``, branch ended at 4 NTST), which is not the same discretisation as AUTO's
+(the ``ab`` families near their homoclinic orbits then reach ntst = 280).  A UZSTOP value
 of the principal parameter becomes the window edge on the side of the start
 (``p_min``/``p_max``), a PERIOD stop ``period_max``; ISW/MXBF branch switching at
 equilibrium BPs becomes ``branch.switch`` (b1ctrl follows each new branch both ways);
@@ -69,7 +77,7 @@ Usage::
 
     python studies/bench_auto07p.py [--demos ab,abc,...] [--repeat 3]
         [--auto-demos DIR] [--auto-dir DIR] [--python PYTHON3] [--json FILE]
-        [--markdown FILE] [--po-points-factor F] [--b1ctrl-only]
+        [--markdown FILE] [--po-points-factor F] [--refine-mesh] [--b1ctrl-only]
 
 Exit status 2 (with a one-line message) when AUTO-07p or the demo files are not found,
 unless ``--b1ctrl-only`` is given (b1ctrl's side alone; its points are printed).
@@ -192,6 +200,17 @@ def _mp(nmx):
     return max(1, round(_PO_FACTOR[0] * nmx))
 
 
+_REFINE = [False]   # --refine-mesh: b1ctrl's adaptive refinement instead of AUTO's fixed NTST
+
+
+def _mesh(ntst):
+    """Mesh options of a periodic branch with AUTO's NTST: fixed at ``ntst`` intervals (AUTO
+    only redistributes), or with ``--refine-mesh`` b1ctrl's default refinement."""
+    if _REFINE[0]:
+        return {"ntst": ntst}
+    return {"ntst": ntst, "ntst_max": ntst, "mesh_tol": INF}
+
+
 _NPOINTS = [0]      # points computed by b1ctrl in the current pass (all branches)
 
 
@@ -279,8 +298,9 @@ def b1_ab(cn):
         out += _specials("eq", g, eq)
         for hb in _hb_rows(eq):
             lo, hi = _window(hb["p"], 0.25)
-            po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, period_max=1000.0, ntst=70, ncol=4,
-                             ds=0.01, ds_max=0.5, max_points=_mp(500), vectorized=True)
+            po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, period_max=1000.0,
+                             **_mesh(70), ncol=4, ds=0.01, ds_max=0.5, max_points=_mp(500),
+                             vectorized=True)
             out += _specials("po", g, po)
     return out
 
@@ -298,7 +318,7 @@ def b1_abc(cn):
     out = _specials("eq", "", eq)
     for hb in _hb_rows(eq):
         lo, hi = _window(hb["p"], 0.25)
-        po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, ntst=25, ncol=4, ds=0.02, ds_max=0.1,
+        po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, **_mesh(25), ncol=4, ds=0.02, ds_max=0.1,
                          max_points=_mp(200), vectorized=True)
         out += _specials("po", "", po)
     return out
@@ -319,7 +339,7 @@ def b1_lrz(cn):
     branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))
     for br in [eq] + branches:
         for hb in _hb_rows(br):
-            po = cn.periodic(f, br, hb, p_max=30.0, ntst=35, ncol=4, ds=0.5, ds_max=5.0,
+            po = cn.periodic(f, br, hb, p_max=30.0, **_mesh(35), ncol=4, ds=0.5, ds_max=5.0,
                              max_points=_mp(35), vectorized=True)
             out += _specials("po", "", po)
     return out
@@ -340,7 +360,7 @@ def b1_pp2(cn):
     hbs = [(br, hb) for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
         br, hb = hbs[0]
-        po = cn.periodic(f, br, hb, p_min=0.0, p_max=1.0, period_max=36.0, ntst=90,
+        po = cn.periodic(f, br, hb, p_min=0.0, p_max=1.0, period_max=36.0, **_mesh(90),
                          ncol=4, ds=0.02, ds_max=0.06, max_points=_mp(100), vectorized=True)
         out += _specials("po", "", po)
     return out
@@ -361,7 +381,7 @@ def b1_tor(cn):
     branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))   # AUTO: MXBF=10
     hbs = [hb for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
-        po = cn.periodic(f, eq, hbs[0], p_min=-0.9, p_max=-0.4, ntst=25, ncol=4,
+        po = cn.periodic(f, eq, hbs[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
                          ds=0.001, ds_max=0.01, max_points=_mp(125), vectorized=True, jac=jac)
         out += _specials("po", "", po)
     return out
@@ -379,19 +399,19 @@ def b1_lor(cn, demos_dir):
     text = demos_dir.read("lor/lor.dat").decode().replace("D", "E").replace("d", "e")
     data = np.array([[float(v) for v in ln.split()] for ln in text.splitlines() if ln.strip()])
     t, X = data[:, 0] - data[0, 0], data[:, 1:]
-    po1 = cn.periodic(f, orbit=(t, X), p0=280.0, p_min=200.0, direction=-1, ntst=20, ncol=4,
+    po1 = cn.periodic(f, orbit=(t, X), p0=280.0, p_min=200.0, direction=-1, **_mesh(20), ncol=4,
                       ds=0.5, ds_max=25.0, max_points=_mp(50), vectorized=True)
     out = _specials("po", "period 1", po1)
     pd1 = [r for _, r in po1.special.iterrows() if r["type"] == "PD"]
     if not pd1:
         return out
-    po2 = cn.periodic(f, po1, pd1[0], p_min=200.0, ntst=40, ncol=4, ds=0.1, ds_max=25.0,
+    po2 = cn.periodic(f, po1, pd1[0], p_min=200.0, **_mesh(40), ncol=4, ds=0.1, ds_max=25.0,
                       max_points=_mp(50), vectorized=True)
     out += _specials("po", "period 2", po2)
     pds = [(po1, r) for r in pd1] + [(po2, r) for _, r in po2.special.iterrows()
                                      if r["type"] == "PD"]
     if len(pds) > 1:
-        po4 = cn.periodic(f, pds[1][0], pds[1][1], p_min=200.0, ntst=60, ncol=4, ds=0.1,
+        po4 = cn.periodic(f, pds[1][0], pds[1][1], p_min=200.0, **_mesh(60), ncol=4, ds=0.1,
                           ds_max=25.0, max_points=_mp(50), vectorized=True)
         out += _specials("po", "period 4", po4)
     return out
@@ -410,7 +430,7 @@ def b1_chu(cn):
     branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))   # AUTO: MXBF=-2
     hbs = [(br, hb) for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
-        po = cn.periodic(f, hbs[0][0], hbs[0][1], ntst=25, ncol=4, ds=0.01, ds_max=0.1,
+        po = cn.periodic(f, hbs[0][0], hbs[0][1], **_mesh(25), ncol=4, ds=0.01, ds_max=0.1,
                          max_points=_mp(100), vectorized=True)
         out += _specials("po", "", po)
     return out
@@ -615,11 +635,15 @@ def main(argv=None):
     ap.add_argument("--po-points-factor", type=float, default=1.0,
                     help="b1ctrl's max_points on periodic branches = factor * AUTO's NMX "
                          "(default 1: the same step count)")
+    ap.add_argument("--refine-mesh", action="store_true",
+                    help="b1ctrl refines the mesh beyond AUTO's NTST (its default) instead of "
+                         "keeping NTST fixed as AUTO does")
     ap.add_argument("--json", metavar="FILE", help="write the results as JSON")
     ap.add_argument("--markdown", metavar="FILE", help="write the tables as Markdown")
     a = ap.parse_args(argv)
     names = [s.strip() for s in a.demos.split(",") if s.strip()]
     _PO_FACTOR[0] = a.po_points_factor
+    _REFINE[0] = a.refine_mesh
     bad = [n for n in names if n not in DEMOS]
     if bad:
         ap.error(f"unknown demos {bad}; available: {', '.join(DEMOS)}")
