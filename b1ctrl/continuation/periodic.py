@@ -29,6 +29,7 @@ from functools import lru_cache
 from dataclasses import replace
 
 from . import collocation as col
+from . import condensation as cnd
 from . import floquet as flq
 from ._common import ContinuationError, Status, fd_jacobian
 from .driver import ContinuationOptions, Crossing, Driver, Point, Problem, Run, join_runs, resolve_direction
@@ -145,7 +146,8 @@ class PeriodicBranch:
 
 # ----------------------------------------------------------------------------------
 class _SparseFactor:
-    """Sparse LU of the bordered collocation matrix (``solve`` and the sign of its determinant)."""
+    """Sparse LU of the full bordered collocation matrix (``solve`` and the sign of its
+    determinant): the fallback of :func:`condensation.condense`."""
 
     def __init__(self, lu):
         self.lu = lu
@@ -157,25 +159,9 @@ class _SparseFactor:
         """Sign of det(A) from ``Pr A Pc = L U`` (L unit lower triangular)."""
         lu = self.lu
         s = -1.0 if np.count_nonzero(lu.U.diagonal() < 0) % 2 else 1.0
-        for perm in (lu.perm_r, lu.perm_c):
-            # parity of a permutation = (size - number of cycles) mod 2
-            if (perm.size - _cycle_count(perm)) % 2:
-                s = -s
+        if cnd.permutation_parity(lu.perm_r) ^ cnd.permutation_parity(lu.perm_c):
+            s = -s
         return s
-
-
-def _cycle_count(perm):
-    """Number of cycles of a permutation, by pointer doubling (vectorised, O(n log n)).
-
-    After k rounds ``lab[i]`` is the smallest index among the first 2**k successors of i, so
-    after ceil(log2 n) rounds it is the smallest index of i's cycle: one label per cycle.
-    """
-    lab = np.arange(perm.size)
-    p = np.asarray(perm)
-    for _ in range(max(1, int(np.ceil(np.log2(max(perm.size, 2)))) + 1)):
-        lab = np.minimum(lab, lab[p])
-        p = p[p]
-    return int(np.count_nonzero(lab == np.arange(perm.size)))
 
 
 class _PeriodicProblem(Problem):
@@ -291,6 +277,14 @@ class _PeriodicProblem(Problem):
 
     def factor(self, J, row):
         blocks, dT, dp = J
+        # Condensation of parameters first (interior nodes eliminated interval by interval,
+        # a reduced system in the mesh-point values): 1/m^2 of the unknowns of the global
+        # factorisation, and the Floquet transfer matrices come with it.
+        F = cnd.condense(blocks, dT, dp, self.cphase, row)
+        if F is not None:
+            return F
+        # An interval block can be singular where the whole matrix is not (a mesh far too
+        # coarse for the orbit): the sparse LU of the full matrix pivots globally.
         n = self.n
         order, indices, indptr, shape = self._pattern
         d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
@@ -314,7 +308,10 @@ class _PeriodicProblem(Problem):
     def finish(self, P, factor):
         # the multipliers are computed when a test or the record asks for them (mu()): the
         # trial points of a fold or user-event location never need them
-        P.data["blocks"] = P.J[0]
+        if isinstance(factor, cnd.CondensedFactor):
+            P.data["transfer"] = factor.transfer_matrices()
+        else:
+            P.data["blocks"] = P.J[0]
         P.data["det_sign"] = factor.det_sign()
 
     @staticmethod
@@ -322,7 +319,9 @@ class _PeriodicProblem(Problem):
         """Floquet multipliers of the orbit at ``P`` (computed once, on demand)."""
         d = P.data
         if "mu" not in d:
-            _, Pj = flq.transfer_matrices(d.pop("blocks"))
+            Pj = d.pop("transfer", None)
+            if Pj is None:
+                _, Pj = flq.transfer_matrices(d.pop("blocks"))
             d["mu"] = flq.multipliers(Pj)
         return d["mu"]
 

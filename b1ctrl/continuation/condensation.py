@@ -1,0 +1,313 @@
+"""Condensation of parameters: the bordered collocation system solved on the mesh points.
+
+The Newton matrix of a periodic orbit (:mod:`.periodic`) has one row block per mesh
+interval ``j`` (its ``m n`` collocation equations), touching only the ``m + 1`` nodes of
+that interval and the two scalars ``T`` and ``p``, plus the periodicity rows, the phase
+row and the pseudo-arclength row. The ``m - 1`` interior nodes of an interval appear in
+no other interval's equations, so they can be eliminated interval by interval before
+anything global is factored (AUTO-07p's *condensation of parameters*, Doedel's manual
+sec. 2.3; Doedel, Keller & Kernevez 1991, sec. 5):
+
+* per interval, one dense LU of the square block ``A_j`` of the interior and right-node
+  columns, batched over all intervals (:func:`numpy.linalg.solve` on an ``(N, mn, mn)``
+  stack), gives ``[x_interior; x_right] = -W_j [x_left; T; p] + y_j``;
+* the right-node rows ``x_{j+1} + W_j^R [x_j; T; p] = y_j^R`` together with the
+  periodicity, phase and arclength rows (with the interior nodes substituted) form the
+  *reduced* system in the ``N + 1`` mesh-point values and ``(T, p)``: ``(N+1) n + 2``
+  unknowns instead of ``(N m + 1) n + 2``, factored with partial pivoting (dense LU while
+  it is small, sparse LU beyond);
+* the interior nodes follow by back-substitution.
+
+The blocks ``A_j = D - h_j T L (f_x)`` are a perturbation of the (non-singular) derivative
+matrix of the Lagrange basis and are well conditioned on any mesh that resolves the orbit;
+the reduced system keeps the global pivoting, so no product of transfer matrices is ever
+formed (the reduced matrix is that of multiple shooting with one shooting interval per mesh
+interval). The right-node part ``P_j = -W_j^R[:, :n]`` is the interval transfer matrix the
+Floquet multipliers are computed from (:mod:`.floquet`), obtained here for free.
+
+The sign of the determinant of the full bordered matrix (the branch-point test of
+:mod:`.periodic`) is recovered exactly: ``det M = sigma prod_j det A_j det R`` with
+``sigma = +-1`` the sign of the fixed row and column permutation that separates interior and
+mesh-point unknowns.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+__all__ = ["CondensedFactor", "condense", "permutation_parity", "DENSE_MAX", "COND_MAX"]
+
+#: Largest reduced system factored densely. Measured on the AUTO demos (n = 2, 3;
+#: ntst 20-90): up to a few hundred unknowns one LAPACK ``getrf`` beats SuperLU's
+#: set-up; beyond, the O(K^3) dense cost overtakes the sparse factorisation of the
+#: block-bidiagonal reduced matrix.
+DENSE_MAX = 200
+
+#: Largest infinity-norm condition number of an interval block accepted for condensation
+#: (beyond it :func:`condense` declines and the caller factors the full matrix).
+COND_MAX = 1e8
+
+
+def permutation_parity(perm):
+    """Parity (0 even, 1 odd) of a permutation array, from its number of cycles.
+
+    The cycles are counted by pointer doubling (vectorised, O(k log k)): after r rounds
+    ``lab[i]`` is the smallest index among the first ``2**r`` successors of ``i``, so after
+    ``ceil(log2 k)`` rounds it is the smallest index of ``i``'s cycle, one label per cycle.
+
+    Parameters
+    ----------
+    perm : ndarray of int (k,)
+
+    Returns
+    -------
+    int
+    """
+    p = np.asarray(perm)
+    k = p.size
+    lab = np.arange(k)
+    for _ in range(max(1, int(np.ceil(np.log2(max(k, 2)))) + 1)):
+        lab = np.minimum(lab, lab[p])
+        p = p[p]
+    cycles = int(np.count_nonzero(lab == np.arange(k)))
+    return (k - cycles) % 2
+
+
+@lru_cache(maxsize=32)
+def _layout(N, m, n):
+    """Index arrays of one mesh size (cached: fixed along a branch between remeshes).
+
+    Returns
+    -------
+    bnodes : ndarray (N+1,)
+        Global node index of the mesh points ``tau_j`` (every m-th node).
+    inodes : ndarray (N, m-1)
+        Global node indices of the interior nodes of each interval.
+    sigma : float
+        Sign of the row and column permutations between the full system and the
+        ``[interior | reduced]`` block-triangular form (see the module docstring).
+    """
+    q = (m - 1) * n
+    mn = m * n
+    bnodes = np.arange(N + 1) * m
+    inodes = np.arange(N)[:, None] * m + np.arange(1, m)[None, :]
+    nx = (N * m + 1) * n
+    # rows: interior rows of every interval, then their right-node rows, then the others
+    j = np.arange(N)[:, None]
+    rows = np.concatenate([(j * mn + np.arange(q)[None, :]).ravel(),
+                           (j * mn + q + np.arange(n)[None, :]).ravel(),
+                           N * mn + np.arange(n + 2)])
+    # columns: interior node values, then mesh-point values, then T and p
+    d = np.arange(n)
+    cols = np.concatenate([(inodes[:, :, None] * n + d).ravel(),
+                           (bnodes[:, None] * n + d).ravel(), [nx, nx + 1]])
+    par = permutation_parity(rows) ^ permutation_parity(cols)
+    return bnodes, inodes, -1.0 if par else 1.0
+
+
+@lru_cache(maxsize=16)
+def _reduced_pattern(N, n):
+    """Compressed-column pattern of the reduced matrix (entries in :func:`_reduced_entries`
+    order), so that a sparse factorisation needs no COO-to-CSC conversion."""
+    r, c = _reduced_index(N, n)
+    K = (N + 1) * n + 2
+    order = np.lexsort((r, c))
+    indices = r[order].astype(np.int32)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(c, minlength=K))]).astype(np.int32)
+    return order, indices, indptr, (K, K)
+
+
+@lru_cache(maxsize=16)
+def _reduced_index(N, n):
+    """Row and column indices of the reduced matrix's entries, in the order of
+    :func:`_reduced_entries`: interval blocks ``[W^R_x | I | W^R_T W^R_p]``, periodicity,
+    then the phase and arclength rows (dense)."""
+    K = (N + 1) * n + 2
+    nb = (N + 1) * n
+    j = np.arange(N)[:, None, None]
+    c = np.arange(n)[None, :, None]
+    d = np.arange(n + 3)[None, None, :]
+    # block row j: columns x_j (n), x_{j+1} (the identity, one per row), T, p
+    col = np.where(d < n, j * n + d, np.where(d == n, (j + 1) * n + c, nb + d - n - 1))
+    r_int = np.broadcast_to(j * n + c, (N, n, n + 3)).ravel()
+    c_int = np.broadcast_to(col, (N, n, n + 3)).ravel()
+    per = nb - n + np.arange(n)                  # rows of x_N - x_0 = ...
+    r_per = np.concatenate([per, per])
+    c_per = np.concatenate([nb - n + np.arange(n), np.arange(n)])
+    r_dense = np.repeat([K - 2, K - 1], K)
+    c_dense = np.tile(np.arange(K), 2)
+    rows = np.concatenate([r_int, r_per, r_dense])
+    cols = np.concatenate([c_int, c_per, c_dense])
+    # the periodicity rows are numbered after the interval rows (N n of them)
+    return rows, cols
+
+
+class CondensedFactor:
+    """Factorisation of the bordered collocation matrix by condensation of parameters.
+
+    Built by :func:`condense`; solves ``M z = rhs`` for the full system and gives the
+    sign of ``det M`` and the interval transfer matrices.
+
+    Attributes
+    ----------
+    N, m, n : int
+        Mesh intervals, collocation points per interval, state dimension.
+    """
+
+    def __init__(self, AIR, Ainv, W, cI, rI, lu, N, m, n):
+        self.AIR, self.Ainv, self.W, self.cI, self.rI, self.lu = AIR, Ainv, W, cI, rI, lu
+        self.N, self.m, self.n = N, m, n
+        self._sign_air = None
+
+    def solve(self, rhs):
+        """Solution of ``M z = rhs`` (rhs of the full system's size)."""
+        N, m, n = self.N, self.m, self.n
+        q, mn = (m - 1) * n, m * n
+        rc = rhs[:N * mn].reshape(N, mn)
+        if np.any(rc):
+            # the interval solves by the inverses of the blocks: condense() checked that they
+            # are well conditioned, and Newton's residual is evaluated exactly, so the (tiny)
+            # extra error of multiplying by an inverse only touches the update
+            y = np.einsum("jab,jb->ja", self.Ainv, rc)
+        else:
+            y = np.zeros((N, mn))    # e.g. the tangent's right-hand side e_last
+        yI, yR = y[:, :q], y[:, q:]
+        tail = rhs[N * mn:]
+        red = np.concatenate([yR.ravel(), tail[:n],
+                              [tail[n] - np.einsum("jq,jq->", self.cI, yI),
+                               tail[n + 1] - np.einsum("jq,jq->", self.rI, yI)]])
+        b = self._solve_reduced(red)
+        xB = b[:-2].reshape(N + 1, n)
+        Tp = b[-2:]
+        # interior nodes by back-substitution
+        WI = self.W[:, :q]
+        xI = yI - np.einsum("jqd,jd->jq", WI[:, :, :n], xB[:-1]) - WI[:, :, n:] @ Tp
+        bnodes, inodes, _ = _layout(N, m, n)
+        X = np.empty((N * m + 1, n))
+        X[bnodes] = xB
+        X[inodes] = xI.reshape(N, m - 1, n)
+        return np.concatenate([X.ravel(), Tp])
+
+    def _solve_reduced(self, red):
+        kind, f = self.lu
+        if kind == "dense":
+            return sla.lu_solve(f, red, check_finite=False)
+        return f.solve(red)
+
+    def det_sign(self):
+        """Sign of the determinant of the full bordered matrix."""
+        if self._sign_air is None:
+            sgn, _ = np.linalg.slogdet(self.AIR)
+            self._sign_air = float(np.prod(np.sign(sgn)))
+        kind, f = self.lu
+        if kind == "dense":
+            lu, piv = f
+            s = -1.0 if np.count_nonzero(np.diagonal(lu) < 0) % 2 else 1.0
+            if np.count_nonzero(piv != np.arange(piv.size)) % 2:
+                s = -s
+        else:
+            s = -1.0 if np.count_nonzero(f.U.diagonal() < 0) % 2 else 1.0
+            if permutation_parity(f.perm_r) ^ permutation_parity(f.perm_c):
+                s = -s
+        return s * self._sign_air * _layout(self.N, self.m, self.n)[2]
+
+    def transfer_matrices(self):
+        """Interval transfer matrices ``P_j`` with ``x(tau_{j+1}) = P_j x(tau_j)`` -> (N, n, n)
+        (as :func:`floquet.transfer_matrices`, from the same local solves)."""
+        n = self.n
+        return -self.W[:, -n:, :n]
+
+
+def condense(blocks, dT, dp, cphase, row, dense_max=None):
+    """Condensed factorisation of the bordered collocation matrix.
+
+    The full matrix is (in the order of :func:`periodic._pattern`) the collocation blocks
+    with their ``T`` and ``p`` columns, the periodicity rows ``x_N - x_0``, the phase row
+    ``cphase`` and the border row ``row``.
+
+    Parameters
+    ----------
+    blocks : ndarray (N, m, n, m+1, n)
+        Collocation Jacobian blocks (:func:`collocation.assemble`).
+    dT, dp : ndarray (N*m*n,)
+        Their ``T`` and ``p`` columns.
+    cphase : ndarray ((N*m+1)*n,)
+        Phase row (no ``T``, ``p`` entries).
+    row : ndarray ((N*m+1)*n + 2,)
+        Border row.
+    dense_max : int, optional
+        Largest reduced system factored densely (default :data:`DENSE_MAX`).
+
+    Returns
+    -------
+    CondensedFactor or None
+        None when an interval block or the reduced matrix is singular (or not finite).
+    """
+    N, m, n, m1, _ = blocks.shape
+    mn, q = m * n, (m - 1) * n
+    nx = (N * m + 1) * n
+    A = blocks.reshape(N, mn, m1 * n)
+    AIR = A[:, :, n:]
+    # one batched LU per interval block for W = A_j^{-1} [A_left, dT, dp] and, as extra
+    # right-hand sides, A_j^{-1} itself (the later Newton right-hand sides)
+    rhs = np.concatenate([A[:, :, :n], dT.reshape(N, mn, 1), dp.reshape(N, mn, 1),
+                          np.broadcast_to(np.eye(mn), (N, mn, mn))], axis=2)
+    try:
+        WA = np.linalg.solve(AIR, rhs)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(WA)):
+        return None
+    W, Ainv = WA[:, :, :n + 2], WA[:, :, n + 2:]
+    # Without global pivoting the condensation is only as good as the interval blocks: on a
+    # mesh far too coarse for the orbit (h T |f_x| of order one) a block can be nearly
+    # singular while the whole matrix is not. Leave those to the global sparse LU.
+    kappa = (np.max(np.sum(np.abs(AIR), axis=2), axis=1)
+             * np.max(np.sum(np.abs(Ainv), axis=2), axis=1))     # cond_inf of each block
+    if not np.all(kappa <= COND_MAX):
+        return None
+    bnodes, inodes, _ = _layout(N, m, n)
+    WI, WR = W[:, :q], W[:, q:]
+
+    def reduce_row(c):
+        """A row over all nodes (+ T, p) -> the same functional of the mesh-point values
+        and (T, p), the interior nodes substituted (returns it and the interior part)."""
+        C = c[:nx].reshape(N * m + 1, n)
+        cB = C[bnodes].copy()
+        cI = C[inodes].reshape(N, q)
+        cB[:-1] -= np.einsum("jq,jqd->jd", cI, WI[:, :, :n])
+        tp = -np.einsum("jq,jqk->k", cI, WI[:, :, n:])
+        if c.size > nx:
+            tp = tp + c[nx:nx + 2]
+        return np.concatenate([cB.ravel(), tp]), cI
+
+    ph, cI = reduce_row(cphase)
+    br, rI = reduce_row(row)
+    vals = np.concatenate([
+        np.concatenate([WR[:, :, :n], np.ones((N, n, 1)), WR[:, :, n:]], axis=2).ravel(),
+        np.ones(n), -np.ones(n), ph, br])
+    K = (N + 1) * n + 2
+    if K <= (DENSE_MAX if dense_max is None else dense_max):
+        rr, cc = _reduced_index(N, n)
+        R = np.zeros((K, K))
+        R[rr, cc] = vals
+        if not np.all(np.isfinite(R)):
+            return None
+        lu, piv = sla.lu_factor(R, check_finite=False)
+        if not np.all(np.diagonal(lu)):      # exactly singular: as SuperLU's RuntimeError
+            return None
+        fac = ("dense", (lu, piv))
+    else:
+        order, indices, indptr, shape = _reduced_pattern(N, n)
+        R = sp.csc_matrix((vals[order], indices, indptr), shape=shape)
+        try:
+            # as for the full matrix (periodic.py): minimum degree on A^T + A for this almost
+            # structurally symmetric matrix, threshold pivoting
+            fac = ("sparse", splu(R, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1))
+        except RuntimeError:
+            return None
+    return CondensedFactor(AIR, Ainv, W, cI, rI, fac, N, m, n)
