@@ -56,11 +56,43 @@ def transfer_matrices(blocks):
 
 
 def monodromy(P):
-    """Plain product ``P_{N-1} ... P_0`` (only used where it is well conditioned)."""
-    M = np.eye(P.shape[1])
-    for Pj in P:  # n x n products; N of them (cheap, no system assembly here)
-        M = Pj @ M
-    return M
+    """Plain product ``P_{N-1} ... P_0`` (only used where it is well conditioned).
+
+    Multiplied pairwise, ``log2 N`` batched products instead of N small ones.
+    """
+    Q = np.asarray(P)
+    if Q.shape[0] == 0:
+        return np.eye(Q.shape[1])
+    with np.errstate(over="ignore", invalid="ignore"):
+        while Q.shape[0] > 1:
+            h = Q.shape[0] // 2
+            pairs = Q[1:2 * h:2] @ Q[0:2 * h:2]      # later interval on the left
+            Q = np.concatenate([pairs, Q[2 * h:]]) if Q.shape[0] % 2 else pairs
+    return Q[0]
+
+
+def _prefix_products(P):
+    """All partial products ``S_k = P_k ... P_0`` (k = 0..len-1) by recursive doubling.
+
+    ``log2 len`` batched products (Hillis & Steele's scan): after the round with shift d,
+    ``S_k`` is the product of ``P_k .. P_{k-2d+1}``.
+    """
+    S = np.array(P, dtype=float)
+    d = 1
+    with np.errstate(over="ignore", invalid="ignore"):
+        while d < S.shape[0]:
+            S[d:] = S[d:] @ S[:-d]
+            d *= 2
+    return S
+
+
+def _conds(Q):
+    """2-norm condition numbers of a stack of matrices, ``inf`` where not finite."""
+    out = np.full(Q.shape[0], np.inf)
+    ok = np.all(np.isfinite(Q), axis=(1, 2))
+    if np.any(ok):
+        out[ok] = np.linalg.cond(Q[ok])
+    return np.where(np.isnan(out), np.inf, out)
 
 
 def _balanced(P):
@@ -79,22 +111,35 @@ def _balanced(P):
     return P * scale[None, None, :] / scale[None, :, None]
 
 
-def _grouped_products(P, cond_max=1e6):
-    """Products of consecutive ``P_j`` kept while their condition number < cond_max."""
+def _grouped_products(P, cond_max=1e6, window=32):
+    """Products of consecutive ``P_j`` kept while their condition number < cond_max.
+
+    A group grows by one interval at a time as long as the product stays below
+    ``cond_max``; the candidate products of the next ``window`` intervals are formed by one
+    scan (:func:`_prefix_products`) and their condition numbers computed in one batched SVD,
+    so the Python-level work is per window, not per interval.
+    """
     # Most orbits are not strongly unstable: when the whole product is well conditioned it
     # is the only group, found with one condition number instead of one per interval.
     M = monodromy(P)
     if np.all(np.isfinite(M)) and np.linalg.cond(M) <= cond_max:
         return [M]
     groups = []
-    Q = None
-    for Pj in P:
-        Qn = Pj if Q is None else Pj @ Q
-        if Q is not None and np.linalg.cond(Qn) > cond_max:
-            groups.append(Q)
-            Q = Pj
-        else:
-            Q = Qn
+    N = P.shape[0]
+    Q = P[0]
+    j = 1
+    while j < N:
+        with np.errstate(over="ignore", invalid="ignore"):
+            C = _prefix_products(P[j:j + window]) @ Q    # C_k = P_{j+k} ... P_j Q
+        bad = np.flatnonzero(_conds(C) > cond_max)
+        if bad.size == 0:
+            Q = C[-1]
+            j += C.shape[0]
+            continue
+        k = int(bad[0])
+        groups.append(C[k - 1] if k > 0 else Q)
+        Q = P[j + k]
+        j += k + 1
     groups.append(Q)
     return groups
 
