@@ -122,6 +122,13 @@ def _reduced_pattern(N, n):
 
 
 @lru_cache(maxsize=16)
+def _reduced_flat(N, n):
+    """Linear (row-major) indices of :func:`_reduced_index` in the dense reduced matrix."""
+    r, c = _reduced_index(N, n)
+    return r * ((N + 1) * n + 2) + c
+
+
+@lru_cache(maxsize=16)
 def _reduced_index(N, n):
     """Row and column indices of the reduced matrix's entries, in the order of
     :func:`_reduced_entries`: interval blocks ``[W^R_x | I | W^R_T W^R_p]``, periodicity,
@@ -266,37 +273,34 @@ def condense(blocks, dT, dp, cphase, row, dense_max=None):
     # Without global pivoting the condensation is only as good as the interval blocks: on a
     # mesh far too coarse for the orbit (h T |f_x| of order one) a block can be nearly
     # singular while the whole matrix is not. Leave those to the global sparse LU.
-    kappa = (np.max(np.sum(np.abs(AIR), axis=2), axis=1)
-             * np.max(np.sum(np.abs(Ainv), axis=2), axis=1))     # cond_inf of each block
-    if not np.all(kappa <= COND_MAX):
-        return None
+    # (mn max|A| max|A^-1| bounds every block's cond_inf: the exact per-block figures only
+    # when that cheap bound is not conclusive)
+    if not (mn * mn * np.abs(AIR).max() * np.abs(Ainv).max() <= COND_MAX):
+        kappa = (np.max(np.sum(np.abs(AIR), axis=2), axis=1)
+                 * np.max(np.sum(np.abs(Ainv), axis=2), axis=1))     # cond_inf of each block
+        if not np.all(kappa <= COND_MAX):
+            return None
     bnodes, inodes, _ = _layout(N, m, n)
     WI, WR = W[:, :q], W[:, q:]
 
-    def reduce_row(c):
-        """A row over all nodes (+ T, p) -> the same functional of the mesh-point values
-        and (T, p), the interior nodes substituted (returns it and the interior part)."""
-        C = c[:nx].reshape(N * m + 1, n)
-        cB = C[bnodes].copy()
-        cI = C[inodes].reshape(N, q)
-        cB[:-1] -= np.einsum("jq,jqd->jd", cI, WI[:, :, :n])
-        tp = -np.einsum("jq,jqk->k", cI, WI[:, :, n:])
-        if c.size > nx:
-            tp = tp + c[nx:nx + 2]
-        return np.concatenate([cB.ravel(), tp]), cI
-
-    ph, cI = reduce_row(cphase)
-    br, rI = reduce_row(row)
+    # The phase and border rows with the interior nodes substituted: the same functionals of
+    # the mesh-point values and (T, p) alone (both rows at once).
+    C = np.stack([cphase, row[:nx]]).reshape(2, N * m + 1, n)
+    cB = C[:, bnodes]
+    cIr = C[:, inodes].reshape(2, N, q)
+    cB[:, :-1] -= np.einsum("rjq,jqd->rjd", cIr, WI[:, :, :n])
+    tp = -np.einsum("rjq,jqk->rk", cIr, WI[:, :, n:])
+    tp[1] += row[nx:nx + 2]
+    cI, rI = cIr
     vals = np.concatenate([
         np.concatenate([WR[:, :, :n], np.ones((N, n, 1)), WR[:, :, n:]], axis=2).ravel(),
-        np.ones(n), -np.ones(n), ph, br])
+        np.ones(n), -np.ones(n), cB[0].ravel(), tp[0], cB[1].ravel(), tp[1]])
     K = (N + 1) * n + 2
+    if not np.all(np.isfinite(vals[-2 * K:])):   # W is finite: only the two rows can fail
+        return None
     if K <= (DENSE_MAX if dense_max is None else dense_max):
-        rr, cc = _reduced_index(N, n)
         R = np.zeros((K, K))
-        R[rr, cc] = vals
-        if not np.all(np.isfinite(R)):
-            return None
+        R.flat[_reduced_flat(N, n)] = vals
         lu, piv = sla.lu_factor(R, check_finite=False)
         if not np.all(np.diagonal(lu)):      # exactly singular: as SuperLU's RuntimeError
             return None
