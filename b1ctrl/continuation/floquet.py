@@ -87,12 +87,22 @@ def _prefix_products(P):
 
 
 def _conds(Q):
-    """2-norm condition numbers of a stack of matrices, ``inf`` where not finite."""
-    out = np.full(Q.shape[0], np.inf)
-    ok = np.all(np.isfinite(Q), axis=(1, 2))
-    if np.any(ok):
-        out[ok] = np.linalg.cond(Q[ok])
-    return np.where(np.isnan(out), np.inf, out)
+    """2-norm condition numbers of a stack of matrices, ``inf`` where not finite or singular.
+
+    The ratio of extreme singular values, as :func:`numpy.linalg.cond` computes it, from one
+    batched SVD without its per-call checks.
+    """
+    ok = np.isfinite(Q).all(axis=(1, 2))
+    if not ok.all():
+        out = np.full(Q.shape[0], np.inf)
+        if ok.any():
+            out[ok] = _conds(Q[ok])
+        return out
+    sv = np.linalg.svd(Q, compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = sv[:, 0] / sv[:, -1]
+    c[~(c >= 0)] = np.inf     # 0/0 (a zero matrix) is singular too
+    return c
 
 
 def _balanced(P):
@@ -128,16 +138,21 @@ def _grouped_products(P, cond_max=1e6, window=32):
     N = P.shape[0]
     Q = P[0]
     j = 1
+    w = window
     while j < N:
         with np.errstate(over="ignore", invalid="ignore"):
-            C = _prefix_products(P[j:j + window]) @ Q    # C_k = P_{j+k} ... P_j Q
+            C = _prefix_products(P[j:j + w]) @ Q    # C_k = P_{j+k} ... P_j Q
         bad = np.flatnonzero(_conds(C) > cond_max)
         if bad.size == 0:
             Q = C[-1]
             j += C.shape[0]
+            w = min(2 * w, window)
             continue
         k = int(bad[0])
         groups.append(C[k - 1] if k > 0 else Q)
+        # the products after the break are lost (they include the closed group): size the
+        # next window on the group just closed, groups along one orbit being alike
+        w = max(4, min(window, 2 * (k + 1)))
         Q = P[j + k]
         j += k + 1
     groups.append(Q)
