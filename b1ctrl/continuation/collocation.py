@@ -75,16 +75,27 @@ class Basis:
         self.Dz = np.array([np.polyval(np.polyder(c), self.z) for c in self.polys]).T
         self.wnode = np.array([np.polyval(np.polyint(c), 1.0) for c in self.polys])
         self.dm = np.array([math.factorial(m) * c[0] for c in self.polys])
+        # coefficients (highest power first) of all basis polynomials and their derivatives,
+        # one column per basis function: Horner's scheme on all of them at once
+        self._coef = np.array(self.polys).T
+        self._dcoef = np.array([np.polyder(c) for c in self.polys]).T
+
+    @staticmethod
+    def _horner(coef, s):
+        s = np.asarray(s, dtype=float)[..., None]
+        out = np.broadcast_to(coef[0], s.shape[:-1] + coef.shape[1:]).copy()
+        for c in coef[1:]:
+            out *= s
+            out += c
+        return out
 
     def lagrange(self, s):
         """Basis values ``L_i(s)`` at local coordinates ``s`` (any shape) -> (..., ncol+1)."""
-        s = np.asarray(s, dtype=float)
-        return np.stack([np.polyval(c, s) for c in self.polys], axis=-1)
+        return self._horner(self._coef, s)
 
     def lagrange_derivative(self, s):
         """``L_i'(s)`` -> (..., ncol+1)."""
-        s = np.asarray(s, dtype=float)
-        return np.stack([np.polyval(np.polyder(c), s) for c in self.polys], axis=-1)
+        return self._horner(self._dcoef, s)
 
 
 @lru_cache(maxsize=16)
@@ -188,9 +199,22 @@ def uniform_mesh(ntst: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, int(ntst) + 1)
 
 
+@lru_cache(maxsize=64)
 def _interval_nodes(N, m):
-    """Global node index of local node i of interval j -> (N, m+1)."""
-    return np.arange(N)[:, None] * m + np.arange(m + 1)[None, :]
+    """Global node index of local node i of interval j -> (N, m+1) (cached, read-only)."""
+    idx = np.arange(N)[:, None] * m + np.arange(m + 1)[None, :]
+    idx.flags.writeable = False
+    return idx
+
+
+@lru_cache(maxsize=32)
+def _d_identity(m, n):
+    """``D[k, i] delta_cd`` as an (m, n, m+1, n) array: the mesh-independent part of the
+    collocation blocks (cached, read-only)."""
+    B = basis(m)
+    out = B.Dz[:, None, :, None] * np.eye(n)[None, :, None, :]
+    out.flags.writeable = False
+    return out
 
 
 def evaluate(mesh, Xn, tau, ncol, derivative=False):
@@ -301,8 +325,8 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     n = Xn.shape[1]
     h = np.diff(mesh)
     Xj = Xn[_interval_nodes(N, m)]
-    Xc = np.einsum("ki,jic->jkc", B.Lz, Xj)
-    dXc = np.einsum("ki,jic->jkc", B.Dz, Xj)
+    Xc = B.Lz @ Xj                    # (N, m, n): batched products, cheaper than einsum here
+    dXc = B.Dz @ Xj
     Xcol = Xc.reshape(N * m, n).T
     F = fun(Xcol, p)
     if not np.all(np.isfinite(F)):
@@ -313,11 +337,9 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     if not need_jac:
         return r, None, None, None, Fc
     A = fun.jacobian(Xcol, p, F).reshape(N, m, n, n)        # f_x at (j, k)
-    eye = np.eye(n)
     # blocks[j,k,c,i,d] = D[k,i] delta_cd - h_j T L[k,i] A_jk[c,d]
-    blocks = (B.Dz[None, :, None, :, None] * eye[None, None, :, None, :]
-              - hT[:, :, :, None, None] * B.Lz[None, :, None, :, None]
-              * A[:, :, :, None, :])
+    hTL = hT * B.Lz[None]                                     # (N, m, m+1)
+    blocks = _d_identity(m, n)[None] - hTL[:, :, None, :, None] * A[:, :, :, None, :]
     dT = (-h[:, None, None] * Fc).ravel()
     Fp = fun.dfdp(Xcol, p).T.reshape(N, m, n)
     dp = (-hT * Fp).ravel()
