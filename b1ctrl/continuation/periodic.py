@@ -218,12 +218,22 @@ class _PeriodicProblem(Problem):
         Q = self.remesh(P)
         # The branch-point test compares determinant signs of bordered matrices of one size
         # and mesh: the sign carried over from the old mesh would show a spurious BP on the
-        # next step (located at its start). One factorisation on the new mesh renews it.
-        self.prepare(Q)
-        F = self.factor(self.jacobian(Q.z), self.w * Q.t)
-        if F is not None:
-            Q.data["det_sign"] = F.det_sign()
+        # next step (located at its start). One factorisation on the new mesh renews it,
+        # when the test asks for it (_det_sign): near a homoclinic orbit most steps skip it.
+        Q.data["det_pending"] = self.mesh
         return Q
+
+    def _det_sign(self, P):
+        """``P.data["det_sign"]``, first renewed on the current mesh if :meth:`adapt` moved
+        ``P`` to it (the factorisation as it would have been at the remeshing: the mesh and
+        ``P``'s phase reference are unchanged until the next step's crossings)."""
+        mesh = P.data.pop("det_pending", None)
+        if mesh is not None and mesh is self.mesh:
+            self.prepare(P)
+            F = self.factor(self.jacobian(P.z), self.w * P.t)
+            if F is not None:
+                P.data["det_sign"] = F.det_sign()
+        return P.data["det_sign"]
 
     def can_refine(self):
         return 2 * (self.mesh.size - 1) <= self.o["ntst_max"]
@@ -363,7 +373,10 @@ class _PeriodicProblem(Problem):
                     _nontrivial(self.mu(B))[1]) <= self.o["floquet_tol"]
         if not trust:
             return out
-        sa, sb = A.data["det_sign"], B.data["det_sign"]
+        if fold:
+            sa = sb = None      # no BP test across a fold (the LPC is located instead)
+        else:
+            sa, sb = self._det_sign(A), self._det_sign(B)
         if not fold and sa != sb:
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
