@@ -29,6 +29,11 @@ __all__ = ["ContinuationOptions", "Problem", "DenseProblem", "Driver", "Point", 
            "Run", "join_runs", "resolve_direction"]
 
 
+#: Relative arclength (of the first step) next to the start of a run within which a located
+#: zero is taken as the start point's own and dropped (see :meth:`Driver.detect`).
+_START_ZONE = 1e-9
+
+
 # =============================================================================== options
 @dataclass
 class ContinuationOptions:
@@ -528,17 +533,29 @@ class Driver:
                             border_is_tangent=True)
 
     # ---------------------------------------------------------------- location
-    def locate(self, A, B, c):
+    def locate(self, A, B, c, first=False):
         """Zero of ``c.psi`` on the branch between ``A`` and ``B`` (a :class:`Crossing`).
 
         Illinois regula falsi in the arclength ``s`` measured along ``A``'s tangent, each
         trial point corrected onto the branch; bisection for sign-only test functions.
         Returns the best point found, or None.
+
+        With ``first`` (``A`` starts the run) a sign-only change is first probed at the edge
+        of the zone next to ``A`` where :meth:`detect` drops a zero: a change already there
+        belongs to the start point and would only be bisected (to the 60-step limit, the
+        relative tolerance never being met at ``s = 0``) in order to be dropped.
         """
         sa, sb = 0.0, self.wdot(A.t, B.z - A.z)
         fa, fb = c.a, c.b
         best = None
         side = 0
+        if first and c.sign_only:
+            s0 = 0.5 * _START_ZONE * abs(sb)
+            Z, _ = self.step(A, math.copysign(s0, sb))
+            if Z is not None:
+                f0 = c.psi(Z)
+                if np.isfinite(f0) and np.sign(f0) == np.sign(fb) != np.sign(fa):
+                    return Z, f0, math.copysign(s0, sb)
         for _ in range(60 if c.sign_only else 40):
             if c.sign_only or fb == fa:
                 s = 0.5 * (sa + sb)
@@ -601,11 +618,11 @@ class Driver:
         found = []
         user = {e.label: e for e in self.events}
         for c in list(self.pb.crossings(A, B, first)) + self._event_crossings(A, B):
-            loc = self.locate(A, B, c)
+            loc = self.locate(A, B, c, first)
             if loc is None:
                 continue
             Z, val, s = loc
-            if first and abs(s) <= 1e-9 * max(abs(self.wdot(A.t, B.z - A.z)), 1e-300):
+            if first and abs(s) <= _START_ZONE * max(abs(self.wdot(A.t, B.z - A.z)), 1e-300):
                 continue
             if c.kind in user:
                 sp = self.pb.special_point(c.kind, Z, residual=abs(val), test_value=val)
