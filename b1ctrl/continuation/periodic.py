@@ -682,7 +682,10 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         Status.MESH_TOO_COARSE. A step that collapses on an orbit whose estimate exceeds
         ``mesh_tol / 10`` is likewise retried on a refined mesh. (The trivial multiplier
         error is reported, not used: near a homoclinic orbit it is amplified by the huge
-        unstable multiplier even when the orbit itself is accurate.)
+        unstable multiplier even when the orbit itself is accurate.) ``np.inf``: the estimate
+        is only recorded (``points["error_estimate"]``), never refines nor ends the branch;
+        with ``ntst_max=ntst`` the mesh keeps its number of intervals and is only
+        redistributed, as in AUTO-07p.
     floquet_tol : float
         PD/NS/BP detection is skipped on steps where ``|mu_trivial - 1|`` exceeds this
         (the multipliers are not reliable there).
