@@ -122,10 +122,24 @@ def _reduced_pattern(N, n):
 
 
 @lru_cache(maxsize=16)
-def _reduced_flat(N, n):
-    """Linear (row-major) indices of :func:`_reduced_index` in the dense reduced matrix."""
-    r, c = _reduced_index(N, n)
-    return r * ((N + 1) * n + 2) + c
+def _dense_template(N, n):
+    """The dense reduced matrix's constant entries (the identity blocks of the interval rows
+    and the periodicity rows) and the linear indices of its ``W^R_x`` (N, n, n) and
+    ``W^R_T, W^R_p`` (N, n, 2) entries (cached; the template is read-only)."""
+    K = (N + 1) * n + 2
+    nb = K - 2
+    R0 = np.zeros((K, K))
+    i = np.arange(N * n)
+    R0[i, i + n] = 1.0                                     # x_{j+1} in interval row j
+    R0[N * n + np.arange(n), N * n + np.arange(n)] = 1.0   # x_N - x_0
+    R0[N * n + np.arange(n), np.arange(n)] = -1.0
+    R0.flags.writeable = False
+    j = np.arange(N)[:, None, None]
+    c = np.arange(n)[None, :, None]
+    rows = j * n + c
+    fx = (rows * K + j * n + np.arange(n)[None, None, :]).ravel()
+    ftp = (rows * K + nb + np.arange(2)[None, None, :]).ravel()
+    return R0, fx, ftp
 
 
 @lru_cache(maxsize=16)
@@ -292,20 +306,26 @@ def condense(blocks, dT, dp, cphase, row, dense_max=None):
     tp = -np.einsum("rjq,jqk->rk", cIr, WI[:, :, n:])
     tp[1] += row[nx:nx + 2]
     cI, rI = cIr
-    vals = np.concatenate([
-        np.concatenate([WR[:, :, :n], np.ones((N, n, 1)), WR[:, :, n:]], axis=2).ravel(),
-        np.ones(n), -np.ones(n), cB[0].ravel(), tp[0], cB[1].ravel(), tp[1]])
     K = (N + 1) * n + 2
-    if not np.all(np.isfinite(vals[-2 * K:])):   # W is finite: only the two rows can fail
+    nb = K - 2
+    if not (np.all(np.isfinite(cB)) and np.all(np.isfinite(tp))):   # W is finite already
         return None
     if K <= (DENSE_MAX if dense_max is None else dense_max):
-        R = np.zeros((K, K))
-        R.flat[_reduced_flat(N, n)] = vals
-        lu, piv = sla.lu_factor(R, check_finite=False)
+        # the constant entries (identities, periodicity) come with a cached template
+        R0, fx, ftp = _dense_template(N, n)
+        R = R0.copy()
+        R.flat[fx] = WR[:, :, :n]
+        R.flat[ftp] = WR[:, :, n:]
+        R[nb, :nb], R[nb, nb:] = cB[0].ravel(), tp[0]
+        R[nb + 1, :nb], R[nb + 1, nb:] = cB[1].ravel(), tp[1]
+        lu, piv = sla.lu_factor(R, check_finite=False, overwrite_a=True)
         if not np.all(np.diagonal(lu)):      # exactly singular: as SuperLU's RuntimeError
             return None
         fac = ("dense", (lu, piv))
     else:
+        vals = np.concatenate([
+            np.concatenate([WR[:, :, :n], np.ones((N, n, 1)), WR[:, :, n:]], axis=2).ravel(),
+            np.ones(n), -np.ones(n), cB[0].ravel(), tp[0], cB[1].ravel(), tp[1]])
         order, indices, indptr, shape = _reduced_pattern(N, n)
         R = sp.csc_matrix((vals[order], indices, indptr), shape=shape)
         try:
