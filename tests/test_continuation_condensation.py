@@ -50,8 +50,9 @@ def _system(f, n, N, m, T, p, seed):
 @pytest.mark.parametrize("dense_max", [10 ** 6, 0])
 def test_condensed_solve_and_det_sign_match_the_full_matrix(f, n, N, m, T, p, dense_max):
     """Dense and sparse reduced systems: the solution to 1e-10 of the dense solve of the full
-    matrix, the sign of det (also after flipping it through the border row), and the transfer
-    matrices of :func:`floquet.transfer_matrices` exactly."""
+    matrix (also for a right-hand side solved in advance, ``rc``), the sign of det (also after
+    flipping it through the border row), and the transfer matrices of
+    :func:`floquet.transfer_matrices`."""
     blocks, dT, dp, cphase, row, M, rng = _system(f, n, N, m, T, p, seed=N + m)
     F = cnd.condense(blocks, dT, dp, cphase, row, dense_max=dense_max)
     assert F is not None
@@ -63,6 +64,15 @@ def test_condensed_solve_and_det_sign_match_the_full_matrix(f, n, N, m, T, p, de
     e[-1] = 1.0                               # the tangent's right-hand side (no collocation part)
     assert np.allclose(F.solve(e), np.linalg.solve(M, e), rtol=0, atol=1e-10)
     assert F.det_sign() == np.linalg.slogdet(M)[0]
+    # a right-hand side announced in advance (Newton's residual) gives the same solution
+    rhs = rng.standard_normal(M.shape[0])
+    nc = blocks.shape[0] * blocks.shape[1] * blocks.shape[2]
+    Fr = cnd.condense(blocks, dT, dp, cphase, row, dense_max=dense_max, rc=rhs[:nc].copy())
+    x = np.linalg.solve(M, rhs)
+    assert np.max(np.abs(Fr.solve(rhs) - x)) <= 1e-10 * np.max(np.abs(x))
+    other = rng.standard_normal(M.shape[0])
+    xo = np.linalg.solve(M, other)
+    assert np.max(np.abs(Fr.solve(other) - xo)) <= 1e-10 * np.max(np.abs(xo))
     F2 = cnd.condense(blocks, dT, dp, cphase, -row, dense_max=dense_max)
     assert F2.det_sign() == -F.det_sign()
     _, P = flq.transfer_matrices(blocks)
@@ -70,10 +80,13 @@ def test_condensed_solve_and_det_sign_match_the_full_matrix(f, n, N, m, T, p, de
 
 
 def test_condense_declines_singular_interval_blocks():
-    """An exactly singular interval block: None (the caller falls back to the full LU)."""
+    """An exactly singular or a nearly singular interval block: None (the caller falls back to
+    the full LU)."""
     blocks, dT, dp, cphase, row, _, _ = _system(_vdp, 2, 6, 4, 6.0, 1.0, seed=0)
     blocks = blocks.copy()
     blocks[2, :, :, 1:, :] = 0.0               # interior and right-node columns of interval 2
+    assert cnd.condense(blocks, dT, dp, cphase, row) is None
+    blocks[2, :, :, 1:, :] = 1e-12 * np.random.default_rng(1).standard_normal((4, 2, 4, 2))
     assert cnd.condense(blocks, dT, dp, cphase, row) is None
 
 

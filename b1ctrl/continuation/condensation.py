@@ -39,7 +39,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-__all__ = ["CondensedFactor", "condense", "permutation_parity", "DENSE_MAX", "COND_MAX"]
+__all__ = ["CondensedFactor", "condense", "permutation_parity", "DENSE_MAX", "GROWTH_MAX"]
 
 #: Largest reduced system factored densely. Measured on the AUTO demos (n = 2, 3;
 #: ntst 20-90): up to a few hundred unknowns one LAPACK ``getrf`` beats SuperLU's
@@ -47,9 +47,11 @@ __all__ = ["CondensedFactor", "condense", "permutation_parity", "DENSE_MAX", "CO
 #: block-bidiagonal reduced matrix.
 DENSE_MAX = 200
 
-#: Largest infinity-norm condition number of an interval block accepted for condensation
-#: (beyond it :func:`condense` declines and the caller factors the full matrix).
-COND_MAX = 1e8
+#: Largest entry of the local elimination multipliers ``W_j = A_j^{-1} [A_left, dT, dp]``
+#: accepted for condensation (beyond it :func:`condense` declines and the caller factors the
+#: full matrix with global pivoting). On resolved orbits |W| is O(1): the transfer
+#: matrices are I + O(h).
+GROWTH_MAX = 1e8
 
 
 def permutation_parity(perm):
@@ -179,21 +181,21 @@ class CondensedFactor:
         Mesh intervals, collocation points per interval, state dimension.
     """
 
-    def __init__(self, AIR, Ainv, W, cI, rI, lu, N, m, n):
-        self.AIR, self.Ainv, self.W, self.cI, self.rI, self.lu = AIR, Ainv, W, cI, rI, lu
+    def __init__(self, AIR, W, cI, rI, lu, N, m, n, rc=None, yc=None):
+        self.AIR, self.W, self.cI, self.rI, self.lu = AIR, W, cI, rI, lu
         self.N, self.m, self.n = N, m, n
+        self.rc, self.yc = rc, yc
         self._sign_air = None
 
     def solve(self, rhs):
         """Solution of ``M z = rhs`` (rhs of the full system's size)."""
         N, m, n = self.N, self.m, self.n
         q, mn = (m - 1) * n, m * n
-        rc = rhs[:N * mn].reshape(N, mn)
-        if np.any(rc):
-            # the interval solves by the inverses of the blocks: condense() checked that they
-            # are well conditioned, and Newton's residual is evaluated exactly, so the (tiny)
-            # extra error of multiplying by an inverse only touches the update
-            y = np.einsum("jab,jb->ja", self.Ainv, rc)
+        rc = rhs[:N * mn]
+        if self.rc is not None and np.array_equal(rc, self.rc):
+            y = self.yc              # Newton's residual: solved with W in condense()
+        elif np.any(rc):
+            y = np.linalg.solve(self.AIR, rc.reshape(N, mn, 1))[:, :, 0]
         else:
             y = np.zeros((N, mn))    # e.g. the tangent's right-hand side e_last
         yI, yR = y[:, :q], y[:, q:]
@@ -243,7 +245,7 @@ class CondensedFactor:
         return -self.W[:, -n:, :n]
 
 
-def condense(blocks, dT, dp, cphase, row, dense_max=None):
+def condense(blocks, dT, dp, cphase, row, dense_max=None, rc=None):
     """Condensed factorisation of the bordered collocation matrix.
 
     The full matrix is (in the order of :func:`periodic._pattern`) the collocation blocks
@@ -262,37 +264,43 @@ def condense(blocks, dT, dp, cphase, row, dense_max=None):
         Border row.
     dense_max : int, optional
         Largest reduced system factored densely (default :data:`DENSE_MAX`).
+    rc : ndarray (N*m*n,), optional
+        The collocation part of a right-hand side known in advance (Newton's residual, which
+        comes with the blocks): its interval solves are done together with those of the
+        blocks, and :meth:`CondensedFactor.solve` reuses them when given that right-hand side.
 
     Returns
     -------
     CondensedFactor or None
-        None when an interval block or the reduced matrix is singular (or not finite).
+        None when an interval block or the reduced matrix is singular or not finite, or when
+        the local elimination grows beyond :data:`GROWTH_MAX`.
     """
     N, m, n, m1, _ = blocks.shape
     mn, q = m * n, (m - 1) * n
     nx = (N * m + 1) * n
     A = blocks.reshape(N, mn, m1 * n)
     AIR = A[:, :, n:]
-    # one batched LU per interval block for W = A_j^{-1} [A_left, dT, dp] and, as extra
-    # right-hand sides, A_j^{-1} itself (the later Newton right-hand sides)
-    rhs = np.concatenate([A[:, :, :n], dT.reshape(N, mn, 1), dp.reshape(N, mn, 1),
-                          np.broadcast_to(np.eye(mn), (N, mn, mn))], axis=2)
+    # one batched LU per interval block for W = A_j^{-1} [A_left, dT, dp] and, as one more
+    # right-hand side, the residual's interval solves
+    cols = [A[:, :, :n], dT.reshape(N, mn, 1), dp.reshape(N, mn, 1)]
+    if rc is not None:
+        cols.append(rc.reshape(N, mn, 1))
     try:
-        WA = np.linalg.solve(AIR, rhs)
+        WA = np.linalg.solve(AIR, np.concatenate(cols, axis=2))
     except np.linalg.LinAlgError:
         return None
-    if not np.all(np.isfinite(WA)):
+    # Without pivoting across intervals the condensation is only as good as the interval
+    # blocks. A nearly singular block (a mesh far too coarse for the orbit, h T |f_x| of
+    # order one) shows as a huge W = A_j^{-1} [A_left, ...]: its left-node block A_left has
+    # full rank (the derivative weights of the left node), so it cannot avoid A_j^{-1}'s
+    # large directions in general. Leave those to the global sparse LU.
+    W = WA[:, :, :n + 2]
+    if not (np.abs(W).max() <= GROWTH_MAX):      # also catches inf / nan
         return None
-    W, Ainv = WA[:, :, :n + 2], WA[:, :, n + 2:]
-    # Without global pivoting the condensation is only as good as the interval blocks: on a
-    # mesh far too coarse for the orbit (h T |f_x| of order one) a block can be nearly
-    # singular while the whole matrix is not. Leave those to the global sparse LU.
-    # (mn max|A| max|A^-1| bounds every block's cond_inf: the exact per-block figures only
-    # when that cheap bound is not conclusive)
-    if not (mn * mn * np.abs(AIR).max() * np.abs(Ainv).max() <= COND_MAX):
-        kappa = (np.max(np.sum(np.abs(AIR), axis=2), axis=1)
-                 * np.max(np.sum(np.abs(Ainv), axis=2), axis=1))     # cond_inf of each block
-        if not np.all(kappa <= COND_MAX):
+    yc = None
+    if rc is not None:
+        yc = WA[:, :, n + 2]
+        if not np.all(np.isfinite(yc)):
             return None
     bnodes, inodes, _ = _layout(N, m, n)
     WI, WR = W[:, :q], W[:, q:]
@@ -334,4 +342,4 @@ def condense(blocks, dT, dp, cphase, row, dense_max=None):
             fac = ("sparse", splu(R, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1))
         except RuntimeError:
             return None
-    return CondensedFactor(AIR, Ainv, W, cI, rI, fac, N, m, n)
+    return CondensedFactor(AIR, W, cI, rI, fac, N, m, n, rc=rc, yc=yc)

@@ -280,17 +280,19 @@ class _PeriodicProblem(Problem):
     def linearize(self, z):
         Xn, T, p = self._split(z)
         r, blocks, dT, dp, _ = col.assemble(self.fun, self.mesh, Xn, T, p, self.m)
-        return np.concatenate([r, *self._rest(Xn, z)]), (blocks, dT, dp)
+        # the collocation residual travels with the Jacobian: factor() solves its interval
+        # systems together with the blocks' (the Newton right-hand side that follows)
+        return np.concatenate([r, *self._rest(Xn, z)]), (blocks, dT, dp, r)
 
     def jacobian(self, z):
         return self.linearize(z)[1]
 
     def factor(self, J, row):
-        blocks, dT, dp = J
+        blocks, dT, dp, r = J
         # Condensation of parameters first (interior nodes eliminated interval by interval,
         # a reduced system in the mesh-point values): 1/m^2 of the unknowns of the global
         # factorisation, and the Floquet transfer matrices come with it.
-        F = cnd.condense(blocks, dT, dp, self.cphase, row)
+        F = cnd.condense(blocks, dT, dp, self.cphase, row, rc=r)
         if F is not None:
             return F
         # An interval block can be singular where the whole matrix is not (a mesh far too
