@@ -29,6 +29,7 @@ from functools import lru_cache
 from dataclasses import replace
 
 from . import collocation as col
+from . import condensation as cnd
 from . import floquet as flq
 from ._common import ContinuationError, Status, fd_jacobian
 from .driver import ContinuationOptions, Crossing, Driver, Point, Problem, Run, join_runs, resolve_direction
@@ -145,7 +146,8 @@ class PeriodicBranch:
 
 # ----------------------------------------------------------------------------------
 class _SparseFactor:
-    """Sparse LU of the bordered collocation matrix (``solve`` and the sign of its determinant)."""
+    """Sparse LU of the full bordered collocation matrix (``solve`` and the sign of its
+    determinant): the fallback of :func:`condensation.condense`."""
 
     def __init__(self, lu):
         self.lu = lu
@@ -157,25 +159,9 @@ class _SparseFactor:
         """Sign of det(A) from ``Pr A Pc = L U`` (L unit lower triangular)."""
         lu = self.lu
         s = -1.0 if np.count_nonzero(lu.U.diagonal() < 0) % 2 else 1.0
-        for perm in (lu.perm_r, lu.perm_c):
-            # parity of a permutation = (size - number of cycles) mod 2
-            if (perm.size - _cycle_count(perm)) % 2:
-                s = -s
+        if cnd.permutation_parity(lu.perm_r) ^ cnd.permutation_parity(lu.perm_c):
+            s = -s
         return s
-
-
-def _cycle_count(perm):
-    """Number of cycles of a permutation, by pointer doubling (vectorised, O(n log n)).
-
-    After k rounds ``lab[i]`` is the smallest index among the first 2**k successors of i, so
-    after ceil(log2 n) rounds it is the smallest index of i's cycle: one label per cycle.
-    """
-    lab = np.arange(perm.size)
-    p = np.asarray(perm)
-    for _ in range(max(1, int(np.ceil(np.log2(max(perm.size, 2)))) + 1)):
-        lab = np.minimum(lab, lab[p])
-        p = p[p]
-    return int(np.count_nonzero(lab == np.arange(perm.size)))
 
 
 class _PeriodicProblem(Problem):
@@ -232,12 +218,22 @@ class _PeriodicProblem(Problem):
         Q = self.remesh(P)
         # The branch-point test compares determinant signs of bordered matrices of one size
         # and mesh: the sign carried over from the old mesh would show a spurious BP on the
-        # next step (located at its start). One factorisation on the new mesh renews it.
-        self.prepare(Q)
-        F = self.factor(self.jacobian(Q.z), self.w * Q.t)
-        if F is not None:
-            Q.data["det_sign"] = F.det_sign()
+        # next step (located at its start). One factorisation on the new mesh renews it,
+        # when the test asks for it (_det_sign): near a homoclinic orbit most steps skip it.
+        Q.data["det_pending"] = self.mesh
         return Q
+
+    def _det_sign(self, P):
+        """``P.data["det_sign"]``, first renewed on the current mesh if :meth:`adapt` moved
+        ``P`` to it (the factorisation as it would have been at the remeshing: the mesh and
+        ``P``'s phase reference are unchanged until the next step's crossings)."""
+        mesh = P.data.pop("det_pending", None)
+        if mesh is not None and mesh is self.mesh:
+            self.prepare(P)
+            F = self.factor(self.jacobian(P.z), self.w * P.t)
+            if F is not None:
+                P.data["det_sign"] = F.det_sign()
+        return P.data["det_sign"]
 
     def can_refine(self):
         return 2 * (self.mesh.size - 1) <= self.o["ntst_max"]
@@ -284,13 +280,23 @@ class _PeriodicProblem(Problem):
     def linearize(self, z):
         Xn, T, p = self._split(z)
         r, blocks, dT, dp, _ = col.assemble(self.fun, self.mesh, Xn, T, p, self.m)
-        return np.concatenate([r, *self._rest(Xn, z)]), (blocks, dT, dp)
+        # the collocation residual travels with the Jacobian: factor() solves its interval
+        # systems together with the blocks' (the Newton right-hand side that follows)
+        return np.concatenate([r, *self._rest(Xn, z)]), (blocks, dT, dp, r)
 
     def jacobian(self, z):
         return self.linearize(z)[1]
 
     def factor(self, J, row):
-        blocks, dT, dp = J
+        blocks, dT, dp, r = J
+        # Condensation of parameters first (interior nodes eliminated interval by interval,
+        # a reduced system in the mesh-point values): 1/m^2 of the unknowns of the global
+        # factorisation, and the Floquet transfer matrices come with it.
+        F = cnd.condense(blocks, dT, dp, self.cphase, row, rc=r)
+        if F is not None:
+            return F
+        # An interval block can be singular where the whole matrix is not (a mesh far too
+        # coarse for the orbit): the sparse LU of the full matrix pivots globally.
         n = self.n
         order, indices, indptr, shape = self._pattern
         d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
@@ -314,7 +320,10 @@ class _PeriodicProblem(Problem):
     def finish(self, P, factor):
         # the multipliers are computed when a test or the record asks for them (mu()): the
         # trial points of a fold or user-event location never need them
-        P.data["blocks"] = P.J[0]
+        if isinstance(factor, cnd.CondensedFactor):
+            P.data["transfer"] = factor.transfer_matrices()
+        else:
+            P.data["blocks"] = P.J[0]
         P.data["det_sign"] = factor.det_sign()
 
     @staticmethod
@@ -322,7 +331,9 @@ class _PeriodicProblem(Problem):
         """Floquet multipliers of the orbit at ``P`` (computed once, on demand)."""
         d = P.data
         if "mu" not in d:
-            _, Pj = flq.transfer_matrices(d.pop("blocks"))
+            Pj = d.pop("transfer", None)
+            if Pj is None:
+                _, Pj = flq.transfer_matrices(d.pop("blocks"))
             d["mu"] = flq.multipliers(Pj)
         return d["mu"]
 
@@ -364,7 +375,10 @@ class _PeriodicProblem(Problem):
                     _nontrivial(self.mu(B))[1]) <= self.o["floquet_tol"]
         if not trust:
             return out
-        sa, sb = A.data["det_sign"], B.data["det_sign"]
+        if fold:
+            sa = sb = None      # no BP test across a fold (the LPC is located instead)
+        else:
+            sa, sb = self._det_sign(A), self._det_sign(B)
         if not fold and sa != sb:
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
@@ -670,7 +684,10 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         Status.MESH_TOO_COARSE. A step that collapses on an orbit whose estimate exceeds
         ``mesh_tol / 10`` is likewise retried on a refined mesh. (The trivial multiplier
         error is reported, not used: near a homoclinic orbit it is amplified by the huge
-        unstable multiplier even when the orbit itself is accurate.)
+        unstable multiplier even when the orbit itself is accurate.) ``np.inf``: the estimate
+        is only recorded (``points["error_estimate"]``), never refines nor ends the branch;
+        with ``ntst_max=ntst`` the mesh keeps its number of intervals and is only
+        redistributed, as in AUTO-07p.
     floquet_tol : float
         PD/NS/BP detection is skipped on steps where ``|mu_trivial - 1|`` exceeds this
         (the multipliers are not reliable there).
