@@ -334,3 +334,20 @@ def test_switch_at_asymmetric_branch_points():
         assert np.max(np.abs(other.x[:, 0] - other.p**2 + 1)) < 1e-8
         assert sorted([other.p[0], other.p[-1]]) == [-2.0, 3.0]
         assert "LP" not in other.special["type"].tolist()
+
+
+def test_switch_follows_the_new_branch_both_ways_whatever_the_parent_direction():
+    import b1ctrl.continuation as cn
+
+    def f(x, p):
+        return np.array([p * x[0] - x[0] ** 3])
+
+    eq = cn.equilibria(f, [0.0], -1.0, p_min=-1.0, p_max=1.0, directions="forward", ds=0.05, ds_max=0.05)
+    bp = [s for s in eq.special_points if s.type == "BP"]
+    assert len(bp) == 1 and abs(bp[0].p) < 1e-8
+    new = eq.switch(bp[0])
+    x = new.points["x0"].to_numpy()
+    assert x.max() > 0.9 and x.min() < -0.9          # both halves of the pitchfork, up to p = 1
+    one = eq.switch(bp[0], direction="forward")      # an explicit direction is kept
+    xo = one.points["x0"].to_numpy()
+    assert (xo.max() > 0.9) != (xo.min() < -0.9)

@@ -85,13 +85,18 @@ class EquilibriumBranch(BranchResult):
         bp_row : SpecialPoint or pandas.Series or int
             A 'BP' point of :attr:`special_points`, a row of :attr:`special`, or its position.
         **options
-            Overrides of the options used for this branch (``p_min``, ``ds``, ...).
+            Overrides of the options used for this branch (``p_min``, ``ds``, ...). The
+            direction is not inherited: the new branch is followed on both sides of the branch
+            point unless ``direction`` is given (the parent's direction refers to its own start).
 
         Returns
         -------
         EquilibriumBranch
         """
         ctx = dict(self._ctx)
+        ctx["direction"] = "both"
+        if "directions" in options and "direction" not in options:
+            ctx.pop("direction")
         ctx.update(options)
         f = ctx.pop("f")
         return equilibria(f, branch=self, bp=bp_row, **ctx)
