@@ -48,6 +48,25 @@ def test_margins_agree_with_polynomial_path_on_known_loop():
     assert abs(h + 1.0) < 1e-3
 
 
+def test_exact_refinement_matches_polynomial_path_tighter_than_the_spline():
+    # L = 2 / (s (s+1) (s+2)) on a coarse grid: refining on the exact response gives the exact
+    # crossings; refining on the FRD's spline (python-control's way) is only as good as the spline
+    L = control.tf([2.0], [1.0, 3.0, 2.0, 0.0])
+    w = np.logspace(-2, 2, 60)
+    frd = control.FrequencyResponseData(L, w, smooth=True)
+    exact = single_loop_margins(frd, response=lambda om: np.asarray(L(1j * np.asarray(om)), complex).reshape(-1))
+    _, pm, _, _, wgc, _ = control.stability_margins(L, method="poly")
+    assert exact["phase_crossover_radps"] == pytest.approx(math.sqrt(2.0), rel=1e-10)
+    assert exact["gain_margin_db"] == pytest.approx(20 * math.log10(3.0), abs=1e-9)
+    assert exact["gain_crossover_radps"] == pytest.approx(float(np.atleast_1d(wgc)[0]), rel=1e-9)
+    assert exact["phase_margin_deg"] == pytest.approx(float(np.atleast_1d(pm)[0]), abs=1e-7)
+    # the FRD path of python-control and ours without a response agree (same spline, same brackets)
+    gm_c, pm_c, _, wpc_c, wgc_c, _ = control.stability_margins(frd, returnall=True)
+    spline = single_loop_margins(frd)
+    assert spline["phase_margin_deg"] == pytest.approx(float(np.atleast_1d(pm_c)[0]), abs=1e-9)
+    assert spline["gain_margin_db"] == pytest.approx(20 * math.log10(float(np.atleast_1d(gm_c)[0])), abs=1e-9)
+
+
 def _eig_with_gain(lm, j, g):
     S = np.ones(lm.D.noutputs)
     S[j] = g

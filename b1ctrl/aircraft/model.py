@@ -190,6 +190,10 @@ class Aircraft:
             self._G_basis = np.column_stack([self.g0, self.ga, self.gd, self.gcv, self.gq])
             self._G_el = np.hstack([self.G_eta, ch * self.G_etad])
             self._g_adot = ch * self.gad
+            self._M_point = np.zeros((2 + nm, 5 + 2 * nm))
+            self._M_point[:2, 5:] = self._W_el
+            self._M_point[2:, :5] = self._G_basis
+            self._M_point[2:, 5:] = self._G_el
             self.states = ["alpha", "q"] + [f"eta{i + 1}" for i in range(nm)] + [f"eta{i + 1}_dot" for i in range(nm)]
         else:
             self.n_modes = 0
@@ -329,23 +333,26 @@ class Aircraft:
         if not self.extrapolate:
             self._check_alpha(a)
         v = self.table.values_point(a)
-        basis = np.array((1.0, a, u[0], u[1], self.chat * x[1]))
-        CZM = v.reshape(2, 5) @ basis
         out = np.empty(self.n)
         if self.flexible:
             nm = self.n_modes
-            xe = x[2:]
-            CZM += self._W_el @ xe
-            adot = x[1] + self.kz * CZM[0]
-            Ceta = self._G_basis @ basis + self._G_el @ xe + self._g_adot * adot
+            # one product for [C_Z; C_M; C_eta without the alpha_dot term] on [basis; eta; eta_dot]:
+            # the two table rows go into a copy of the constant elastic rows
+            M = self._M_point.copy()
+            M[:2, :5] = v.reshape(2, 5)
+            z = np.concatenate(((1.0, a, u[0], u[1], self.chat * x[1]), x[2:]))
+            y = M @ z
+            adot = x[1] + self.kz * y[0]
             etad = x[2 + nm:]
             out[2:2 + nm] = etad
-            zw = self.zeta * self.omega
-            out[2 + nm:] = self.s_eta * Ceta - 2.0 * zw * etad - self.omega * self.omega * x[2:2 + nm]
+            w = self.omega
+            out[2 + nm:] = self.s_eta * (y[2:] + self._g_adot * adot) - (2.0 * self.zeta * w) * etad - (w * w) * x[2:2 + nm]
+            CM = y[1]
         else:
-            adot = x[1] + self.kz * CZM[0]
+            CZ, CM = v.reshape(2, 5) @ np.array((1.0, a, u[0], u[1], self.chat * x[1]))
+            adot = x[1] + self.kz * CZ
         out[0] = adot
-        out[1] = self.km * CZM[1] + self.M_T / self.Iyy
+        out[1] = self.km * CM + self.M_T / self.Iyy
         return out
 
     def rhs_columns(self, X, U):

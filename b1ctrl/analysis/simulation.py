@@ -295,8 +295,28 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         x0[cl.states.index(k)] += v
     _check_x0(x0, cl.states)
 
-    def rhs(t, x):
-        return cl.rhs(x, math.radians(float(cmd(t))))
+    if ramp is not None:
+        # the same command as Ramp.__call__, in plain floats: it is evaluated on every call of f
+        r0, r1 = math.radians(ramp.start_deg), math.radians(ramp.end_deg)
+        rate = math.copysign(math.radians(abs(ramp.rate_degps)), r1 - r0)
+
+        def cmd_rad(t):
+            a = r0 + rate * t
+            return min(a, r1) if rate > 0 else max(a, r1)
+    else:
+        a0_rad = math.radians(a0)
+
+        def cmd_rad(t):
+            return a0_rad
+
+    # closed loops have a one-point path without argument checks (x comes from the integrator)
+    point = getattr(cl, "_rhs_point", None)
+    if point is not None:
+        def rhs(t, x):
+            return point(x, cmd_rad(t))
+    else:
+        def rhs(t, x):
+            return cl.rhs(x, cmd_rad(t))
 
     if dt_out is None and n_out is None:
         dt_out = 0.02 if t_end <= 400 else t_end / 20000
@@ -305,7 +325,7 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
     kw = {}
     if method in ("LSODA", "BDF", "Radau") and hasattr(cl, "jacobian"):
         # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
-        kw["jac"] = lambda t, x: cl.jacobian(x, math.radians(float(cmd(t))))
+        kw["jac"] = lambda t, x: cl.jacobian(x, cmd_rad(t))
     t0 = time.perf_counter()
     if method == "LSODA":
         T, X, status, message, stats = _lsoda_outputs(rhs, kw.get("jac"), x0, t_eval, t_end, rtol, atol, max_step,

@@ -302,13 +302,47 @@ def _finite_or_none(v):
     return v if math.isfinite(v) else None
 
 
-def single_loop_margins(frd) -> dict:
+def _crossings(omega, l_grid, response):
+    """Phase (-180 deg) and gain (0 dB) crossings of one loop, python-control's definitions.
+
+    The same brackets and formulas as ``control.stability_margins`` on an FRD (sign changes of
+    ``angle(-L)`` with ``Re L <= 0``, and of ``|L| - 1``, refined by Brent), but refined on
+    ``response`` -- the loop's exact response -- instead of a spline through the grid, and without
+    the stability-margin minimisations that function also runs and b1ctrl does not use (they were
+    most of its cost: 0.1 s per loop).
+    """
+    from scipy.optimize import brentq
+
+    def one(w):
+        return complex(response(np.array([w]))[0])
+
+    arg = np.angle(-l_grid)
+    idx = np.flatnonzero(np.diff(np.sign(arg)))
+    idx = idx[np.real(l_grid[idx]) <= 0]
+    w180 = np.array([brentq(lambda w: np.angle(-one(w)), omega[i], omega[i + 1], xtol=1e-12 * omega[i])
+                     for i in idx])
+    mag = np.abs(l_grid) - 1.0
+    idx = np.flatnonzero(np.diff(np.sign(mag)))
+    wc = np.array([brentq(lambda w: abs(one(w)) - 1.0, omega[i], omega[i + 1], xtol=1e-12 * omega[i])
+                   for i in idx])
+    r180 = response(w180) if w180.size else np.zeros(0, dtype=complex)
+    rc = response(wc) if wc.size else np.zeros(0, dtype=complex)
+    with np.errstate(all="ignore"):  # |L| = 0 gives an infinite margin
+        gm = 1.0 / np.abs(r180)
+    pm = np.remainder(np.angle(rc, deg=True), 360.0) - 180.0
+    return gm, pm, w180, wc
+
+
+def single_loop_margins(frd, response=None) -> dict:
     """Gain, phase and delay margins of one loop, from its frequency response.
 
     Parameters
     ----------
     frd : control.FrequencyResponseData
-        SISO loop transfer function (negative feedback).
+        SISO loop transfer function (negative feedback) on a grid that brackets every crossing.
+    response : callable, optional
+        ``response(omega) -> complex array``: the loop's exact response, used to refine the
+        crossings (default: interpolation of ``frd``, as python-control does).
 
     Returns
     -------
@@ -318,13 +352,13 @@ def single_loop_margins(frd) -> dict:
         ``delay_margin_s`` (smallest destabilising pure delay), ``gain_crossover_radps``,
         ``phase_crossover_radps``; ``inf`` where there is no crossing on the grid.
     """
-    import warnings
-
-    import control
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        gm, pm, _, wpc, wgc, _ = control.stability_margins(frd, returnall=True)
+    omega = np.asarray(frd.omega, dtype=float)
+    fr = frd.frdata if hasattr(frd, "frdata") else frd.fresp
+    l_grid = np.asarray(fr, dtype=complex).reshape(-1, omega.size)[0]
+    if response is None:
+        def response(w):
+            return np.asarray(frd(1j * np.asarray(w, dtype=float)), dtype=complex).reshape(-1)
+    gm, pm, wpc, wgc = _crossings(omega, l_grid, response)
     gm, pm, wpc, wgc = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (gm, pm, wpc, wgc))
     if gm.size and np.any(np.isfinite(gm) & (gm > 0)):
         ok = np.isfinite(gm) & (gm > 0)
@@ -430,8 +464,9 @@ def loop_margins(cl, alpha_com_deg, *, at=("input", "output"), others: str = "cl
     omega = lm.frequency_grid()
     loops = []
     for where in at:
+        L = lm.loop(where)
         for j, (name, frd) in enumerate(loop_frd(lm, where, others, omega).items()):
-            m = single_loop_margins(frd)
+            m = single_loop_margins(frd, response=lambda w, j=j, L=L: _single_loops(_freqresp(L, w), others)[j])
             ok = (abs(m["gain_margin_db"]) >= MIL_F_9490D_GAIN_DB
                   and abs(m["phase_margin_deg"]) >= MIL_F_9490D_PHASE_DEG)
             loops.append({"break": name, "at": where, "others": others, **m,
