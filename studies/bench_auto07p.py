@@ -67,17 +67,18 @@ runs b1ctrl's default instead (mesh doubled up to 4 NTST whenever the estimate e
 of the principal parameter becomes the window edge on the side of the start
 (``p_min``/``p_max``), a PERIOD stop ``period_max``; ISW/MXBF branch switching at
 equilibrium BPs becomes ``branch.switch`` (b1ctrl follows each new branch both ways);
-special-point types AUTO's ILP/ISP switch off are dropped from b1ctrl's side too.  With
-no b1ctrl counterpart: stops on a state (pp2's UZSTOP on U(1)) or on the L2 norm (chu's
-A1), and AUTO's zero weight of the period in the arclength (THL = {11: 0}; b1ctrl's norm
-includes T, so with the same DSMAX and NMX it covers less of a periodic branch whose
-period grows; ``--po-points-factor F`` gives b1ctrl F times the points there).
+special-point types AUTO's ILP/ISP switch off are dropped from b1ctrl's side too.  Every
+demo's constants give the period zero weight in the arclength (THL = {11: 0}); b1ctrl's
+``period_weight=0`` is the same norm and is passed on every periodic branch
+(``--period-weight W`` to change it; ``--po-points-factor F`` gives b1ctrl F times NMX on
+periodic branches).  With no b1ctrl counterpart: stops on a state (pp2's UZSTOP on U(1)) or
+on the L2 norm (chu's A1).
 
 Usage::
 
     python studies/bench_auto07p.py [--demos ab,abc,...] [--repeat 3]
         [--auto-demos DIR] [--auto-dir DIR] [--python PYTHON3] [--json FILE]
-        [--markdown FILE] [--po-points-factor F] [--refine-mesh] [--b1ctrl-only]
+        [--markdown FILE] [--po-points-factor F] [--period-weight W] [--refine-mesh] [--b1ctrl-only]
 
 Exit status 2 (with a one-line message) when AUTO-07p or the demo files are not found,
 unless ``--b1ctrl-only`` is given (b1ctrl's side alone; its points are printed).
@@ -200,6 +201,7 @@ def _mp(nmx):
     return max(1, round(_PO_FACTOR[0] * nmx))
 
 
+_PERIOD_WEIGHT = [0.0]  # --period-weight: weight of T in the arclength (AUTO's THL {11: 0} -> 0)
 _REFINE = [False]   # --refine-mesh: b1ctrl's adaptive refinement instead of AUTO's fixed NTST
 
 
@@ -207,8 +209,8 @@ def _mesh(ntst):
     """Mesh options of a periodic branch with AUTO's NTST: fixed at ``ntst`` intervals (AUTO
     only redistributes), or with ``--refine-mesh`` b1ctrl's default refinement."""
     if _REFINE[0]:
-        return {"ntst": ntst}
-    return {"ntst": ntst, "ntst_max": ntst, "mesh_tol": INF}
+        return {"ntst": ntst, "period_weight": _PERIOD_WEIGHT[0]}
+    return {"ntst": ntst, "ntst_max": ntst, "mesh_tol": INF, "period_weight": _PERIOD_WEIGHT[0]}
 
 
 _NPOINTS = [0]      # points computed by b1ctrl in the current pass (all branches)
@@ -635,6 +637,8 @@ def main(argv=None):
     ap.add_argument("--po-points-factor", type=float, default=1.0,
                     help="b1ctrl's max_points on periodic branches = factor * AUTO's NMX "
                          "(default 1: the same step count)")
+    ap.add_argument("--period-weight", type=float, default=0.0,
+                    help="weight of the period in b1ctrl's arclength (default 0, as AUTO's THL in every demo)")
     ap.add_argument("--refine-mesh", action="store_true",
                     help="b1ctrl refines the mesh beyond AUTO's NTST (its default) instead of "
                          "keeping NTST fixed as AUTO does")
@@ -643,6 +647,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     names = [s.strip() for s in a.demos.split(",") if s.strip()]
     _PO_FACTOR[0] = a.po_points_factor
+    _PERIOD_WEIGHT[0] = a.period_weight
     _REFINE[0] = a.refine_mesh
     bad = [n for n in names if n not in DEMOS]
     if bad:
