@@ -11,7 +11,11 @@ same invocation, and the script prints
   ``|b1ctrl - AUTO| / max(|AUTO|, |b1ctrl|, 1e-3)`` (values below 1e-3 in magnitude,
   e.g. a branch point at p = 0, are thus compared absolutely, times 1e3), and the end
   point of every branch (type ``end``) with b1ctrl's reason for stopping;
-* the compute time of both and the ratio b1ctrl / AUTO.
+* the compute time of both and the ratio b1ctrl / AUTO;
+* with ``--auto-tight``, an untimed reference pass of AUTO at tight tolerances (EPSL = EPSU =
+  1e-9, EPSS = 1e-7) and b1ctrl's relative difference to it: the demos' own tolerances locate
+  AUTO's points to about 1e-5 (abc's LPC period: AUTO 6.5255103, b1ctrl 6.5253105, tight AUTO
+  6.5253106, b1ctrl at NTST 100 6.52531055).
 
 Demos: ``ab``, ``abc``, ``lrz``, ``pp2``, ``tor`` (Hopf, folds, branch points, the
 periodic branch of ``tor`` with its branch point), ``lor`` (period doublings, started
@@ -78,7 +82,8 @@ Usage::
 
     python studies/bench_auto07p.py [--demos ab,abc,...] [--repeat 3]
         [--auto-demos DIR] [--auto-dir DIR] [--python PYTHON3] [--json FILE]
-        [--markdown FILE] [--po-points-factor F] [--period-weight W] [--refine-mesh] [--b1ctrl-only]
+        [--markdown FILE] [--po-points-factor F] [--period-weight W] [--refine-mesh] [--auto-tight]
+        [--b1ctrl-only]
 
 Exit status 2 (with a one-line message) when AUTO-07p or the demo files are not found,
 unless ``--b1ctrl-only`` is given (b1ctrl's side alone; its points are printed).
@@ -445,6 +450,7 @@ sys.path.insert(0, sys.argv[1])
 with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
     import auto
 TYPES = %(types)r
+EXTRA = %(extra)r
 REPEAT = int(sys.argv[2])
 
 def one_pass(record):
@@ -453,6 +459,7 @@ def one_pass(record):
     def R(kind, group, *args, ref_only=False, **kw):
         buf = io.StringIO()
         t0 = time.perf_counter()
+        kw = {**kw, **EXTRA}
         with contextlib.redirect_stdout(buf):
             r = auto.run(*args, **kw)
         wall = time.perf_counter() - t0
@@ -491,7 +498,7 @@ def one_pass(record):
     return log
 
 first = one_pass(True)            # compiles the equation file: not timed
-best = None
+best = first if REPEAT == 0 else None
 for _ in range(REPEAT):
     log = one_pass(False)
     if best is None or log["fortran"] < best["fortran"]:
@@ -549,7 +556,13 @@ def find_demos(demos_dir, auto_dir):
     return None
 
 
-def run_auto(name, auto_dir, demos_dir, repeat, python="python3"):
+#: AUTO's convergence and special-point location tolerances for the reference pass
+#: (``--auto-tight``): the demos' own EPSL/EPSU/EPSS (1e-4..1e-7) locate special points only
+#: that well, so a b1ctrl point closer to the exact value differs from AUTO's by AUTO's error.
+AUTO_TIGHT = {"EPSL": 1e-9, "EPSU": 1e-9, "EPSS": 1e-7, "ITNW": 12, "NWTN": 6}
+
+
+def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None):
     d = DEMOS[name]
     with tempfile.TemporaryDirectory(prefix=f"auto_{name}_") as tmp:
         for rel in d["files"]:
@@ -557,7 +570,7 @@ def run_auto(name, auto_dir, demos_dir, repeat, python="python3"):
                 fh.write(demos_dir.read(rel))
         drv = os.path.join(tmp, "_driver.py")
         with open(drv, "w") as fh:
-            fh.write(_DRIVER % {"types": _TYPES, "code": d["auto"]})
+            fh.write(_DRIVER % {"types": _TYPES, "code": d["auto"], "extra": dict(extra or {})})
         env = dict(os.environ, AUTO_DIR=auto_dir, OMP_NUM_THREADS="1")
         env.pop("PYTHONPATH", None)
         p = subprocess.run([python, drv, os.path.join(auto_dir, "python"), str(repeat)],
@@ -637,6 +650,8 @@ def main(argv=None):
     ap.add_argument("--po-points-factor", type=float, default=1.0,
                     help="b1ctrl's max_points on periodic branches = factor * AUTO's NMX "
                          "(default 1: the same step count)")
+    ap.add_argument("--auto-tight", action="store_true",
+                    help="also run AUTO untimed at EPSL=EPSU=1e-9, EPSS=1e-7 and compare b1ctrl's points with it")
     ap.add_argument("--period-weight", type=float, default=0.0,
                     help="weight of the period in b1ctrl's arclength (default 0, as AUTO's THL in every demo)")
     ap.add_argument("--refine-mesh", action="store_true",
@@ -675,6 +690,13 @@ def main(argv=None):
         n_au = au["points"] if au else None
         auto_rows = au["rows"] if au else []
         pairs = match(auto_rows, b1_rows)
+        tight = {}
+        if with_auto and a.auto_tight:
+            # untimed reference pass of AUTO at tight tolerances: b1ctrl's rel. difference to it
+            au_t, _ = run_auto(name, auto_dir, demos_dir, 0, a.python, extra=AUTO_TIGHT)
+            for xt, yt in match(au_t["rows"] if au_t else [], b1_rows):
+                if xt is not None and yt is not None:
+                    tight[id(yt)] = (xt[3], xt[4])
         t_auto = au["fortran"] if au else None
         t_wall = au["wall"] if au else None
         ratio = t_b1 / t_auto if (t_b1 is not None and t_auto) else None
@@ -698,9 +720,12 @@ def main(argv=None):
             lbl = f"{kind} {grp}".strip()
             lines.append(f"   {lbl[:24]:24s} {ty:4s} {fmt(pa)} {fmt(pb)} {fmtr(rp)} "
                          f"{fmt(qa)} {fmt(qb)} {fmtr(rq)}")
+            pt, qt = tight.get(id(y), (None, None)) if y is not None else (None, None)
             rows_out.append({"branch": lbl, "type": ty, "p_auto": pa, "p_b1ctrl": pb, "rel_p": rp,
                                  "q_auto": qa, "q_b1ctrl": qb, "rel_q": rq,
-                                 "q": "U(1)" if kind == "eq" else "period"})
+                                 "q": "U(1)" if kind == "eq" else "period",
+                                 "p_auto_tight": pt, "q_auto_tight": qt,
+                                 "rel_p_tight": rel(pt, pb), "rel_q_tight": rel(qt, qb)})
         ends = [f"{r[0]} {r[1]}".strip() + ": " + r[5] for r in b1_rows if r[2] == "end"]
         if ends:
             lines.append("   b1ctrl branch ends: " + "; ".join(ends))
@@ -727,18 +752,20 @@ def markdown(md):
     g = lambda v, w=8: "-" if v is None or not np.isfinite(v) else f"{v:.{w}g}"
     e = lambda v: "-" if v is None else f"{v:.1e}"
     out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | points AUTO / b1ctrl "
-           "| special points matched | max rel. diff (matched) |"),
-           "|---|---|---|---|---|---|---|---|"]
+           "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO |"),
+           "|---|---|---|---|---|---|---|---|---|"]
     for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1 in md:
         sp = [r for r in rows if r["type"] != "end"]
         both = [r for r in sp if r["p_auto"] is not None and r["p_b1ctrl"] is not None]
         na = sum(r["p_auto"] is not None for r in sp)
         nb = sum(r["p_b1ctrl"] is not None for r in sp)
         mx = max([max(r["rel_p"] or 0, r["rel_q"] or 0) for r in both], default=None)
+        bt = [r for r in both if r.get("p_auto_tight") is not None]
+        mt = max([max(r["rel_p_tight"] or 0, r["rel_q_tight"] or 0) for r in bt], default=None)
         out.append(f"| {name} | {g(ta, 3)} | {g(tw, 3)} | {g(tb, 3)} | "
                    f"{'-' if ratio is None else f'{ratio:.1f}'} | {n_au} / {n_b1} | "
                    f"{len(both)} of {na} AUTO "
-                   f"/ {nb} b1ctrl | {e(mx)} |")
+                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) |")
     out.append("")
     for name, ta, tw, tb, ratio, rows, ends, am, bm, *_ in md:
         out += [f"### {name}", ""]
@@ -746,12 +773,15 @@ def markdown(md):
             out.append(f"AUTO: {am}  ")
         if bm:
             out.append(f"b1ctrl failed: {bm}  ")
-        out += ["| branch | type | p AUTO | p b1ctrl | rel | U(1) or T, AUTO | b1ctrl | rel |",
-                "|---|---|---|---|---|---|---|---|"]
+        out += ["| branch | type | p AUTO | p b1ctrl | rel | U(1) or T, AUTO | b1ctrl | rel | p, U(1) or T, tight AUTO | rel |",
+                "|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
+            tq = r.get("q_auto_tight")
+            tr = max(r.get("rel_p_tight") or 0, r.get("rel_q_tight") or 0) if tq is not None else None
             out.append(f"| {r['branch']} | {r['type']} | {g(r['p_auto'])} | "
                        f"{g(r['p_b1ctrl'])} | {e(r['rel_p'])} | {g(r['q_auto'])} | "
-                       f"{g(r['q_b1ctrl'])} | {e(r['rel_q'])} |")
+                       f"{g(r['q_b1ctrl'])} | {e(r['rel_q'])} | "
+                       f"{g(r.get('p_auto_tight'))}, {g(tq)} | {e(tr)} |")
         if ends:
             out += ["", "b1ctrl branch ends: " + "; ".join(ends)]
         out.append("")
