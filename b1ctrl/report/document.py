@@ -490,6 +490,15 @@ def _build_pdf(rep: Report):
                 if cap:
                     items.append(Paragraph(_esc(cap), cap_style))
                 story.append(KeepTogether(items))
-    doc.multiBuild(story)
+    from reportlab import rl_config
+
+    # images as binary Flate streams: reportlab's pure-Python ASCII85 encoder of every figure was
+    # the largest single cost of writing the PDF (text-safe encoding a file on disk does not need)
+    old_a85 = rl_config.useA85
+    rl_config.useA85 = 0
+    try:
+        doc.multiBuild(story)
+    finally:
+        rl_config.useA85 = old_a85
     return buf.getvalue(), state["pages"]
 
