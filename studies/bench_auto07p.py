@@ -53,9 +53,9 @@ How the times are measured
   ``--repeat`` times; the best wall time (``time.perf_counter``) is kept.
   ``OMP/OPENBLAS/MKL_NUM_THREADS=1`` is set before numpy is imported.
 
-Runs of a demo that b1ctrl cannot do today (branch switching at a branch point of a
-periodic branch: ``tor``'s third run) are run in AUTO as reference only: their points
-are listed as AUTO-only and their time is not counted.
+Runs of a demo that b1ctrl cannot do are run in AUTO as reference only (``ref_only``: their
+points listed as AUTO-only, their time not counted); since periodic branch switching exists
+(``tor``'s third run, ISW=-1 at a periodic BP) there are none.
 
 How AUTO's constants are mapped
 -------------------------------
@@ -377,7 +377,7 @@ def b1_pp2(cn):
 @demo("tor", ["tor/tor.f90", "tor/c.tor"], """
 eq = R('eq', '', e='tor', c='tor')
 po = R('po', '', eq('HB1'), IPS=2, ICP=[1, 11])
-R('po', 'BP switch (AUTO only)', po('BP1'), ISW=-1, NMX=90, ref_only=True)
+R('po', 'BP switch', po('BP1'), ISW=-1, NMX=90)
 """)
 def b1_tor(cn):
     f, jac = rhs_tor()
@@ -391,6 +391,12 @@ def b1_tor(cn):
         po = cn.periodic(f, eq, hbs[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
                          ds=0.001, ds_max=0.01, max_points=_mp(125), vectorized=True, jac=jac)
         out += _specials("po", "", po)
+        bps = [s for s in po.special_points if s.type == "BP"]
+        if bps:
+            # AUTO: ISW=-1 at BP1, one direction; b1ctrl follows the new branch both ways
+            sw = cn.periodic(f, po, bps[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
+                             ds=0.001, ds_max=0.01, max_points=_mp(90), vectorized=True, jac=jac)
+            out += _specials("po", "BP switch", sw)
     return out
 
 

@@ -404,3 +404,29 @@ def test_hopf_row_without_eigenvector(hopf_eq):
     po = cn.periodic(hopf_nf, hopf_eq, row, p_min=-1, p_max=0.3, ntst=12, vectorized=True)
     assert abs(po.points.period.iloc[0] - 2 * np.pi) < 1e-6
     assert np.allclose(po.points.amplitude, np.sqrt(po.points.p), atol=1e-8)
+
+
+def test_branch_switching_at_a_periodic_branch_point():
+    """Pitchfork of cycles: the circle r = 1 in (x, y) with z' = z (p - z^2). The z = 0 family has a
+    BP at p = 0; the switched family has z = +-sqrt(p) (both halves), period 2 pi."""
+    import numpy as np
+
+    from b1ctrl import continuation as cn
+
+    def f(X, p):
+        x, y, z = X
+        r2 = x * x + y * y
+        return np.array([-y + x * (1 - r2), x + y * (1 - r2), z * (p - z * z)])
+
+    t = np.linspace(0, 2 * np.pi, 200)
+    X = np.column_stack([np.cos(t), np.sin(t), 0 * t])
+    po = cn.periodic(f, orbit=(t, X), p0=-0.5, p_min=-0.5, p_max=0.5, ntst=20, ds=0.05, ds_max=0.05,
+                     vectorized=True)
+    bp = [s for s in po.special_points if s.type == "BP"]
+    assert len(bp) == 1 and abs(bp[0].p) < 1e-8
+    new = cn.periodic(f, po, bp[0], p_min=-0.5, p_max=0.5, ds=0.05, ds_max=0.05, vectorized=True)
+    pts = new.points
+    z = 0.5 * (pts["max_x2"] + pts["min_x2"]).to_numpy()
+    assert np.max(np.abs(z ** 2 - pts["p"].to_numpy())) < 1e-9
+    assert z.max() > 0.7 and z.min() < -0.7            # both halves, up to p = 0.5
+    assert np.allclose(pts["period"], 2 * np.pi, rtol=1e-8)

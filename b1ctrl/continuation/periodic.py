@@ -297,10 +297,7 @@ class _PeriodicProblem(Problem):
             return F
         # An interval block can be singular where the whole matrix is not (a mesh far too
         # coarse for the orbit): the sparse LU of the full matrix pivots globally.
-        n = self.n
-        order, indices, indptr, shape = self._pattern
-        d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
-        A = sp.csc_matrix((d[order], indices, indptr), shape=shape)
+        A = self.full_matrix(J, row)
         try:
             # Minimum degree on A^T + A suits this almost structurally symmetric matrix (block
             # bidiagonal plus borders): measured 2-9x faster and 1/4-1/10 of the fill of COLAMD
@@ -310,6 +307,14 @@ class _PeriodicProblem(Problem):
             return _SparseFactor(splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1))
         except RuntimeError:
             return None
+
+    def full_matrix(self, J, row):
+        """The whole bordered collocation matrix (CSC), last row ``row``."""
+        blocks, dT, dp, _ = J
+        n = self.n
+        order, indices, indptr, shape = self._pattern
+        d = np.concatenate([blocks.ravel(), dT, dp, np.ones(n), -np.ones(n), self.cphase, row])
+        return sp.csc_matrix((d[order], indices, indptr), shape=shape)
 
     def weights(self, z):
         return self.w
@@ -726,6 +731,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     if max_newton is None:
         max_newton = newton_maxiter if newton_maxiter is not None else 10
     starts_at_bifurcation = orbit is None
+    direction_given = direction  # a BP switch defaults to both ways (below)
     if direction is None:
         direction = "forward" if starts_at_bifurcation else "both"
     order = resolve_direction(direction)
@@ -754,6 +760,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         return pb, Driver(pb, opts, events)
 
     # ---------------- starts ------------------------------------------------------
+    if isinstance(eq, PeriodicBranch) and _row_type(eq.special, hopf) == "BP":
+        return _switch_at_bp(eq, _get_row(eq.special, hopf, "BP"), setup, o, ncol,
+                             resolve_direction(direction_given if direction_given is not None else "both"))
     if isinstance(eq, PeriodicBranch):
         parent = eq
         row = _get_row(parent.special, hopf, "PD")
@@ -853,6 +862,72 @@ def _check_f(f_scalar, x, p, n):
         raise ContinuationError("f returned non-finite values at the starting point")
 
 
+def _row_type(special, key):
+    """The ``type`` of a special-point key (SpecialPoint, row or label), or None."""
+    try:
+        row = _get_row(special, key, None)
+    except ContinuationError:
+        return None
+    return row["type"] if "type" in row.index else None
+
+
+def _switch_at_bp(parent, row, setup, o, ncol, order):
+    """Start the second branch of periodic orbits through a branch point of ``parent``.
+
+    At a simple branch point the collocation system ``G(z) = 0`` (orbit, period, parameter) has
+    a two-dimensional null space; bordered with the parent's tangent ``t1`` the matrix
+    ``[G_z; w t1]`` is singular with the other branch's direction as null vector. That vector
+    is found by inverse iteration with the sparse LU of the bordered matrix (a few solves),
+    then the first orbit is corrected at distance ``amplitude * max(1, |x|)`` along it and the
+    new branch followed both ways (``order``) like any other.
+    """
+    idx = int(row["index"])
+    s0 = parent._sols[idx]
+    n = s0.Xn.shape[1]
+    pb, drv = setup(n, s0.mesh.size - 1)
+    mesh = s0.mesh
+    X0 = s0.Xn
+    if o["ntst"] != mesh.size - 1:
+        new = col.adapt_mesh(mesh, X0, ncol, o["ntst"])
+        X0 = col.remesh(mesh, X0, ncol, new)
+        mesh = new
+    pb.set_mesh(mesh)
+    base = _Sol(mesh, X0, s0.T, s0.p)
+    y0 = base.y()
+    pb.set_phase(X0, X0)
+    # the parent's tangent at the BP: its neighbours on the BP's mesh (central where possible)
+    nb = [parent._sols[j] for j in (idx - 1, idx + 1) if 0 <= j < len(parent._sols)]
+    if len(nb) < 1:
+        raise ContinuationError("branch switching at a periodic BP needs a neighbouring orbit on the parent branch")
+    ys = [np.concatenate([col.remesh(q.mesh, q.Xn, ncol, mesh).ravel(), [q.T, q.p]]) for q in nb]
+    t1 = (ys[-1] - ys[0]) if len(ys) == 2 else (ys[0] - y0)
+    t1 = t1 / math.sqrt(t1 @ (pb.w * t1))
+    A = pb.full_matrix(pb.jacobian(y0), pb.w * t1)
+    v = np.random.default_rng(0).standard_normal(A.shape[0])
+    try:
+        lu = splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A")
+        for _ in range(4):
+            v = lu.solve(v)
+            v /= np.linalg.norm(v)
+    except RuntimeError:
+        # exactly singular in floating point: the null vector from a dense SVD
+        v = np.linalg.svd(A.toarray())[2][-1]
+    t2 = v / math.sqrt(v @ (pb.w * v))
+    eps = o["amplitude"] * max(1.0, float(np.max(np.abs(X0))))
+    names = parent.state_names
+    reason = ""
+    for _ in range(6):
+        Acorr, reason = drv.correct(y0 + eps * t2, pb.w * t2, 0.0, t_ref=t2)
+        if Acorr is not None:
+            break
+        eps *= 0.5
+    else:
+        return _branch(names, ncol, {1: Run([], [], Status.NEWTON_DIVERGED,
+                                             f"first orbit off the branch point did not converge: {reason}")})
+    P0 = drv.start(Acorr.z, Acorr.t, Acorr.J)
+    return _branch(names, ncol, _runs(drv, P0, order), pb.refinements)
+
+
 def _get_row(special, key, kind):
     if isinstance(key, SpecialPoint):
         key = key.to_series()
@@ -865,7 +940,7 @@ def _get_row(special, key, kind):
             raise ContinuationError(f"no row {key!r} in .special") from None
         if isinstance(row, pd.DataFrame):
             raise ContinuationError(f"row label {key!r} is not unique")
-    if "type" in row.index and row["type"] != kind:
+    if kind is not None and "type" in row.index and row["type"] != kind:
         raise ContinuationError(f"row is of type {row['type']!r}, expected {kind!r}")
     return row
 
