@@ -632,6 +632,8 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     * ``periodic(f, branch, pd)``: at a 'PD' point of ``branch`` switch to the
       period-doubled branch (orbit traversed twice plus a multiple of the Floquet
       eigenfunction of the -1 multiplier, period 2T).
+    * ``periodic(f, branch, bp)``: at a 'BP' point of ``branch`` switch to the other branch
+      of periodic orbits through it (followed both ways unless ``direction`` is given).
 
     Parameters
     ----------
@@ -640,7 +642,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     eq : EquilibriumBranch or PeriodicBranch, optional
         Branch carrying the Hopf point (or, for switching, the PD point).
     hopf : SpecialPoint, pandas.Series or label, optional
-        HB point of ``eq`` or PD point of a periodic ``branch``.
+        HB point of ``eq``, or PD or BP point of a periodic ``branch``.
     orbit : tuple (t (N,), X (N, n)), optional
         A simulated orbit covering at least one period.
     p0 : float
