@@ -17,16 +17,24 @@ point A), against:
 * C2 + SCAS-C0 (schedule designed on the refitted C0): the closed-loop short period crosses at
   alpha_com = 15.05 deg, every mode damped (Re <= -0.03 1/s) below 14.8 deg, the short period
   unstable (Re >= +0.05 1/s) from 15.55 deg to 20 deg, so the Hopf's LCO does not close on a second
-  Hopf in the envelope; C1 + SCAS-C0 stable everywhere (Re <= -0.05 1/s).
+  Hopf in the envelope; C1 + SCAS-C0 stable everywhere (Re <= -0.05 1/s);
+* a restoring region for large orbits (docs/elastic_coupling.md Sec. 10): with the gains frozen at
+  alpha_com = 12.5 and 13 deg, the C2 + SCAS-C0 Jacobian at any alpha in 15.5-30 deg (past 20 deg the
+  tables are extrapolated linearly) has no real root above -0.5 1/s, so an orbit sweeping alpha over
+  many degrees is bounded instead of diverging (a sufficient condition for the large stable LCO).
 
 The closed-loop terms are measured on the closed-loop Jacobian along the trims (the same scan as
 calibrate_elastic.closed_loop_scan). Criticality, periodic folds and period doublings are
-measured afterwards with the continuation engine (``--check``), because a periodic branch per
-evaluation is too slow for a least-squares loop.
+measured afterwards with the continuation engine (``--check --periodic``), because a periodic branch
+per evaluation is too slow for a least-squares loop: the branch from the Hopf point, and the large LCO
+found by a simulation at alpha_com = 13 deg from a large start, continued from that orbit (it may be an
+isola, not reachable from the Hopf point).
 
 Run ``python studies/calibrate_joint.py`` (rewrites aero_rigid.csv, aero_elastic.csv with the new
 jig constants, and calibrate_joint_params.json; deterministic: least squares from the stored or
-the calibrate_rigid start, no random numbers), ``--check`` to only measure the shipped data.
+the calibrate_rigid start, no random numbers), ``--check`` to only measure the shipped data, and
+``--check [--periodic] --params FILE`` to measure a candidate (tables built in a temporary directory;
+``studies/calibrate_joint_params_lco.json`` is the Sec. 10 candidate).
 """
 from __future__ import annotations
 
@@ -66,6 +74,14 @@ SP_BAND = (0.3, 4.0)  # rad/s, closed-loop short period (the C2 elastic modes si
 MARGIN_BELOW = 0.03  # 1/s, every C2 + SCAS-C0 mode damped below HOPF - 0.25 deg
 MARGIN_ABOVE = 0.05  # 1/s, C2 + SCAS-C0 short period unstable from HOPF + 0.5 deg to 20 deg
 MARGIN_C1 = 0.05  # 1/s, C1 + SCAS-C0 stable everywhere (Sec. V.C)
+# Large-amplitude (bistability) proxy, docs/elastic_coupling.md Sec. 10: with the gains frozen at a
+# command inside the bistable window, the closed loop linearized at any alpha above the pocket must
+# have no real (divergent) root, so that an orbit sweeping alpha over many degrees is bounded (a
+# restoring region) instead of running off through the extrapolated tables.
+RESTORE_COMMANDS = (12.5, 13.0)  # deg alpha_com (gains K(alpha_com) frozen)
+RESTORE_GRID = np.arange(15.5, 30.0 + 1e-9, 0.5)  # deg alpha visited by the large orbit (past 20: extrapolated)
+MARGIN_RESTORE = 0.5  # 1/s: largest real closed-loop root there <= -MARGIN_RESTORE
+LCO_PROBE = 13.0  # deg alpha_com of the simulated large-LCO probe (--check --periodic)
 L1_TARGET = -0.03  # first Lyapunov coefficient at the Hopf: supercritical but close to degenerate
 L1_SCALE = 0.1  # soft: l1 trades against the C2 fold targets (docs/elastic_coupling.md)
 WN_BAND = (1.2, 2.0)  # rad/s, plausible short-period frequency of the rigid aircraft at low alpha
@@ -112,6 +128,25 @@ def closed_loop_scan(ac, schedule, grid=CL_GRID):
     return lam.real.max(axis=1), sp.max(axis=1), slow.max(axis=1)
 
 
+def frozen_real_root(ac, schedule, commands=RESTORE_COMMANDS, grid=RESTORE_GRID):
+    """Largest real root of ac + SCAS-C0 linearized at alpha (deg, ``grid``) with the gains of ``commands``.
+
+    The model is nonlinear in alpha only (the tables), so the Jacobian at any state with that alpha is
+    the frozen-gain linearization an orbit sweeping alpha passes through. A positive real root means
+    static divergence of the loop there: a large orbit is not bounded by the tables (no large stable
+    LCO). Returns the maximum over the commands and the grid (1/s)."""
+    cl = closed_loop(ac, "scas-c0", schedule=schedule)
+    worst = -np.inf
+    for a_c in commands:
+        x, _ = cl.trim(a_c)
+        X = np.repeat(x[:, None], grid.size, axis=1)
+        X[0] = np.radians(grid)
+        lam = np.linalg.eigvals(cl.jacobian(X, np.radians(a_c)))
+        real = np.where(np.abs(lam.imag) < 1e-9, lam.real, -np.inf)
+        worst = max(worst, float(real.max()))
+    return worst
+
+
 def crossings(grid, re):
     """alpha_com values (deg) where ``re`` changes sign, linearly interpolated."""
     # only between finite values: -inf marks "no short-period pair" (it split into real roots)
@@ -140,6 +175,7 @@ def measure(data_dir):
         "C1_min_slope_pocket": float(s1[pocket].min()),
         "cl_re_C2": re2, "cl_sp_C2": sp2, "cl_slow_C2": slow2, "cl_re_C1": re1,
         "C2_scas_c0_crossings": crossings(CL_GRID, sp2),
+        "C2_frozen_real_root": frozen_real_root(acs["C2"], sched),
     })
     return m
 
@@ -199,13 +235,14 @@ def residuals(params, tmp, verbose=False):
     slow2 = m["cl_slow_C2"]
     r.append(max(0.0, MARGIN_ABOVE - float(slow2[g >= HOPF + 0.5 - 1e-9].min())) / 0.01)
     r.append(max(0.0, float(re1.max()) + MARGIN_C1) / 0.01)
+    r.append(max(0.0, m["C2_frozen_real_root"] + MARGIN_RESTORE) / 0.05)  # restoring region (Sec. 10)
     r = np.asarray(r)
     if verbose:
         print(np.round(r, 2))
     return r
 
 
-_NRES = 9 + 3 + 4 + 3 + 2 + (H_KNOTS.size - 2) + 3 + 2 + 3
+_NRES = 9 + 3 + 4 + 3 + 2 + (H_KNOTS.size - 2) + 3 + 2 + 3 + 1
 
 
 def report(m):
@@ -224,8 +261,86 @@ def report(m):
         "C1+SCAS-C0 max Re": round(float(m["cl_re_C1"].max()), 4),
         "C2+SCAS-C0 Hopf (alpha_com deg, l1)": hopf_point(m),
         "C2+SCAS-C0 min slow-root Re from 15.55 to 20 deg": round(float(m["cl_slow_C2"][CL_GRID >= HOPF + 0.5 - 1e-9].min()), 4),
+        "C2+SCAS-C0 frozen-gain largest real root, alpha 15.5-30 deg (restoring if < 0)": round(m["C2_frozen_real_root"], 4),
     }
     return "\n".join(f"{k}: {v}" for k, v in out.items())
+
+
+def _distinct(values, tol=0.01):
+    """Sorted values with repeats closer than ``tol`` merged (a closed branch is traversed many times)."""
+    out = []
+    for v in sorted(values):
+        if not out or v - out[-1] > tol:
+            out.append(v)
+    return out
+
+
+def periodic_structure(m, ntst=30, probe=LCO_PROBE, max_points_probe=70):
+    """Periodic structure of C2 + SCAS-C0 measured with the engine (Table 5).
+
+    * The branch from the Hopf point (``run_bifurcation``, no PD switching): its LPC and PD points
+      and its first stability change.
+    * The large-LCO probe: a simulation at ``alpha_com = probe`` from the trim with alpha raised by
+      8 deg; if it settles on an LCO (alpha swing > 3 deg over the last 30 s), that orbit is continued
+      by the engine (``periodic(..., orbit=...)``, both directions, ``max_points_probe`` steps each; an
+      isola is traversed repeatedly, so folds are merged to 0.01 deg). The bistable window is
+      ``[lowest fold, min(highest stable orbit, Hopf)]``: stable trims and a stable large LCO coexist.
+    """
+    import time
+
+    from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
+    from b1ctrl.analysis.simulation import simulate
+    from b1ctrl.continuation.periodic import periodic as periodic_branch
+
+    cl = closed_loop(m["acs"]["C2"], "scas-c0", schedule=m["schedule"])
+    t0 = time.perf_counter()
+    st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label="C2+SCAS-C0"),
+                         periodic=True, pd_depth=0, ntst=ntst, po_p_window_deg=(-10.0, 30.0))
+    sp = [s for s in st.special_points() if s["branch"] != "equilibrium" and -10 <= s["cp"] <= 20]
+    hop = {"LPC": sorted(s["cp"] for s in sp if s["type"] == "LPC"), "PD": sorted(s["cp"] for s in sp if s["type"] == "PD"),
+           "changes": sorted(((s["type"], s["cp"]) for s in sp if s["type"] in ("LPC", "PD", "NS")), key=lambda v: v[1]),
+           "seconds": time.perf_counter() - t0,
+           "status": [str(po.status) for _, po, _ in st.periodic]}
+    t0 = time.perf_counter()
+    big = {"LPC": [], "PD": [], "bistable_window": None, "status": None}
+    r = simulate(cl, alpha_com_deg=probe, t_end=200.0, perturb={"alpha": np.radians(8.0)}, rtol=1e-9, atol=1e-11, dt_out=0.01)
+    X = r.x.T if r.x.shape[0] == cl.n else r.x
+    al = np.degrees(X[:, 0])
+    tail = r.t > r.t[-1] - 30.0
+    up = np.flatnonzero((al[:-1] < probe) & (al[1:] >= probe))
+    if r.status == 0 and np.ptp(al[tail]) > 3.0 and up.size >= 3:
+        # one period and a little more, so the engine's period estimate (closest return to the first
+        # point) cannot pick the double cover (which would show the orbit's PDs as BPs); a period-2
+        # attractor (no close return after one alpha cycle) is passed as two cycles instead
+        i0, i1 = up[-2], min(up[-1] + (up[-1] - up[-2]) // 10, r.t.size - 1)
+        kw = dict(p0=np.radians(probe), p_min=np.radians(-10.0), p_max=np.radians(30.0), ntst=ntst,
+                  max_points=max_points_probe, vectorized=True, jac=cl.jacobian, state_names=list(cl.states),
+                  period_max=200.0)
+        try:
+            try:
+                br = periodic_branch(cl.rhs, orbit=(r.t[i0:i1 + 1] - r.t[i0], X[i0:i1 + 1]), **kw)
+            except Exception:  # noqa: BLE001
+                i0 = up[-3]
+                br = periodic_branch(cl.rhs, orbit=(r.t[i0:i1 + 1] - r.t[i0], X[i0:i1 + 1]), **kw)
+            big["period_at_probe"] = float(br.points["period"].iloc[0])
+            spb = br.special
+            big["LPC"] = _distinct(np.degrees(spb["p"][spb["type"] == "LPC"].to_numpy()).tolist())
+            big["PD"] = _distinct([float(v) for v in np.degrees(spb["p"][spb["type"] == "PD"].to_numpy()) if -10 <= v <= 20])
+            big["BP"] = _distinct([float(v) for v in np.degrees(spb["p"][spb["type"] == "BP"].to_numpy())])
+            big["status"] = str(br.status)
+            pts = br.points
+            cp = np.degrees(pts["p"].to_numpy())
+            stab = pts["stable"].to_numpy(dtype=bool)
+            h = hopf_point(m)
+            if big["LPC"] and stab.any():
+                hi = float(cp[stab].max()) if h is None else min(float(cp[stab].max()), h[0])
+                big["bistable_window"] = (big["LPC"][0], hi)
+        except Exception as exc:  # noqa: BLE001 - a failed probe is reported, not fatal
+            big["status"] = f"continuation failed: {exc}"
+    else:
+        big["status"] = f"no large LCO at {probe} deg (simulation status {r.status}, swing {np.ptp(al[tail]):.2f} deg)"
+    big["seconds"] = time.perf_counter() - t0
+    return {"hopf_branch": hop, "large_lco": big}
 
 
 def check_targets(m, periodic=False):
@@ -257,20 +372,29 @@ def check_targets(m, periodic=False):
                  None if hb is None else (round(hb[0], 3), round(hb[1], 4)),
                  hb is not None and abs(hb[0] - HOPF) <= 0.2 and hb[1] < 0))
     if periodic:
-        from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
-
-        cl = closed_loop(m["acs"]["C2"], "scas-c0", schedule=m["schedule"])
-        st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label="C2+SCAS-C0"),
-                             periodic=True, pd_depth=0, ntst=30, po_p_window_deg=(-10.0, 30.0))
-        sp = [s for s in st.special_points() if s["branch"] != "equilibrium" and -10 <= s["cp"] <= 20]
-        lpc = sorted(s["cp"] for s in sp if s["type"] == "LPC")
-        pd_ = sorted(s["cp"] for s in sp if s["type"] == "PD")
+        lco = periodic_structure(m)
         h = hb[0] if hb is not None else np.nan
-        rows.append(("periodic fold within 0.5 deg of the Hopf", [round(v, 3) for v in lpc],
-                     any(abs(v - h) <= 0.5 for v in lpc)))
-        rows.append(("periodic fold >= 2 deg below the Hopf (bistable window)", [round(v, 3) for v in lpc],
-                     any(v <= h - 2.0 for v in lpc)))
-        rows.append(("at least two period doublings", [round(v, 3) for v in pd_], len(pd_) >= 2))
+        hop, big = lco["hopf_branch"], lco["large_lco"]
+        first = next(((t, c) for t, c in hop["changes"]), None)
+        rows.append(("Hopf's LCO loses stability within 0.5 deg of the Hopf (first LPC/PD/NS on its branch)",
+                     None if first is None else (first[0], round(first[1], 3)),
+                     first is not None and abs(first[1] - h) <= 0.5))
+        rows.append(("periodic fold within 0.5 deg of the Hopf on its branch (paper: LPC 15.08)",
+                     [round(v, 3) for v in hop["LPC"]], any(abs(v - h) <= 0.5 for v in hop["LPC"])))
+        win = big["bistable_window"]
+        rows.append(("periodic fold >= 2 deg below the Hopf, bistable window >= 2 deg (any LCO branch)",
+                     {"Hopf-branch LPC": [round(v, 3) for v in hop["LPC"]], "large-LCO LPC": [round(v, 3) for v in big["LPC"]],
+                      "large-LCO BP": [round(v, 3) for v in big.get("BP", [])],
+                      "window": None if win is None else [round(v, 3) for v in win]},
+                     any(v <= h - 2.0 for v in hop["LPC"]) or (win is not None and win[0] <= h - 2.0 and win[1] - win[0] >= 2.0)))
+        rows.append(("... the fold on the Hopf's own branch (paper's connected structure)", [round(v, 3) for v in hop["LPC"]],
+                     any(v <= h - 2.0 for v in hop["LPC"])))
+        rows.append(("at least two period doublings on the large-LCO branch",
+                     {"large-LCO PD": [round(v, 3) for v in big["PD"]], "Hopf-branch PD": [round(v, 3) for v in hop["PD"]]},
+                     len(big["PD"]) >= 2))
+        rows.append(("(info) large-LCO branch: status, period at the probe (s); timing (s) Hopf branch / probe",
+                     (big["status"], round(big.get("period_at_probe", float("nan")), 3), round(hop["seconds"], 1),
+                      round(big["seconds"], 1)), True))
     return rows
 
 
@@ -280,6 +404,9 @@ def main(argv=None):
     ap.add_argument("--periodic", action="store_true",
                     help="with --check: also continue the C2 + SCAS-C0 LCO branch (periodic folds, period doublings)")
     ap.add_argument("--strict", action="store_true", help="with --check: exit 1 if a target is not met")
+    ap.add_argument("--candidate", action="store_true",
+                    help="with --check: measure the tables built from --params instead of the shipped data "
+                         "(implied when --params is not the default file)")
     ap.add_argument("--max-nfev", type=int, default=60)
     ap.add_argument("--no-write", action="store_true", help="fit and store the parameters only")
     ap.add_argument("--params", type=Path, default=PARAMS, help="start (and result) parameter file")
@@ -289,7 +416,15 @@ def main(argv=None):
                     help="write the shipped tables from the stored parameters (no fit)")
     args = ap.parse_args(argv)
     if args.check:
-        m = measure(default_data_dir())
+        if args.params != PARAMS or args.candidate:
+            # a candidate parameter file: build its tables in a temporary directory (shipped data untouched)
+            keep = tempfile.TemporaryDirectory(prefix="b1ctrl-candidate-")  # removed at exit
+            td = keep.name
+            build(np.asarray(json.loads(args.params.read_text())["params"]), Path(td))
+            m = measure(Path(td))
+            print(f"candidate {args.params} built in {td}")
+        else:
+            m = measure(default_data_dir())
         print(report(m))
         rows = check_targets(m, periodic=args.periodic)
         for name, value, ok in rows:
