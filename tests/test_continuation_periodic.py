@@ -430,3 +430,26 @@ def test_branch_switching_at_a_periodic_branch_point():
     assert np.max(np.abs(z ** 2 - pts["p"].to_numpy())) < 1e-9
     assert z.max() > 0.7 and z.min() < -0.7            # both halves, up to p = 0.5
     assert np.allclose(pts["period"], 2 * np.pi, rtol=1e-8)
+
+
+def test_an_isola_of_periodic_orbits_closes_on_itself():
+    """Circles of radius r with p^2 + (r^2 - 2)^2 = 1: a closed family in (p, r), away from any
+    Hopf point. The branch from r = 1 at p = 0 goes round once and stops, two LPCs at p = +-1."""
+    import numpy as np
+
+    from b1ctrl import continuation as cn
+    from b1ctrl.continuation import Status
+
+    def f(X, p):
+        x, y = X
+        g = 1 - p * p - (x * x + y * y - 2) ** 2
+        return np.array([-y + x * g, x + y * g])
+
+    t = np.linspace(0, 2 * np.pi, 200)
+    po = cn.periodic(f, orbit=(t, np.column_stack([np.cos(t), np.sin(t)])), p0=0.0, p_min=-2, p_max=2,
+                     ntst=20, ds=0.05, ds_max=0.1, vectorized=True, max_points=500)
+    assert po.status == Status.LOOP_CLOSED and len(po.points) < 100
+    p, r2 = po.points["p"].to_numpy(), po.points["max_x0"].to_numpy() ** 2
+    assert np.max(np.abs(p ** 2 + (r2 - 2) ** 2 - 1)) < 1e-6 and r2.max() > 2.99 and r2.min() < 1.01
+    lpc = sorted(s.p for s in po.special_points if s.type == "LPC")
+    assert len(lpc) == 2 and abs(lpc[0] + 1) < 1e-8 and abs(lpc[1] - 1) < 1e-8

@@ -733,11 +733,24 @@ class Driver:
             dist = self.wnorm(Q.z - P.z)
             travelled += dist
             if pb.closure and travelled > 3.0 * ds and len(pts) > 3:
-                d = Q.z - P.z
-                lam = self.wdot(P0.z - P.z, d) / max(self.wdot(d, d), 1e-300)
+                coords = getattr(pb, "closure_coords", None)
+                if coords is None:
+                    c0, cP, cQ, dot = P0.z, P.z, Q.z, self.wdot
+                    aligned = self.wdot(Q.t, P0.t) > 0.5
+                else:
+                    # representation-free coordinates (periodic orbits: a phase shift or a new
+                    # mesh changes z but not the orbit): the step passes the start going the
+                    # start's way
+                    c0, cP, cQ = coords(P0), coords(P), coords(Q)
+                    dot = np.dot
+                    aligned = float(np.dot(cQ - cP, coords(pts[1]) - c0)) > 0.0
+                d = cQ - cP
+                dd = float(dot(d, d))
+                lam = float(dot(c0 - cP, d)) / max(dd, 1e-300)
                 if 0.0 <= lam <= 1.0:
-                    perp = self.wnorm(P.z + lam * d - P0.z)
-                    if perp < 0.1 * dist + 1e-9 and self.wdot(Q.t, P0.t) > 0.5:
+                    r = cP + lam * d - c0
+                    perp = math.sqrt(max(float(dot(r, r)), 0.0))
+                    if perp < 0.1 * math.sqrt(dd) + 1e-9 and aligned:
                         pts.append(replace(P0, iters=Q.iters))
                         status = Status.LOOP_CLOSED
                         message = f"branch closed on itself after {len(pts)} points"

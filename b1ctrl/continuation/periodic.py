@@ -173,7 +173,7 @@ class _PeriodicProblem(Problem):
 
     chord = False          # the Jacobian comes with the residual: full Newton
     insert_special = True  # located orbits are rows of ``points``
-    closure = False
+    closure = True         # tested on closure_coords: closed families (isolas, PD loops) end
     p_index = -1
 
     def __init__(self, fun, n, ncol, mesh, o):
@@ -354,6 +354,14 @@ class _PeriodicProblem(Problem):
                           int(np.sum(np.abs(nt) > 1.0)), float(np.max(mx - mn) / 2.0)]
                          + list(mx) + list(mn)
                          + [mu, float(terr), col.error_estimate(sol.mesh, sol.Xn, self.m), P.kind])
+
+    @staticmethod
+    def closure_coords(P):
+        """Phase- and mesh-free coordinates of an orbit for the loop-closure test: ``p``, ``T``
+        and the extrema of every state (a closed branch returns to the same values)."""
+        row = P.data["row"]
+        n = (len(row) - 9) // 2
+        return np.asarray([row[0], row[1]] + list(row[5:5 + 2 * n]), dtype=float)
 
     def event_args(self, P):
         Xn, _, p = self._split(P.z)
@@ -1007,6 +1015,8 @@ def _runs(drv, P0, order):
     for d in order:
         pb.set_mesh(mesh0)
         runs[d] = drv.run(replace(P0, t=d * P0.t, data=dict(P0.data)))
+        if runs[d].closed:
+            break  # a closed family: the other direction would go round the same loop
     return runs
 
 
