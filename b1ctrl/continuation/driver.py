@@ -734,16 +734,21 @@ class Driver:
             travelled += dist
             if pb.closure and travelled > 3.0 * ds and len(pts) > 3:
                 coords = getattr(pb, "closure_coords", None)
+                k = 0
                 if coords is None:
                     c0, cP, cQ, dot = P0.z, P.z, Q.z, self.wdot
                     aligned = self.wdot(Q.t, P0.t) > 0.5
                 else:
                     # representation-free coordinates (periodic orbits: a phase shift or a new
-                    # mesh changes z but not the orbit): the step passes the start going the
-                    # start's way
-                    c0, cP, cQ = coords(P0), coords(P), coords(Q)
+                    # mesh changes z but not the orbit): the step passes the reference going its
+                    # way. The reference is the third point, not the start: a branch
+                    # switched at a PD is even in its amplitude there (+a and -a are the same
+                    # orbit half a period apart), so on its return it meets the start's
+                    # coordinates only where it turns back, and a step can jump across them.
+                    k = 2 if len(pts) > 5 else 0
+                    c0, cP, cQ = coords(pts[k]), coords(P), coords(Q)
                     dot = np.dot
-                    aligned = float(np.dot(cQ - cP, coords(pts[1]) - c0)) > 0.0
+                    aligned = float(np.dot(cQ - cP, coords(pts[k + 1]) - c0)) > 0.0
                 d = cQ - cP
                 dd = float(dot(d, d))
                 lam = float(dot(c0 - cP, d)) / max(dd, 1e-300)
@@ -751,7 +756,7 @@ class Driver:
                     r = cP + lam * d - c0
                     perp = math.sqrt(max(float(dot(r, r)), 0.0))
                     if perp < 0.1 * math.sqrt(dd) + 1e-9 and aligned:
-                        pts.append(replace(P0, iters=Q.iters))
+                        pts.append(replace(pts[k], iters=Q.iters))
                         status = Status.LOOP_CLOSED
                         message = f"branch closed on itself after {len(pts)} points"
                         closed = True
