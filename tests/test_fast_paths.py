@@ -108,3 +108,16 @@ def test_closed_loop_point_jacobian_and_dfdp_equal_columns():
             h = 1e-7
             fd = (cl.rhs(xx, p + h) - cl.rhs(xx, p - h)) / (2 * h)
             np.testing.assert_allclose(cl.dfdp(xx, p), fd, rtol=1e-5, atol=1e-6)
+
+
+def test_gain_schedule_pickles_with_its_fast_tables():
+    """Schedules travel to worker processes (the main job's worker, Dask sweeps)."""
+    import pickle
+
+    sched = design_schedule("scas-c0", b1ctrl.aircraft("C0"), alpha_com_deg=np.arange(-10, 20.1, 2.0))
+    back = pickle.loads(pickle.dumps(sched))
+    for a in (-12.0, 3.3, 19.0):
+        np.testing.assert_array_equal(back.gains(a), sched.gains(a))
+        np.testing.assert_array_equal(back.dgains(a), sched.dgains(a))
+        for u, v in zip(back.at_point(a), sched.at_point(a)):
+            np.testing.assert_array_equal(u, v)

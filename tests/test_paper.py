@@ -253,8 +253,8 @@ def test_run_time_appendix_lists_every_step(paper):
     out, r = paper
     rt = pd.read_csv(out / "run_time.csv")
     main = rt[rt["step [1]"] > 0]
-    assert len(main) == 11 and (main["wall [s]"] >= 0).all() and (main["main_cpu [s]"] >= 0).all()
+    assert len(main) == 10 and (main["wall [s]"] >= 0).all() and (main["main_cpu [s]"] >= 0).all()
     # the steps cover the job up to the report writing (which follows the table)
     assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
-    ramp = rt[rt["step [1]"] == 0]
-    assert len(ramp) == 1 and float(ramp["worker_cpu [s]"].iloc[0]) > 0
+    worker = rt[rt["step [1]"] == 0]
+    assert len(worker) == 2 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()

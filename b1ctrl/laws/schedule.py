@@ -74,6 +74,8 @@ line) are refused with a message asking to regenerate them. CSV columns:
 """
 from __future__ import annotations
 
+import functools
+
 import csv
 import hashlib
 import io
@@ -288,12 +290,12 @@ class GainSchedule:
         # (same pieces as scipy's; arguments are clipped to the breakpoints before the call)
         f = PiecewisePolynomial(build(self.K))
         self._f = f
-        self._df = lambda a: f(a, 1)
+        self._df = functools.partial(f, nu=1)  # picklable (schedules travel to worker processes)
         m = len(self.commands)
         self._m = m
         g = PiecewisePolynomial(build(np.concatenate([self.u_trim, self.y_trim], axis=1)))   # same method as the gains
         self._g = g
-        self._dg = lambda a: g(a, 1)
+        self._dg = functools.partial(g, nu=1)
         # gains and feed-forward in one table for the one-point path (columns are interpolated
         # independently, so the values equal those of _f and _g)
         N = a.size

@@ -53,12 +53,22 @@ def _findings(rep, r):
 SIM_PERTURB_DEG = 0.2
 
 
-def _simulation_benchmark(fleet, c2, quick):
+def efficiency_job(data, schedule, quick):
+    """The simulation side of the efficiency benchmark as a self-contained job (picklable: it runs in
+    the worker process once the Fig. 19 ramp is done, while the main process writes the rest)."""
+    from b1ctrl.aircraft import as_fleet
+    from b1ctrl.runtime import limit_blas_threads
+
+    limit_blas_threads(1)
+    return _simulation_benchmark(as_fleet(data), schedule, quick)
+
+
+def _simulation_benchmark(fleet, schedule, quick):
     """The simulation side of the efficiency benchmark on C2+SCAS-C0 (quick: coarser bracket, shorter runs)."""
     from b1ctrl.analysis.efficiency import simulation_onset_study
     from b1ctrl.laws import closed_loop
 
-    cl = closed_loop(fleet["C2"], "scas-c0", schedule=c2.schedule)
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=schedule)
     lo, hi = fleet.alpha_valid_deg
     if quick:
         return simulation_onset_study(cl, scan_deg=np.arange(lo + 22.5, hi + 1e-9, 2.5), tol_deg=0.1, t_end_s=40.0,
@@ -104,7 +114,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
 
     fleet = Fleet(data)  # the data directory is read and validated once for every study
     rep.provenance = f"b1ctrl {__version__}; {data_provenance(fleet)}"
-    prog = Progress(12)
+    prog = Progress(11)
     r = PaperResults()
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     from b1ctrl.runtime import limit_blas_threads
@@ -136,13 +146,15 @@ def run_paper(out_dir="reports", quick=False, data=None):
         rep, data=data, quick=quick, schedules={"scas-c0": r.scas_c0.schedule, "scas-c1": r.scas_c1.schedule},
         known={"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status, "seconds": m0.seconds}},
         c2_studies={"scas-c0": r.scas_c0.studies["C2"], "scas-c1": r.scas_c1.studies["C2"]})
-    prog.step("efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by simulation")
-    r.efficiency = _simulation_benchmark(fleet, r.scas_c0, quick)
+    # the simulation side of the efficiency benchmark queues behind the ramp on the worker (the
+    # worker finishes the ramp before the main process reaches this point: both cores stay busy)
+    eff_future = pool.submit(efficiency_job, data, r.scas_c0.schedule, quick)
     prog.step("time histories; waiting for the Fig. 19 ramp")
     ramp_result = ramp_future.result()
-    pool.shutdown()
     r.th = time_history_study(rep, data=fleet, c2=r.scas_c0, quick=quick, ramp_result=ramp_result)
-    prog.step("cross-checks, efficiency, tables")
+    prog.step("cross-checks, efficiency, tables; waiting for the efficiency benchmark's simulations")
+    r.efficiency = eff_future.result()
+    pool.shutdown()
     rep.section("Linear prediction vs continuation (cross-check)")
     cross = pd.concat([r.rigid.crosscheck, r.flex.crosscheck, r.scas_c0.crosscheck], ignore_index=True)
     cross = cross.drop_duplicates(subset=["model", "type", "continuation_cp", "linear_cp"], ignore_index=True)
@@ -194,14 +206,19 @@ def run_paper(out_dir="reports", quick=False, data=None):
     dp.write("uncertainty_samples.csv", r.uncertainty.results, "Monte Carlo samples of the uncertainty study, one row per task")
     ramp_df = ramp_result[0]
     run_time = prog.table()
-    run_time = pd.concat([run_time, pd.DataFrame([{
-        "step": 0, "study": "Fig. 19 ramp (worker process, in parallel with steps 1-10)",
-        "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")}])], ignore_index=True)
-    run_time["worker_cpu_s"] = [float("nan")] * (len(run_time) - 1) + [float(ramp_df.attrs.get("cpu_s", float("nan")))]
+    run_time = pd.concat([run_time, pd.DataFrame([
+        {"step": 0, "study": "Fig. 19 ramp (worker process, in parallel with steps 1-9)",
+         "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")},
+        {"step": 0, "study": "efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by "
+                             "simulation (worker process, after the ramp)",
+         "wall_s": float(r.efficiency.seconds), "main_cpu_s": float("nan")}])], ignore_index=True)
+    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 2)
+                                + [float(ramp_df.attrs.get("cpu_s", float("nan"))), float("nan")])
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
-             "the report's subtitle gives the total). The Fig. 19 ramp runs in a worker process on the second core while "
-             "the main process works through the studies; the job's length is the longer of the two.")
+             "the report's subtitle gives the total). The Fig. 19 ramp, then the simulations of the efficiency benchmark, "
+             "run in a worker process on the second core while the main process works through the studies; the "
+             "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
     rep.section("Appendix: data dictionary")
