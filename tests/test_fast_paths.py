@@ -92,9 +92,16 @@ def test_aircraft_point_jacobian_equals_columns(config):
 
 
 def test_closed_loop_point_jacobian_and_dfdp_equal_columns():
-    c0, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C2")
-    for law, ac in (("scas-c0", c2), ("scas-c0", c0)):
-        cl = closed_loop(ac, law, schedule=design_schedule(law, c0, alpha_com_deg=np.arange(-10, 20.1, 1.0)))
+    c0, c1, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C1"), b1ctrl.aircraft("C2")
+    # scas-c1: two actuators and washouts on the vanes (the wo_* paths of the one-point code)
+    for law, ac, design in (("scas-c0", c2, c0), ("scas-c0", c0, c0), ("scas-c1", c2, c1)):
+        cl = closed_loop(ac, law, schedule=design_schedule(law, design, alpha_com_deg=np.arange(-10, 20.1, 1.0)))
+        assert law != "scas-c1" or cl.wo_idx.size > 0
+        for a_deg in (-15.0, 4.0, 17.5):
+            xx = cl.trim(min(max(a_deg, -10.0), 20.0))[0] + 0.01
+            p = math.radians(a_deg)
+            np.testing.assert_allclose(cl.rhs(xx, p), cl.rhs(xx[:, None], np.array([p]))[:, 0],
+                                       rtol=1e-12, atol=1e-12)
         x, _ = cl.trim(12.0)
         rng = np.random.default_rng(5)
         for a_deg in (-15.0, 3.3, 12.0, 19.99, 26.0):
