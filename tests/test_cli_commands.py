@@ -139,3 +139,47 @@ def test_paper_quick_from_the_command_line(tmp_path):
 def test_crosscheck_error_path(capsys):
     # normal use and the JSON contract: tests/test_crosscheck.py
     assert "must be positive" in _err(capsys, ["crosscheck", "--grid-step", "-1"])
+
+
+def test_lco_probe_continues_the_cycle_a_simulation_settles_on():
+    """A probe at alpha_com = 16.5 deg (inside the shipped C2+SCAS-C0 LCO bubble) simulates, extracts one
+    period and continues it: the same family as the one from the Hopf point, both ways to its Hopf ends."""
+    import math
+
+    import numpy as np
+
+    import b1ctrl
+    from b1ctrl.analysis.bifurcation import closed_loop_problem, lco_probe, run_bifurcation
+    from b1ctrl.laws import closed_loop, design_schedule
+
+    c0, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C2")
+    cl = closed_loop(c2, "scas-c0", schedule=design_schedule("scas-c0", c0, alpha_com_deg=np.arange(-10, 20.1, 0.5)))
+    prob = closed_loop_problem(cl, cp_range_deg=(14.0, 19.0))
+    (t, X), p0, verdict = lco_probe(prob, 16.5, 2.0)
+    assert "cycle of period" in verdict and abs(p0 - math.radians(16.5)) < 1e-12
+    # one period: the last sample is back at the first (to the sampling, per state)
+    assert t[0] == 0.0 and X.shape == (t.size, cl.n)
+    assert np.all(np.abs(X[-1] - X[0]) <= 0.05 * np.ptp(X, axis=0) + 1e-9)
+    st = run_bifurcation(prob, periodic=True, pd_depth=0, lco_probes=[(16.5, 2.0)])
+    labels = [lab for lab, _, _ in st.periodic]
+    assert "LCO from probe at 16.5 deg" in labels
+    hb = dict((lab, po) for lab, po, _ in st.periodic)
+    probe, hopf = hb["LCO from probe at 16.5 deg"], hb["LCO from HB1"]
+    cp = np.degrees(probe.points["p"].to_numpy())
+    assert cp.min() < 15.8 and cp.max() > 17.7          # from one Hopf end to the other
+    # at 16.5 deg both families have the same orbit amplitude (alpha max)
+    amp = [np.interp(math.radians(16.5), *zip(*sorted(zip(b.points["p"], b.points["max_alpha"]))))
+           for b in (probe, hopf)]
+    assert abs(amp[0] - amp[1]) < 1e-4
+
+
+def test_lco_probe_options_are_checked():
+    for argv, msg in ((["bifurcate", "--config", "C2", "--lco-probe", "13"], "add --law"),
+                      (["bifurcate", "--config", "C2", "--law", "scas-c0", "--cp", "alpha_com", "--lco-probe", "13"],
+                       "add --periodic"),
+                      (["bifurcate", "--config", "C2", "--law", "scas-c0", "--cp", "alpha_com", "--periodic",
+                        "--lco-probe", "13:40"], "kick"),
+                      (["bifurcate", "--config", "C2", "--law", "scas-c0", "--cp", "alpha_com", "--periodic",
+                        "--lco-probe", "40"], "outside the window")):
+        r = subprocess.run([sys.executable, "-m", "b1ctrl", *argv], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and msg in r.stderr and r.stderr.count("\n") == 1, (argv, r.stderr)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from b1ctrl import continuation as cn
-from b1ctrl.errors import InputError, float_or_none
+from b1ctrl.errors import InputError, finite_number, float_or_none
 
 __all__ = ["Problem", "BifurcationStudy", "system_problem", "open_loop_problem", "closed_loop_problem", "run_bifurcation"]
 
@@ -35,6 +35,7 @@ class Problem:
     f_vec: object = None
     jac_vec: object = None
     alpha_window_deg: tuple = (-10.0, 20.0)  # replaced by the model's validity window by the builders
+    system: object = None  # the ParametrizedSystem behind f (simulation probes need it)
 
 
 def system_problem(system, x0, p0_deg, p_range_deg, *, label="", alpha_window_deg=None):
@@ -63,7 +64,7 @@ def system_problem(system, x0, p0_deg, p_range_deg, *, label="", alpha_window_de
     # rhs/jacobian accept (n, k) state blocks: the same callables serve point-wise and vectorized use
     return Problem(system.rhs, system.jacobian, system.dfdp, np.asarray(x0, dtype=float), math.radians(p0_deg),
                    math.radians(p_range_deg[0]), math.radians(p_range_deg[1]), list(system.states), system.cp_name,
-                   label or getattr(system, "name", ""), system.rhs, system.jacobian, window)
+                   label or getattr(system, "name", ""), system.rhs, system.jacobian, window, system)
 
 
 def open_loop_problem(ac, *, cp="delta_sht", delta_cv_deg=0.0, alpha_window_deg=None, margin_deg=1.0):
@@ -205,8 +206,66 @@ def _isnan(v):
         return False
 
 
+def lco_probe(prob: Problem, alpha_com_deg, kick_deg, t_s=300.0):
+    """One period of the cycle a closed loop settles on from its trim plus an alpha kick, or None.
+
+    Continuation from Hopf points finds only the periodic families attached to them; a large
+    cycle on an isola (issue 11: the large LCO of the candidate tables) is reached by simulating
+    from a large perturbation and continuing the settled orbit (Fig. 20's experiment).
+
+    Parameters
+    ----------
+    prob : Problem
+        A closed-loop problem (:func:`closed_loop_problem`).
+    alpha_com_deg : float
+        Command, deg, inside the problem's window.
+    kick_deg : float
+        Alpha added to the trim at t = 0, deg (|kick| <= 30).
+    t_s : float
+        Simulated time, s (the last 30 % decides).
+
+    Returns
+    -------
+    ((t, X), float, str) or (None, None, str)
+        One period (``t`` from 0, ``X`` (N, n) SI), the command in rad, and a one-line verdict.
+    """
+    from b1ctrl.analysis.efficiency import envelope_trend
+    from b1ctrl.analysis.simulation import lco_from_history, simulate
+
+    sysm = prob.system
+    if sysm is None or prob.cp_name != "alpha_com" or not hasattr(sysm, "trim"):
+        raise InputError("LCO probes need a closed-loop problem (a law): they simulate alpha_com commands")
+    a = finite_number("probe alpha_com_deg", alpha_com_deg)
+    k = finite_number("probe kick_deg", kick_deg)
+    lo, hi = math.degrees(prob.p_min), math.degrees(prob.p_max)
+    if not (lo <= a <= hi):
+        raise InputError(f"LCO probe at alpha_com = {a:g} deg lies outside the window {lo:g}..{hi:g} deg")
+    if abs(k) > 30.0:
+        raise InputError(f"LCO probe kick {k:g} deg: at most 30 deg in magnitude")
+    x0 = np.array(sysm.trim(a).x, dtype=float)
+    x0[0] += math.radians(k)
+    r = simulate(sysm, alpha_com_deg=a, t_end=float(t_s), x0=x0)
+    if r.status != 0:
+        return None, None, f"probe {a:g} deg, kick {k:g} deg: {r.message}"
+    t, al = r.t, r.x[0]
+    tr = envelope_trend(t, np.degrees(al), t_min=0.7 * t_s)
+    if tr["verdict"] != "steady":
+        return None, None, f"probe {a:g} deg, kick {k:g} deg: no settled cycle ({tr['verdict']})"
+    lc = lco_from_history(t, al, t_min=0.7 * t_s)
+    mean = 0.5 * (lc["max"] + lc["min"])
+    up = np.flatnonzero((al[:-1] < mean) & (al[1:] >= mean))
+    if up.size < 2 or not math.isfinite(lc["period"]):
+        return None, None, f"probe {a:g} deg, kick {k:g} deg: no settled cycle (too few crossings)"
+    i0, i1 = int(up[-2]), int(up[-1]) + 1
+    t1 = t[i0:i1 + 1] - t[i0]
+    X1 = r.x[:, i0:i1 + 1].T
+    return (t1, X1), math.radians(a), (f"probe {a:g} deg, kick {k:g} deg: cycle of period {lc['period']:.4g} s, "
+                                       f"alpha {math.degrees(lc['min']):.2f}..{math.degrees(lc['max']):.2f} deg")
+
+
 def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=4, max_points_po=200,
-                    ds_max=None, period_max=200.0, po_p_window_deg=None, progress=None):
+                    ds_max=None, period_max=200.0, po_p_window_deg=None, progress=None, lco_probes=(),
+                    probe_t_s=300.0):
     """Bifurcation diagram of an aircraft problem: equilibria, periodic branches from every HB, PD switching.
 
     Parameters
@@ -229,15 +288,28 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
         Parameter window for periodic branches, deg (default: the equilibrium window).
     progress : callable, optional
         Called with one-line progress messages.
+    lco_probes : sequence of (float, float)
+        ``(alpha_com_deg, kick_deg)``: simulate from the trim plus the alpha kick and continue the
+        settled cycle (:func:`lco_probe`; closed loops, with ``periodic``), e.g. to find isolas.
+    probe_t_s : float
+        Simulated time of each probe, s.
 
     Returns
     -------
     BifurcationStudy
     """
     window = None if po_p_window_deg is None else tuple(map(math.radians, po_p_window_deg))
+    say = progress or (lambda msg: None)
+    starts = []
+    for a, k in lco_probes:
+        orbit, p_start, verdict = lco_probe(prob, a, k, probe_t_s)
+        say(verdict)
+        if orbit is not None:
+            starts.append((f"LCO from probe at {a:g} deg", orbit, p_start))
     p_span = max(prob.p_max - prob.p_min, 0.1)
     d = cn.diagram(prob.f, prob.x0, prob.p0, p_min=prob.p_min, p_max=prob.p_max, jac=prob.jac, dfdp=prob.dfdp,
                    f_vec=prob.f_vec, jac_vec=prob.jac_vec, state_names=prob.states, ds=0.002 * p_span,
                    ds_max=ds_max or 0.02 * p_span, periodic=periodic, pd_depth=pd_depth, ntst=ntst, ncol=ncol,
-                   max_points_po=max_points_po, period_max=period_max, po_p_window=window, progress=progress)
+                   max_points_po=max_points_po, period_max=period_max, po_p_window=window, progress=progress,
+                   orbit_starts=starts if periodic else ())
     return BifurcationStudy(prob, d.equilibrium, d.periodic, d.seconds)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from b1ctrl.cli.contract import bounded_float, bounded_int
+from b1ctrl.cli.contract import bounded_float, bounded_int, probe_spec
 from b1ctrl.fileio import json_dumps
 
 __all__ = ["register"]
@@ -40,7 +40,8 @@ def cmd_bifurcate(args):
         prob = closed_loop_problem(cl, cp_range_deg=(args.cp_min, cp_max), label=f"{ac.config}+{args.law.upper()}")
     win = None if args.law is None else (args.cp_min, cp_max + 5.0)
     study = run_bifurcation(prob, periodic=args.periodic, pd_depth=args.pd_depth, ntst=args.ntst,
-                            progress=None if args.json else _say, po_p_window_deg=win)
+                            progress=None if args.json else _say, po_p_window_deg=win,
+                            lco_probes=args.lco_probe or ())
     d = study.to_json()
     if args.plot:
         from b1ctrl.report.figures import save_figure, study_figure
@@ -157,6 +158,10 @@ def register(sub, add_model_args, finite_float, positive_float):
                    help="levels of period-doubling switching, 0..4 (with --periodic; default 1)")
     s.add_argument("--ntst", type=bounded_int("ntst"), default=None,
                    help="collocation mesh intervals, 4..400 (with --periodic; default 40)")
+    s.add_argument("--lco-probe", type=probe_spec, action="append", default=None, metavar="ALPHA[:KICK]",
+                   help="simulate the closed loop at alpha_com ALPHA from the trim plus an alpha kick (deg, default "
+                        "8) for 300 s and continue the cycle it settles on (families no Hopf point leads to, "
+                        "e.g. isolas); repeatable; with --periodic and --law")
     s.add_argument("--plot", type=Path, default=None, help="bifurcation diagram figure (.png/.pdf)")
     s.set_defaults(func=cmd_bifurcate)
 

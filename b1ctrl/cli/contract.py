@@ -60,6 +60,26 @@ def finite_float(text):
     return v
 
 
+def probe_spec(text):
+    """argparse type: ``ALPHA_COM[:KICK]`` in deg (kick default 8, |kick| <= 30), both finite.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    """
+    parts = str(text).split(":")
+    if len(parts) not in (1, 2) or not all(parts):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected ALPHA_COM or ALPHA_COM:KICK (deg), e.g. 13:8")
+    a = finite_float(parts[0])
+    k = finite_float(parts[1]) if len(parts) == 2 else 8.0
+    if abs(a) > 90.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: alpha_com must lie within -90..90 deg")
+    if abs(k) > 30.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: the alpha kick must lie within -30..30 deg")
+    return (a, k)
+
+
 def bounded_float(key):
     """argparse type: a finite float inside ``RANGES[key]``.
 
@@ -190,8 +210,10 @@ def check(args):
             hi = 25.0 if args.cp_max is None else args.cp_max
             if not lo < hi:
                 _refuse(f"--cp-min ({lo:g}) must be below --cp-max ({hi:g})")
+        if getattr(args, "lco_probe", None) and not _given(args, "law"):
+            _refuse("--lco-probe simulates a closed loop: add --law (and --cp alpha_com)")
         if not args.periodic:
-            for opt in ("pd_depth", "ntst"):
+            for opt in ("pd_depth", "ntst", "lco_probe"):
                 if _given(args, opt):
                     _refuse(f"--{opt.replace('_', '-')} applies only to periodic branches (add --periodic)")
     if cmd == "rlocus" and not args.k_min < args.k_max:

@@ -85,7 +85,7 @@ def _cut_at_hopf(po, tol_amp=4.0):
 
 def diagram(f, x0, p0, *, p_min, p_max, jac=None, dfdp=None, f_vec=None, jac_vec=None, state_names=None,
             ds=None, ds_max=None, max_points=4000, periodic=False, pd_depth=1, ntst=40, ncol=4,
-            max_points_po=200, period_max=200.0, po_p_window=None, progress=None) -> Diagram:
+            max_points_po=200, period_max=200.0, po_p_window=None, progress=None, orbit_starts=()) -> Diagram:
     """Equilibrium branch, periodic branches from every Hopf point, and PD switching.
 
     Parameters
@@ -123,6 +123,10 @@ def diagram(f, x0, p0, *, p_min, p_max, jac=None, dfdp=None, f_vec=None, jac_vec
         Parameter window of the periodic branches (default ``(p_min, p_max)``).
     progress : callable, optional
         Called with one-line progress messages.
+    orbit_starts : sequence of (str, (t, X), float)
+        Periodic branches started from orbits found otherwise (e.g. a settled simulation), one
+        period ``t`` (N,), ``X`` (N, n) at parameter ``p0``: ``(label, (t, X), p0)``. They reach
+        families no Hopf point leads to (isolas); followed both ways, with PD switching.
 
     Returns
     -------
@@ -170,21 +174,35 @@ def diagram(f, x0, p0, *, p_min, p_max, jac=None, dfdp=None, f_vec=None, jac_vec
             reached.append(p_end)
         out.periodic.append((label, po, "equilibrium"))
         say(f"{label}: {len(po.points)} orbits, special {list(po.special['type'])} ({po.status})")
-        queue = [(label, po, 1)]
-        while queue:
-            plabel, pbr, depth = queue.pop(0)
-            if depth > pd_depth:
-                continue
-            pds = pbr.special[pbr.special["type"] == "PD"]
-            for j, (_, prow) in enumerate(pds.iterrows()):
-                lab2 = f"{plabel} / PD{j + 1}"
-                try:
-                    po2 = periodic_branch(fv, pbr, prow, period_max=2 * period_max, **common)
-                except ContinuationError as exc:
-                    say(f"{lab2}: switching failed ({exc})")
-                    continue
-                out.periodic.append((lab2, po2, plabel))
-                say(f"{lab2}: {len(po2.points)} orbits, special {list(po2.special['type'])} ({po2.status})")
-                queue.append((lab2, po2, depth + 1))
+        _switch_pds(out, fv, label, po, pd_depth, period_max, common, say)
+    for label, orbit, p_start in orbit_starts:
+        try:
+            po = periodic_branch(fv, orbit=orbit, p0=p_start, ntst=ntst, period_max=period_max, **common)
+        except ContinuationError as exc:
+            say(f"{label}: failed to start ({exc})")
+            continue
+        out.periodic.append((label, po, "orbit"))
+        say(f"{label}: {len(po.points)} orbits, special {list(po.special['type'])} ({po.status})")
+        _switch_pds(out, fv, label, po, pd_depth, period_max, common, say)
     out.seconds["periodic"] = time.perf_counter() - t1
     return out
+
+
+def _switch_pds(out, fv, label, po, pd_depth, period_max, common, say):
+    """Period-doubling switching from ``po`` down to ``pd_depth`` levels (appends to ``out``)."""
+    queue = [(label, po, 1)]
+    while queue:
+        plabel, pbr, depth = queue.pop(0)
+        if depth > pd_depth:
+            continue
+        pds = pbr.special[pbr.special["type"] == "PD"]
+        for j, (_, prow) in enumerate(pds.iterrows()):
+            lab2 = f"{plabel} / PD{j + 1}"
+            try:
+                po2 = periodic_branch(fv, pbr, prow, period_max=2 * period_max, **common)
+            except ContinuationError as exc:
+                say(f"{lab2}: switching failed ({exc})")
+                continue
+            out.periodic.append((lab2, po2, plabel))
+            say(f"{lab2}: {len(po2.points)} orbits, special {list(po2.special['type'])} ({po2.status})")
+            queue.append((lab2, po2, depth + 1))
