@@ -65,7 +65,7 @@ class ComparisonResult:
         Law -> ``{"points": DataFrame, "special": DataFrame}`` of the equilibrium branch on C2
         (``cp`` = alpha_com deg, ``alpha_deg``, ``stable``, ``max_real_part`` 1/s; special points).
     seconds : dict
-        Wall time per part (s; contaminated by other load on a shared machine).
+        Wall time per part (s; other load on the machine inflates it).
     schedules : dict
         Law -> GainSchedule used.
     data : path-like or None
@@ -389,8 +389,8 @@ def _report(report, res, plt):
         f"at the actuator inputs, MIL-F-9490D requirement {MIL_F_9490D_GAIN_DB:g} dB / {MIL_F_9490D_PHASE_DEG:g} deg; "
         "short-period levels by MIL-F-8785C Class III, Category A (short period tracked along alpha_com). "
         "Flexibility margin from the two-parameter Hopf curve in (alpha_com, k), k the factor on the C1 modal "
-        "frequencies (k = 0.5 is C2): " + "; ".join(txt) + ". Timings in s (shared machine, contaminated by other "
-        "load): " + ", ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()) + ".")
+        "frequencies (k = 0.5 is C2): " + "; ".join(txt) + ". Timings in s (wall clock; other load "
+        "on the machine inflates them): " + ", ".join(f"{k} {v:.1f}" for k, v in res.seconds.items()) + ".")
     report.table(res.margins_summary, "Worst single-loop and disk margins over alpha_com (actuator inputs)")
     for law in [v for v in ("scas-c1", "scas-rb") if v in res.schedules]:
         cl = closed_loop(aircraft("C2", data=res.data), law, res.schedules[law])

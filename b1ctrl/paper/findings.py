@@ -424,7 +424,7 @@ def efficiency_comparison(r):
     ratio = sim.seconds / t_cont if t_cont > 0 else float("nan")
     agree = (hb is not None and np.isfinite(sim.onset_deg) and abs(sim.onset_deg - hb["cp"]) <= sim.tol_deg
              and sim.criticality == criticality_word(hb["l1"]) and bool(sim.bistable) == bist_cont)
-    sent = (f"Efficiency (C2+SCAS-C0, measured in this run on a shared machine): the simulation procedure took "
+    sent = (f"Efficiency (C2+SCAS-C0, wall clock measured in this run): the simulation procedure took "
             f"{fmt_number(sim.seconds, 1)} s ({n_sim} runs) to locate the Hopf onset to {fmt_number(sim.tol_deg, 3)} deg, "
             f"decide its criticality and test for bistability; the continuation took {fmt_number(t_cont, 1)} s, "
             f"a ratio of {fmt_number(ratio, 1)}: the paper's claim that continuation is the cheaper way "

@@ -170,8 +170,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
     rep.section("Efficiency: continuation vs simulation (Sec. V.C, Conclusions)")
     eff_tab, eff_f = efficiency_comparison(r)
     sim = r.efficiency
-    rep.text("The same three facts about C2+SCAS-C0 established twice, both timed in this run (the machine is shared, "
-             "so absolute times vary; both were measured under the same load). Simulation: a scan of constant-alpha_com "
+    rep.text("The same three facts about C2+SCAS-C0 established twice, both timed in this run (wall clock: "
+             "the simulations in the worker process, the continuation in the main process, side by side). Simulation: a scan of constant-alpha_com "
              "responses from the trim plus a " + fmt_number(SIM_PERTURB_DEG, 1) + "-deg alpha perturbation until one "
              "grows, then bisection on growth or decay of the envelope to a bracket of " + fmt_number(sim.tol_deg, 2)
              + " deg, the integrator tolerance chosen as the loosest of a ladder whose growth rate agrees with the next "

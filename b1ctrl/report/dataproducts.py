@@ -81,7 +81,7 @@ COLUMNS = {
     "continuation": ("continuation [as quantity]", "value from the periodic branch"),
     "relative difference": ("relative_difference [1]", "(simulation - continuation) / continuation"),
     "difference_deg": ("difference [deg]", "linear prediction minus continuation"),
-    "seconds": ("seconds [s]", "wall-clock time in this run (shared machine: indicative only)"),
+    "seconds": ("seconds [s]", "wall-clock time in this run (other load on the machine inflates it)"),
     "task": ("task [-]", "what was timed"),
     "step": ("step [1]", "step of the main job (0: the Fig. 19 ramp in the worker process)"),
     "study": ("study [-]", "what the step computes"),
