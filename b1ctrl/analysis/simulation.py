@@ -10,6 +10,7 @@ period converge to better than 1e-5 relative under a tenfold tightening (see the
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -310,7 +311,7 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
             return a0_rad
 
     # closed loops have a one-point path without argument checks (x comes from the integrator)
-    point = getattr(cl, "_rhs_point", None)
+    point = getattr(cl, "rhs_point", None)
     if point is not None:
         def rhs(t, x):
             return point(x, cmd_rad(t))
@@ -327,7 +328,7 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
         kw["jac"] = lambda t, x: cl.jacobian(x, cmd_rad(t))
     t0 = time.perf_counter()
-    if method == "LSODA":
+    if method == "LSODA" and _lsoda_outputs_available():
         T, X, status, message, stats = _lsoda_outputs(rhs, kw.get("jac"), x0, t_eval, t_end, rtol, atol, max_step,
                                                       max_steps, max_wall_s, t0)
         return SimulationResult(t=T, x=X, state_names=list(cl.states),
@@ -377,6 +378,24 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
                             status=int(status), message=message, nfev=int(solver.nfev),
                             njev=int(getattr(solver, "njev", 0) or 0), nlu=int(getattr(solver, "nlu", 0) or 0),
                             wall_s=wall, method=method, rtol=rtol, atol=atol, steps=steps)
+
+
+@functools.lru_cache(maxsize=1)
+def _lsoda_outputs_available():
+    """Whether scipy's ``ode('lsoda')`` exposes the work arrays the exact step guard needs.
+
+    They are scipy internals (``iwork``, ``call_args``); should a scipy release drop them, the
+    simulation falls back to the solve_ivp step loop (same solver, slower).
+    """
+    try:
+        from scipy.integrate import ode
+
+        s = ode(lambda t, y: -y).set_integrator("lsoda")
+        s.set_initial_value(np.ones(1), 0.0)
+        it = s._integrator
+        return len(it.iwork) > 12 and len(it.call_args) > 3
+    except Exception:  # noqa: BLE001 - any difference in the internals: use the other path
+        return False
 
 
 def _lsoda_outputs(rhs, jac, x0, t_eval, t_end, rtol, atol, max_step, max_steps, max_wall_s, t0):

@@ -177,7 +177,7 @@ class ClosedLoop:
         if isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0:
             xa = np.asarray(x, dtype=float)
             if xa.shape == (self.n,):
-                return self._rhs_point(xa, float(alpha_com_rad))
+                return self.rhs_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
         F = np.empty_like(X)
@@ -210,8 +210,20 @@ class ClosedLoop:
         self._law_memo = (p, law)
         return law
 
-    def _rhs_point(self, x, p):
-        """:meth:`rhs` at one point ``x`` (n,) and one command ``p`` (rad); the integrators' path."""
+    def rhs_point(self, x, p):
+        """:meth:`rhs` at one point, arguments not checked: the integrators' path.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n,)
+            Closed-loop state (SI), float.
+        p : float
+            Commanded angle of attack, rad.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+        """
         K, ut, yt = self._law_point(p)
         ai = self.act_idx
         xa = x[ai]
@@ -239,7 +251,7 @@ class ClosedLoop:
         if isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0:
             xa = np.asarray(x, dtype=float)
             if xa.shape == (self.n,):
-                return self._jacobian_point(xa, float(alpha_com_rad))
+                return self.jacobian_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         k = X.shape[1]
         J = self.open_loop_jacobian(X, U)
@@ -249,8 +261,20 @@ class ClosedLoop:
         J[:, :, self.sig_idx] -= np.einsum("nm,kms->kns", self._B, K)
         return J[0] if single else J
 
-    def _jacobian_point(self, x, p):
-        """:meth:`jacobian` at one point (n,) and one command (rad): a template filled in."""
+    def jacobian_point(self, x, p):
+        """:meth:`jacobian` at one point, arguments not checked (a template filled in).
+
+        Parameters
+        ----------
+        x : ndarray, shape (n,)
+            Closed-loop state (SI), float.
+        p : float
+            Commanded angle of attack, rad.
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+        """
         tmpl = self._jac_template
         if tmpl is None:
             tmpl = self._jac_template = self.open_loop_jacobian(np.zeros((self.n, 1)), np.zeros((2, 1)))[0]
