@@ -128,6 +128,24 @@ class ClosedLoop:
         U[self.act_in] = X[self.act_idx]
         return X, U, single
 
+    def _one_point(self, x, p):
+        """``x`` as a float (n,) array when ``(x, p)`` is one point and one command, else None.
+
+        rhs, jacobian and dfdp take their one-point paths then; everything else (columns,
+        vector commands, wrong shapes) goes through :meth:`_split` and its checks.
+        """
+        if isinstance(p, float) or np.ndim(p) == 0:
+            xa = np.asarray(x, dtype=float)
+            if xa.shape == (self.n,):
+                return xa
+        return None
+
+    def _inputs_point(self, x):
+        """Aircraft inputs (delta_sht, delta_cv) at one point: the actuator states, zero if absent."""
+        u = np.zeros(2)
+        u[self.act_in] = x[self.act_idx]
+        return u
+
     def _K(self, p):
         """Gains at p (rad): (m, s) for scalar p, else (k, m, s)."""
         return self.provider.gains(np.degrees(p))
@@ -174,10 +192,9 @@ class ClosedLoop:
         -------
         ndarray, shape like ``x``
         """
-        if isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0:
-            xa = np.asarray(x, dtype=float)
-            if xa.shape == (self.n,):
-                return self.rhs_point(xa, float(alpha_com_rad))
+        xa = self._one_point(x, alpha_com_rad)
+        if xa is not None:
+            return self.rhs_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
         F = np.empty_like(X)
@@ -227,8 +244,7 @@ class ClosedLoop:
         K, ut, yt = self._law_point(p)
         ai = self.act_idx
         xa = x[ai]
-        u = np.zeros(2)
-        u[self.act_in] = xa
+        u = self._inputs_point(x)
         F = np.empty(self.n)
         npl = self.n_plant
         F[:npl] = self.aircraft.rhs_point(x[:npl], u)
@@ -248,10 +264,9 @@ class ClosedLoop:
         -------
         ndarray, shape (n, n) or (k, n, n)
         """
-        if isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0:
-            xa = np.asarray(x, dtype=float)
-            if xa.shape == (self.n,):
-                return self.jacobian_point(xa, float(alpha_com_rad))
+        xa = self._one_point(x, alpha_com_rad)
+        if xa is not None:
+            return self.jacobian_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         k = X.shape[1]
         J = self.open_loop_jacobian(X, U)
@@ -282,8 +297,7 @@ class ClosedLoop:
             tmpl[:npl, :npl] = 0.0
             tmpl[:npl, self.act_idx] = 0.0
         K = self._law_point(p)[0]
-        u = np.zeros(2)
-        u[self.act_in] = x[self.act_idx]
+        u = self._inputs_point(x)
         npl = self.n_plant
         Ap, Bp = self.aircraft.jacobian_point(x[:npl], u)
         J = tmpl.copy()
@@ -328,16 +342,15 @@ class ClosedLoop:
         ndarray, shape (n,) or (n, k)
         """
         slopes = getattr(self.provider, "at_point_slopes", None)
-        if slopes is not None and (isinstance(alpha_com_rad, float) or np.ndim(alpha_com_rad) == 0):
-            xa = np.asarray(x, dtype=float)
-            if xa.shape == (self.n,):
-                p = float(alpha_com_rad)
-                K, _, yt = self._law_point(p)
-                dK, dut, dyt = slopes(p * (180.0 / math.pi))
-                duc = (dut - dK @ (xa[self.sig_idx] - yt) + K @ dyt) * (180.0 / math.pi)  # per rad
-                G = self._B @ duc
-                G[self.i_int] = 1.0
-                return G
+        xa = self._one_point(x, alpha_com_rad) if slopes is not None else None
+        if xa is not None:
+            p = float(alpha_com_rad)
+            K, _, yt = self._law_point(p)
+            dK, dut, dyt = slopes(p * (180.0 / math.pi))
+            duc = (dut - dK @ (xa[self.sig_idx] - yt) + K @ dyt) * (180.0 / math.pi)  # per rad
+            G = self._B @ duc
+            G[self.i_int] = 1.0
+            return G
         X, _, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
         dK = np.asarray(self.provider.dgains(np.degrees(p))) * (180.0 / math.pi)  # per rad
