@@ -69,7 +69,9 @@ def test_open_and_closed_loop_follow_one_protocol(cl0):
 
     ac = b1ctrl.aircraft("C1")
     ol = OpenLoop(ac)
-    for sysm, p_deg, guess in ((ol, -7.0, {"alpha_guess_deg": 9.0}), (cl0, 5.0, {})):
+    # 5.13 deg, not a table breakpoint: the tables' derivative columns are piecewise linear, so at a
+    # breakpoint the gains have a kink and dfdp (a central difference) is not a derivative
+    for sysm, p_deg, guess in ((ol, -7.0, {"alpha_guess_deg": 9.0}), (cl0, 5.13, {})):
         assert isinstance(sysm, ParametrizedSystem)
         eq = sysm.trim(p_deg, **guess)
         assert eq.residual < 1e-9
