@@ -453,3 +453,20 @@ def test_an_isola_of_periodic_orbits_closes_on_itself():
     assert np.max(np.abs(p ** 2 + (r2 - 2) ** 2 - 1)) < 1e-6 and r2.max() > 2.99 and r2.min() < 1.01
     lpc = sorted(s.p for s in po.special_points if s.type == "LPC")
     assert len(lpc) == 2 and abs(lpc[0] + 1) < 1e-8 and abs(lpc[1] - 1) < 1e-8
+
+
+def test_pd_switching_skips_a_pd_whose_doubled_orbit_lies_on_an_earlier_period_two_branch():
+    """A period-2 family born at one PD that ends at the next PD of the same parent is traced once."""
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from b1ctrl.continuation.diagram import _passes_through_doubled
+
+    child = SimpleNamespace(special=pd.DataFrame({"p": [0.2065, 0.22188], "period": [11.69, 13.962]}),
+                            points=pd.DataFrame({"p": [0.21, 0.215], "period": [12.0, 13.0]}))
+    assert _passes_through_doubled(child, {"p": 0.22188 + 1e-5, "period": 6.981})       # ends on the doubled orbit
+    assert not _passes_through_doubled(child, {"p": 0.22188, "period": 6.5})            # another period
+    assert not _passes_through_doubled(child, {"p": 0.2300, "period": 6.981})           # another parameter
+    # orbits count as well as special points
+    assert _passes_through_doubled(child, {"p": 0.215, "period": 6.5})

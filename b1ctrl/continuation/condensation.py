@@ -339,7 +339,7 @@ def condense(blocks, dT, dp, cphase, row, dense_max=None, rc=None):
         try:
             # as for the full matrix (periodic.py): minimum degree on A^T + A for this almost
             # structurally symmetric matrix, threshold pivoting
-            fac = ("sparse", splu(R, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1))
+            fac = ("sparse", splu(R, permc_spec="COLAMD", diag_pivot_thresh=0.1))
         except RuntimeError:
             return None
     return CondensedFactor(AIR, W, cI, rI, fac, N, m, n, rc=rc, yc=yc)

@@ -196,13 +196,38 @@ def _switch_pds(out, fv, label, po, pd_depth, period_max, common, say):
         if depth > pd_depth:
             continue
         pds = pbr.special[pbr.special["type"] == "PD"]
+        children = []
         for j, (_, prow) in enumerate(pds.iterrows()):
             lab2 = f"{plabel} / PD{j + 1}"
+            twin = next((lab for lab, br in children if _passes_through_doubled(br, prow)), None)
+            if twin is not None:
+                # a period-2 family born at one PD often ends at the next one on the same parent:
+                # switching there again would trace the same family a second time
+                say(f"{lab2}: skipped, the doubled orbit at this PD lies on {twin}")
+                continue
             try:
                 po2 = periodic_branch(fv, pbr, prow, period_max=2 * period_max, **common)
             except ContinuationError as exc:
                 say(f"{lab2}: switching failed ({exc})")
                 continue
             out.periodic.append((lab2, po2, plabel))
+            children.append((lab2, po2))
             say(f"{lab2}: {len(po2.points)} orbits, special {list(po2.special['type'])} ({po2.status})")
             queue.append((lab2, po2, depth + 1))
+
+
+def _passes_through_doubled(branch, pd_row, p_tol=2e-4, period_rtol=2e-3):
+    """Whether ``branch`` (a period-2 family) reaches the doubled orbit of the PD point ``pd_row``.
+
+    Checked on the branch's special points and orbits: a parameter within ``p_tol`` and a period within
+    ``period_rtol`` (relative) of twice the PD orbit's period.
+    """
+    p0, t2 = float(pd_row["p"]), 2.0 * float(pd_row["period"])
+    for tab in (branch.special, branch.points):
+        if not len(tab) or "period" not in tab:
+            continue
+        p = tab["p"].to_numpy(dtype=float)
+        per = tab["period"].to_numpy(dtype=float)
+        if np.any((np.abs(p - p0) <= p_tol) & (np.abs(per - t2) <= period_rtol * t2)):
+            return True
+    return False
