@@ -15,6 +15,8 @@ large oscillation coexists with a stable trim (the bistable window). By simulati
 * **criticality**: starts just outside the onset (at two distances) must settle on oscillations whose
   amplitude shrinks with the distance (soft, supercritical), and a start just inside with a larger
   perturbation must decay (no coexisting large cycle); a jump to a large oscillation means subcritical.
+  When the farther start lands on a much larger oscillation (the small cycle's range has ended, e.g. at a
+  period doubling 0.2 deg after the onset), both distances are halved, up to twice.
 * **bistable window**: the settled oscillation is used as initial state at commands below the onset;
   if it persists there, a large cycle coexists with the stable trim.
 
@@ -256,21 +258,30 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
         rtol, horizon = rtol / 10, 2 * horizon
         lo, hi = (lo - 4 * tol_deg, hi) if v_lo == "growing" else (lo, hi + 4 * tol_deg)
     onset = 0.5 * (lo + hi)
-    # 4. criticality: settled amplitude at two distances outside, a larger start inside
-    amps = []
-    last = None
-    for d in (delta_deg, 2 * delta_deg):
-        # a cycle near a soft onset settles slowly (rate ~ distance): 5 % over the second half is settled
-        tr, res = run("criticality (outside)", onset + d, settle_s, rtol, steady_tol=0.05)
-        amps.append(tr["amplitude"] if tr["verdict"] == "steady" else float("nan"))
-        if last is None:
-            last, a_last = res, onset + d
+    # 4. criticality: settled amplitude at two distances outside, a larger start inside. A soft onset's
+    # amplitude grows like the square root of the distance only near the Hopf point: when the farther start
+    # lands on something much larger (the small cycle's range ended: a jump), both distances are halved
+    # (up to twice) before anything is concluded
+    d0 = delta_deg
+    for attempt in range(3):
+        amps = []
+        last = None
+        for d in (d0, 2 * d0):
+            # a cycle near a soft onset settles slowly (rate ~ distance): 5 % over the second half is settled
+            tr, res = run("criticality (outside)", onset + d, settle_s, rtol, steady_tol=0.05)
+            amps.append(tr["amplitude"] if tr["verdict"] == "steady" else float("nan"))
+            if last is None:
+                last, a_last = res, onset + d
+        jumped = all(np.isfinite(amps)) and amps[0] > 0 and amps[1] / amps[0] >= 2.5
+        if not jumped or attempt == 2:
+            break
+        d0 = d0 / 2
     # the settled cycle's largest-alpha state starts the inside and bistability runs
     tail = last.t >= 0.8 * last.t[-1]
     k = int(np.flatnonzero(tail)[np.argmax(last.x[ia][tail])])
     dx_cycle = last.x[:, k] - cl.trim(float(a_last)).x
     # a start 50 % further out than the small cycle: a large cycle, if one coexists, would capture it
-    tr_in, _ = run("criticality (inside)", onset - delta_deg, settle_s, rtol, dx=1.5 * dx_cycle, steady_tol=0.05)
+    tr_in, _ = run("criticality (inside)", onset - d0, settle_s, rtol, dx=1.5 * dx_cycle, steady_tol=0.05)
     if all(np.isfinite(amps)) and amps[0] > 0:
         growth = amps[1] / amps[0]
         soft = 1.05 < growth < 2.5 and amps[0] < 5.0
@@ -281,10 +292,11 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
             crit = "subcritical"
         else:
             crit = "undetermined"
-        evidence = (f"settled amplitude {amps[0]:.3g} deg at +{delta_deg:g} deg and {amps[1]:.3g} deg at "
-                    f"+{2 * delta_deg:g} deg (ratio {growth:.2f}; sqrt(2) = 1.41 for a soft onset); a start 1.5 times "
-                    f"the cycle {delta_deg:g} deg inside " + ("decays to the trim" if inside_decays else
-                                                             f"is {tr_in['verdict']}"))
+        evidence = (f"settled amplitude {amps[0]:.3g} deg at +{d0:g} deg and {amps[1]:.3g} deg at "
+                    f"+{2 * d0:g} deg (ratio {growth:.2f}; sqrt(2) = 1.41 for a soft onset"
+                    + (f"; distances halved from {delta_deg:g} deg after a jump" if d0 < delta_deg else "")
+                    + f"); a start 1.5 times the cycle {d0:g} deg inside "
+                    + ("decays to the trim" if inside_decays else f"is {tr_in['verdict']}"))
     else:
         crit = "subcritical" if tr_in["verdict"] in ("steady", "growing") else "undetermined"
         evidence = "the responses outside the onset did not settle on a cycle within the run"
@@ -297,4 +309,4 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
         persists.append(tr["verdict"] in ("steady", "growing"))
     return SimulationOnsetResult(pd.DataFrame(runs), onset, (lo, hi), tol_deg, rtol, converged, crit, evidence,
                                  bool(any(persists) or tr_in["verdict"] in ("steady", "growing")),
-                                 [onset - delta_deg] + tested, time.perf_counter() - t0)
+                                 [onset - d0] + tested, time.perf_counter() - t0)
