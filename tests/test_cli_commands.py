@@ -142,8 +142,9 @@ def test_crosscheck_error_path(capsys):
 
 
 def test_lco_probe_continues_the_cycle_a_simulation_settles_on():
-    """A probe at alpha_com = 16.5 deg (inside the shipped C2+SCAS-C0 LCO bubble) simulates, extracts one
-    period and continues it: the same family as the one from the Hopf point, both ways to its Hopf ends."""
+    """A probe at alpha_com = 14 deg with an 8-deg kick (inside the shipped C2+SCAS-C0 bistable window) simulates,
+    extracts one period and continues it: the large-LCO isola, which no Hopf point leads to (closed, with a
+    periodic fold at each end, both below and above the Hopf point)."""
     import math
 
     import numpy as np
@@ -154,23 +155,24 @@ def test_lco_probe_continues_the_cycle_a_simulation_settles_on():
 
     c0, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C2")
     cl = closed_loop(c2, "scas-c0", schedule=design_schedule("scas-c0", c0, alpha_com_deg=np.arange(-10, 20.1, 0.5)))
-    prob = closed_loop_problem(cl, cp_range_deg=(14.0, 19.0))
-    (t, X), p0, verdict = lco_probe(prob, 16.5, 2.0)
-    assert "cycle of period" in verdict and abs(p0 - math.radians(16.5)) < 1e-12
+    prob = closed_loop_problem(cl, cp_range_deg=(10.0, 15.0))
+    (t, X), p0, verdict = lco_probe(prob, 14.0, 8.0)
+    assert "cycle of period" in verdict and abs(p0 - math.radians(14.0)) < 1e-12
     # one period: the last sample is back at the first (to the sampling, per state)
     assert t[0] == 0.0 and X.shape == (t.size, cl.n)
     assert np.all(np.abs(X[-1] - X[0]) <= 0.05 * np.ptp(X, axis=0) + 1e-9)
-    st = run_bifurcation(prob, periodic=True, pd_depth=0, lco_probes=[(16.5, 2.0)])
-    labels = [lab for lab, _, _ in st.periodic]
-    assert "LCO from probe at 16.5 deg" in labels
-    hb = dict((lab, po) for lab, po, _ in st.periodic)
-    probe, hopf = hb["LCO from probe at 16.5 deg"], hb["LCO from HB1"]
-    cp = np.degrees(probe.points["p"].to_numpy())
-    assert cp.min() < 15.8 and cp.max() > 17.7          # from one Hopf end to the other
-    # at 16.5 deg both families have the same orbit amplitude (alpha max)
-    amp = [np.interp(math.radians(16.5), *zip(*sorted(zip(b.points["p"], b.points["max_alpha"]))))
-           for b in (probe, hopf)]
-    assert abs(amp[0] - amp[1]) < 1e-4
+    assert np.degrees(np.ptp(X[:, 0])) > 20.0                       # the large LCO
+    st = run_bifurcation(prob, periodic=True, pd_depth=0, lco_probes=[(14.0, 8.0)], po_p_window_deg=(10.0, 20.0))
+    br = dict((lab, po) for lab, po, _ in st.periodic)
+    assert list(br) == ["LCO from probe at 14 deg"]                  # no Hopf point in 10..15 deg
+    iso = br["LCO from probe at 14 deg"]
+    assert "closed" in str(iso.status)
+    lpc = np.degrees(iso.special[iso.special["type"] == "LPC"]["p"].to_numpy())
+    hopf = [s["cp"] for s in run_bifurcation(closed_loop_problem(cl, cp_range_deg=(10.0, 20.0))).special_points()
+            if s["type"] == "HB"]
+    assert lpc.min() < 13.0 and lpc.max() > min(hopf)                # folds on both sides of the Hopf point
+    cp = np.degrees(iso.points["p"].to_numpy())
+    assert np.all((cp > lpc.min() - 1e-6) & (cp < lpc.max() + 1e-6))  # between its two folds
 
 
 def test_lco_probe_options_are_checked():

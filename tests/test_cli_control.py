@@ -2,10 +2,14 @@
 import json
 import math
 
+import numpy as np
 import pytest
 
+import b1ctrl
 from b1ctrl.cli import main
 from b1ctrl.cli.control import json_clean
+from b1ctrl.laws import closed_loop
+from b1ctrl.linear.hq import hq_table
 
 
 def test_margins_json_contract(capsys, tmp_path):
@@ -41,7 +45,10 @@ def test_hq_json_rows(capsys):
     rows = d["rows"]
     assert [r["alpha_com_deg"] for r in rows] == [-10, -5, 0, 5, 10, 15, 20]
     r0 = next(r for r in rows if r["alpha_com_deg"] == 0)
-    assert r0["sp_real"] == pytest.approx(-1.298, abs=2e-3) and r0["sp_imag"] == pytest.approx(1.739, abs=2e-3)
+    # the same short period as the library's table (tests/test_hq.py pins its value)
+    h = hq_table(closed_loop(b1ctrl.aircraft("C2"), "scas-c1"), np.array([0.0]))
+    assert r0["sp_real"] == pytest.approx(float(h["sp_real"].iloc[0]), abs=1e-9)
+    assert r0["sp_imag"] == pytest.approx(float(h["sp_imag"].iloc[0]), abs=1e-9)
     assert {"sp_wn_radps", "sp_zeta", "cap", "level", "limiting_criterion"} <= set(r0)
     assert d["category"] == "B"
 

@@ -15,13 +15,13 @@ from b1ctrl.analysis.simulation import lco_from_history
 # ---------------------------------------------------------------------------------------------------------
 #: Headline values on the shipped data (update here after a recalibration, nowhere else).
 EXPECTED = {
-    "table3_fold_alpha_deg": [5.189920, 12.299833, 15.098726],       # C0 folds, ascending alpha
-    "table3_fold_delta_sht_deg": [-8.749994, -6.119953, -6.750039],
-    "c2_scas_c0_hopf_alpha_com_deg": [15.674157, 17.858777],         # both equilibrium Hopf points
-    "c2_scas_c0_hopf_l1": [-0.250810, -0.078164],
-    "flexibility_margin_k": 0.646590,                                 # max stiffness of the Hopf curve in -10..20
-    "gh_k_used": 0.440971,                                            # GH point next to C2's Hopf (softer study)
-    "lco_point_B_amplitude_deg": 2.942799,                            # periodic branch at alpha_com 16.5 deg
+    "table3_fold_alpha_deg": [5.192412, 12.300172, 15.095208],       # C0 folds, ascending alpha
+    "table3_fold_delta_sht_deg": [-8.750381, -6.131562, -6.748508],
+    "c2_scas_c0_hopf_alpha_com_deg": [15.578636],                    # the one equilibrium Hopf point
+    "c2_scas_c0_hopf_l1": [-0.301302],
+    "flexibility_margin_k": 0.883770,                                 # max stiffness of the Hopf curve in -10..20
+    "gh_k_used": 0.444319,                                            # GH point next to C2's Hopf (softer study)
+    "lco_point_B_amplitude_deg": 13.449268,                           # large-LCO isola orbit nearest 16.5 deg
 }
 # ---------------------------------------------------------------------------------------------------------
 
@@ -102,25 +102,20 @@ def test_gh_point(paper):
 
 
 def test_lco_amplitude_at_point_B(paper):
-    """The periodic branch amplitude at point B is interpolated linearly between orbits: its tolerance is the
-    difference from a quadratic interpolation through the three nearest orbits (plus 1e-5 deg for the
-    collocation). The simulated amplitude agrees within the sampling error of its extrema
-    (A (omega dt)^2 / 4 at dt = 0.02 s) plus the drift still present in the record (last 20 % vs the 20 %
-    before)."""
+    """Point B is a computed orbit of the diagram (the stable large LCO nearest the paper's 16.5 deg), so its
+    amplitude is the collocation's: 1e-5 deg. The simulated amplitude agrees within the sampling error of its
+    extrema (A (omega dt)^2 / 4 at dt = 0.02 s) plus the drift still present in the record (last 20 % vs the
+    20 % before)."""
     _, r = paper
     th = r.th
     st = r.scas_c0.studies["C2"]
-    df = st.periodic_points(st.periodic[0][1])
-    stab = df[df["stable"]].sort_values("cp")
-    amp = (stab["alpha_deg"] - stab["alpha_min_deg"]).to_numpy()
-    cp = stab["cp"].to_numpy()
-    b = th.point_B_deg
-    lin = float(np.interp(b, cp, amp))
-    k = np.argsort(np.abs(cp - b))[:3]
-    quad = float(np.polyval(np.polyfit(cp[k], amp[k], 2), b))
-    tol_branch = abs(lin - quad) + 1e-5
-    assert tol_branch < 0.01 * lin  # linear interpolation between orbits good to 1 %
-    assert lin == pytest.approx(EXPECTED["lco_point_B_amplitude_deg"], abs=tol_branch)
+    po = next(po for lab, po, _ in st.periodic if lab == th.point_B_branch)
+    df = st.periodic_points(po)
+    row = df.iloc[int(np.argmin(np.abs(df["cp"].to_numpy() - th.point_B_deg)))]
+    assert abs(row["cp"] - th.point_B_deg) < 1e-9 and bool(row["stable"])
+    lin = float(row["alpha_deg"] - row["alpha_min_deg"])
+    tol_branch = 1e-5
+    assert lin == pytest.approx(EXPECTED["lco_point_B_amplitude_deg"], abs=1e-4)
     hist = next(v for key, v in th.runs.items() if key.startswith("B"))
     t_end = float(hist["t"].iloc[-1])
     last = lco_from_history(hist["t"], hist["alpha_deg"], t_min=0.8 * t_end)

@@ -15,8 +15,12 @@ def test_c2_scas_c1_short_period_is_the_complex_pair_not_the_real_root():
     h = hq_table(cl, np.arange(-10.0, 20.001, 2.0))
     r = h[h["alpha_com_deg"] == 0.0].iloc[0]
     assert r["sp_kind"] == "complex"
-    assert r["sp_real"] == pytest.approx(-1.298, abs=2e-3)
-    assert r["sp_imag"] == pytest.approx(1.739, abs=2e-3)
+    # shipped data (studies/calibrate_joint.py): C2 + SCAS-C1 short period at alpha_com 0; it is an eigenvalue
+    # of the closed loop's StateSpace model
+    assert r["sp_real"] == pytest.approx(-1.213, abs=2e-3)
+    assert r["sp_imag"] == pytest.approx(1.760, abs=2e-3)
+    lam = np.linalg.eigvals(np.asarray(cl.linearize(0.0).A))
+    assert np.min(np.abs(lam - complex(r["sp_real"], r["sp_imag"]))) < 1e-9
     # the tracked pair is the same mode along the sweep (subspace MAC close to 1)
     assert h["sp_mac"].min() > 0.9
     assert set(h.columns) >= {"alpha_com_deg", "sp_wn_radps", "sp_zeta", "cap", "level", "limiting_criterion"}

@@ -258,3 +258,26 @@ def test_run_time_appendix_lists_every_step(paper):
     assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
     worker = rt[rt["step [1]"] == 0]
     assert len(worker) == 2 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()
+
+
+def test_fig20_start_inside_the_unstable_lco_returns_to_trim_and_outside_reaches_the_large_lco(paper):
+    """Sec. V.C, Fig. 20 on the shipped C2: the bistable window has an unstable LCO around the stable trim."""
+    _, r = paper
+    f20 = r.th.fig20
+    assert f20 is not None and list(f20["start"]) == ["inside", "outside"]
+    ends = dict(zip(f20["start"], f20["ends_on"]))
+    assert ends == {"inside": "trim", "outside": "LCO"}, f20
+    out = f20.set_index("start").loc["outside"]
+    assert out["alpha_max_last30_deg"] - out["alpha_min_last30_deg"] > 3.0       # the large LCO
+
+
+@pytest.mark.slow
+def test_fig19_ramp_jumps_to_large_amplitude_lcos():
+    """The full Fig. 19 ramp (15e-6 deg/s across the workbench's Hopf): max alpha rises by more than 3 deg."""
+    from b1ctrl.paper.augmented import ramp_job
+
+    df, _, ramp = ramp_job(None, quick=False)
+    assert ramp.start_deg < df.attrs["hopf_linear_deg"] < ramp.end_deg
+    a = df["alpha_deg"].to_numpy()
+    n = a.size // 20
+    assert a[-n:].max() - a[:n].max() > 3.0

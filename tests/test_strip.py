@@ -175,13 +175,18 @@ def test_C2_unstable_above_fold1_and_loses_folds_2_3(acs):
     assert stable[:4].all() and not stable[4:].any()
 
 
-def test_flexible_trims_at_higher_alpha(desc, acs):
-    """At equal delta_sht beyond A (nose-up tail), C2 > C1 > C0 in alpha (low-alpha branch)."""
+def test_flexible_trims_at_higher_alpha_on_the_ted_side_of_A(desc, acs):
+    """Sec. IV.B "the flexible models trim at relatively higher alpha": the trim lines cross at A, so the order
+    can hold on one side only. On the shipped data it holds on the trailing-edge-down side next to A and is
+    reversed beyond A (docs/elastic_coupling.md Sec. 9, trade-off 6; the report's paper-versus-workbench row)."""
     dA = acs["C0"].trim(alpha_deg=desc["jig"]["alpha_deg"]).delta_sht_deg
-    dmin = trim_folds(acs["C2"])[0].delta_sht_deg
-    for d in np.linspace(dA - 0.1, dmin + 0.05, 5):
+    dmin = max(trim_folds(acs[k])[0].delta_sht_deg for k in ("C0", "C1", "C2"))  # all three still trim
+    for d in np.linspace(dA + 0.1, dA + 0.6, 3):
         a = [acs[k].trim(delta_sht_deg=float(d)).alpha_deg for k in ("C0", "C1", "C2")]
         assert a[0] < a[1] < a[2]
+    for d in np.linspace(dA - 0.1, dmin + 0.05, 5):
+        a = [acs[k].trim(delta_sht_deg=float(d)).alpha_deg for k in ("C0", "C1", "C2")]
+        assert a[0] > a[1] > a[2]
 
 
 def _modes(ac, alpha=1.15):

@@ -27,7 +27,7 @@ def _spec(n_stiff=4, samples=5, window=(12.0, 19.0)):
     """A stiffness x uncertainty sweep whose tasks cost ~0.1-0.2 s each (equilibria on a short window)."""
     return sweep.SweepSpec(
         config="C2", law="scas-c0", cp_range_deg=window, samples=samples, seed=7,
-        vary=[sweep.GridAxis("stiffness", 0.45, 0.75, n_stiff, "stiffness")],
+        vary=[sweep.GridAxis("stiffness", 0.55, 0.95, n_stiff, "stiffness")],   # across the margin (0.884)
         uncertain=[
             {"name": "CM_alpha", "target": "rigid:CM_alpha", "kind": "scale",
              "dist": {"type": "normal", "mean": 1.0, "std": 0.05}},
@@ -56,7 +56,7 @@ def test_tasks_are_reproducible_unique_and_keyed_by_content():
     freq = np.array([t["values"]["freq"] for t in a])
     assert freq.min() >= 0.9 and freq.max() <= 1.1                    # truncated normal stays in its bounds
     stiff = sorted({t["values"]["stiffness"] for t in a})
-    assert stiff == pytest.approx([0.45, 0.55, 0.65, 0.75])
+    assert stiff == pytest.approx(np.linspace(0.55, 0.95, 4))
 
 
 def test_spec_round_trip_and_bad_specs(tmp_path):
@@ -118,12 +118,22 @@ def test_perturbations_act_on_the_model_and_never_on_the_shipped_files():
     assert _digest(nominal.data_dir) == before
 
 
+def _c2_hopf_deg(k=0.5):
+    """The first Hopf point of SCAS-C0 on C1 x k in 14..17 deg, by the closed-loop linear scan (no sweep)."""
+    from b1ctrl.analysis.crosscheck import linear_prediction
+
+    pred = linear_prediction(b1ctrl.aircraft("C1", stiffness=k), "alpha_com", law="scas-c0", grid_step_deg=0.05,
+                             grid_range_deg=(14.0, 17.0))
+    return float(pred.points[pred.points["type"] == "HB"]["cp_deg"].min())
+
+
 def test_stiffness_axis_matches_the_aircraft_factory_and_finds_the_c2_hopf():
     df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(14.0, 17.0),
-                                   vary=[sweep.parse_vary("stiffness=0.5:0.7:2")]), workers=0)
+                                   vary=[sweep.parse_vary("stiffness=0.5:0.9:2")]), workers=0)
     assert df["status"].tolist() == ["ok", "ok"]
-    # k = 0.5 is C2 to 0.2 %: its first Hopf point (README: 15.67 deg) lies in the window, k = 0.7 has none
-    assert df["hopf_onset_deg"].iloc[0] == pytest.approx(15.68, abs=0.02)
+    # k = 0.5 is C2 to 0.2 %: its first Hopf point lies in the window (linear scan on a 0.05-deg grid: its
+    # interpolated crossing is good to ~0.01 deg), k = 0.9 is above the flexibility margin (0.884) and has none
+    assert df["hopf_onset_deg"].iloc[0] == pytest.approx(_c2_hopf_deg(), abs=0.01)
     assert df["hopf_onset_l1"].iloc[0] < 0
     assert not df["hopf_in_envelope"].iloc[1] and df["n_hopf"].iloc[1] == 0
     sp = json.loads(df["special_points"].iloc[0])
@@ -178,7 +188,7 @@ def test_same_results_100_tasks(tmp_path):
 def _cli(out, extra=()):
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     return [sys.executable, "-m", "b1ctrl", "sweep", "--config", "C2", "--law", "scas-c0", "--cp-min", "12",
-            "--cp-max", "19", "--vary", "stiffness=0.45:0.75:20", "--workers", "1", "--out", str(out),
+            "--cp-max", "19", "--vary", "stiffness=0.55:0.95:20", "--workers", "1", "--out", str(out),
             "--no-progress", *extra], env
 
 
@@ -235,7 +245,8 @@ def test_cli_sweep_resumes_in_its_folder_and_takes_the_spec_configuration(tmp_pa
     argv = ["sweep", "--spec", str(spec), "--workers", "0", "--out", str(out), "--no-progress", "--json"]
     assert main(argv) == 0
     first = json.loads(capsys.readouterr().out)
-    assert first["config"] == "C2" and first["hopf_onset_deg"]["min"] == pytest.approx(15.67, abs=0.02)
+    assert first["config"] == "C2"
+    assert first["hopf_onset_deg"]["min"] == pytest.approx(_c2_hopf_deg(), abs=0.01)
     assert main(argv) == 0                                              # an existing --out folder is resumed
     again = json.loads(capsys.readouterr().out)
     assert again["run"]["computed"] == 0 and again["run"]["reused"] == 1
@@ -263,15 +274,16 @@ def test_uncertainty_study_section_and_the_shipped_example_agree():
 
 @pytest.mark.slow
 def test_margin_and_periodic_fold_agree_with_the_paper_studies():
-    # flexibility margin: README / paper.augmented.flexibility_margin_study give k <= 0.646 on the C1 frequencies;
+    # flexibility margin: README / paper.augmented.flexibility_margin_study give k <= 0.884 on the C1 frequencies;
     # the sweep's margin is relative to the sample's own (C2) frequencies
     df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(10.0, 20.0), margin=True), workers=0)
     c = b1ctrl.aircraft("C2").omega[0] / b1ctrl.aircraft("C1").omega[0]
-    assert df["margin_stiffness"].iloc[0] * c == pytest.approx(0.646, abs=0.005)
-    # just on the supercritical side of the GH point (k = 0.451) the periodic branch folds at 11.78 deg (README)
+    assert df["margin_stiffness"].iloc[0] * c == pytest.approx(0.884, abs=0.005)
+    # just on the supercritical side of the GH point (k = 0.454) the periodic branch folds back to 11.47 deg
+    # (the report's softer-aircraft study)
     df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(-10.0, 25.0), periodic=True,
-                                   vary=[sweep.parse_vary("stiffness=0.451:0.451:1")]), workers=0)
-    assert df["periodic_fold_deg"].iloc[0] == pytest.approx(11.78, abs=0.05)
+                                   vary=[sweep.parse_vary("stiffness=0.454:0.454:1")]), workers=0)
+    assert df["periodic_fold_deg"].iloc[0] == pytest.approx(11.47, abs=0.05)
 
 
 def test_a_task_whose_worker_dies_is_reported_lost_and_recomputed_by_a_rerun(tmp_path):

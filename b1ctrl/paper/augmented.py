@@ -32,6 +32,23 @@ __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "
 BEYOND_ENVELOPE_DEG = 5.0
 
 
+#: Large-LCO probe of the C2 + SCAS-C0 study, ``(alpha_com_deg, kick_deg)``: the Fig. 20 experiment as a
+#: search. A kick well past the unstable LCO around the stable trim reaches the large stable LCO, which
+#: no Hopf point leads to on the shipped data (an isola, docs/elastic_coupling.md Sec. 11). 14 deg lies
+#: inside the bistable window and away from the isola's period doublings (11.8, 12.7 deg).
+C2_LCO_PROBES = ((14.0, 8.0),)
+
+#: Periodic branches of the Table 5 study stop beyond this period, s (five times the natural 6-s period:
+#: the Hopf branch of C2 snakes towards a homoclinic orbit above 16.7 deg, with a fold per extra cycle).
+PERIOD_MAX_S = 30.0
+
+#: Integrator tolerance of the Fig. 19 ramp (see ramp_job).
+RAMP_RTOL = 1e-6
+
+#: The paper's Fig. 19 ramp window relative to its Hopf point (14.8 -> 15.5 deg around 15.05), deg.
+RAMP_BEFORE_DEG, RAMP_AFTER_DEG = 0.25, 0.45
+
+
 def _closed_loop_window(fleet):
     lo, hi = fleet.alpha_valid_deg
     return (lo, hi + BEYOND_ENVELOPE_DEG)
@@ -42,8 +59,13 @@ def _gain_figure(sched, title):
 
 
 @styled
-def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=None, quick=False):
-    """C0/C1/C2 + SCAS-C0 in alpha_com (Figs. 13-16, Table 5)."""
+def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=None, quick=False,
+                  c2_lco_probes=C2_LCO_PROBES):
+    """C0/C1/C2 + SCAS-C0 in alpha_com (Figs. 13-16, Table 5).
+
+    C2's periodic branches start from its Hopf points and from ``c2_lco_probes`` (see
+    :data:`C2_LCO_PROBES`); every period doubling is switched ``pd_depth`` levels deep.
+    """
     fleet = as_fleet(data)
     cp_range = _closed_loop_window(fleet) if cp_range is None else tuple(cp_range)
     t0 = time.perf_counter()
@@ -55,7 +77,8 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
         cl = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
         studies[cfg] = run_bifurcation(closed_loop_problem(cl, cp_range_deg=cp_range, label=f"{cfg}+SCAS-C0"),
                                        periodic=periodic and cfg == "C2", pd_depth=pd_depth,
-                                       po_p_window_deg=(cp_range[0], cp_range[1] + 5))
+                                       po_p_window_deg=(cp_range[0], cp_range[1] + 5), period_max=PERIOD_MAX_S,
+                                       lco_probes=tuple(c2_lco_probes) if (periodic and cfg == "C2") else ())
     # placed eigenvalues of C0+SCAS-C0 at every breakpoint
     cl0 = closed_loop(fleet["C0"], "scas-c0", schedule=sched)
     errs = []
@@ -160,19 +183,29 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
     return out
 
 
-def ramp_job(data=None, quick=False, start_deg=15.3, end_deg=16.0, rate_degps=15e-6):
+def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15e-6):
     """The Fig. 19 ramp of C2+SCAS-C0 as a self-contained job (picklable: run in a worker process).
 
-    The paper ramps 14.8 -> 15.5 deg across its Hopf at 15.05 deg. The window here is the same 0.7 deg
-    placed across the workbench's Hopf (15.67 deg on the shipped data, where the stable LCO starts; the old
-    14.8 -> 15.5 window ended before it): the real 46,700 s of flight at 15e-6 deg/s. LSODA (Adams/BDF switching) with the analytic
-    Jacobian: on an LCO Radau needs ~4x more f-evaluations; on a steady equilibrium Radau's long
-    steps win, so the method is chosen by a short probe at the ramp start (see ``method`` in attrs).
+    The paper ramps 14.8 -> 15.5 deg across its Hopf at 15.05 deg, at 15e-6 deg/s. By default the
+    window is placed the same way around the workbench's Hopf point (``RAMP_BEFORE_DEG`` before,
+    ``RAMP_AFTER_DEG`` after), located here by the linear closed-loop scan (the worker starts before
+    the continuation has run): the real 46,700 s of flight. LSODA (Adams/BDF switching) with the
+    analytic Jacobian: on an LCO Radau needs ~4x more f-evaluations; on a steady equilibrium Radau's
+    long steps win, so the method is chosen by the stability at the two ends (see ``method`` in attrs).
     """
     fleet = as_fleet(data)
     cl = closed_loop(fleet["C2"], "scas-c0",
                      schedule=design_schedule("scas-c0", fleet["C0"],
                                               alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25)))
+    hopf_lin = None
+    if start_deg is None or end_deg is None:
+        lo, hi = fleet.alpha_valid_deg
+        pred = linear_prediction(cl, "alpha_com", grid_step_deg=0.1, grid_range_deg=(max(lo, 5.0), hi))
+        hb = pred.points[pred.points["type"] == "HB"]["cp_deg"].to_numpy(dtype=float)
+        # the Hopf where the trims lose stability with increasing alpha_com (the paper's 15.05 deg)
+        hopf_lin = float(hb.min()) if hb.size else 15.05
+        start_deg = round(hopf_lin - RAMP_BEFORE_DEG, 2) if start_deg is None else start_deg
+        end_deg = round(hopf_lin + RAMP_AFTER_DEG, 2) if end_deg is None else end_deg
     ramp = Ramp(start_deg, start_deg + 0.01, rate_degps) if quick else Ramp(start_deg, end_deg, rate_degps)
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -185,10 +218,56 @@ def ramp_job(data=None, quick=False, start_deg=15.3, end_deg=16.0, rate_degps=15
     if unstable or np.max(np.linalg.eigvals(np.asarray(lin_end.A)).real) > 0:
         method = "LSODA"
         hb_inside = True
-    df = simulate(cl, ramp=ramp, method=method, rtol=1e-8, atol=1e-10).to_pandas()
+    # rtol 1e-6: on the shipped data the ramp at 1e-6 and at 1e-8 jump in the same 0.05-deg window
+    # (15.78-15.83 deg) and their largest alpha per 0.05 deg agree to 0.02 deg, at 55 % of the cost
+    # (46,700 s of flight, 2800 cycles of the large LCO after the jump)
+    df = simulate(cl, ramp=ramp, method=method, rtol=RAMP_RTOL, atol=RAMP_RTOL * 1e-2).to_pandas()
     df.attrs["hb_inside"] = bool(hb_inside)
+    df.attrs["hopf_linear_deg"] = hopf_lin
     df.attrs["cpu_s"] = time.process_time() - c0
     return df, time.perf_counter() - t0, ramp
+
+
+#: Length of the Fig. 20 runs, s.
+FIG20_T_S = 300.0
+
+#: Orbits of at least this amplitude (max - min alpha, deg) form the "large LCO" of Table 5.
+LARGE_LCO_DEG = 3.0
+
+
+def _stable_runs(df):
+    """Index arrays of the runs of consecutive stable orbits of a periodic branch table."""
+    idx = np.flatnonzero(df["stable"].to_numpy(dtype=bool))
+    if not idx.size:
+        return []
+    return [r for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if r.size >= 3]
+
+
+def _point_b(study, target_deg=16.5, inner=2):
+    """Point B (Fig. 18): a computed stable orbit of a period-1 branch near the paper's 16.5 deg.
+
+    Orbits on the large LCO (amplitude >= LARGE_LCO_DEG) are preferred, as in the paper; the orbit is at
+    least ``inner`` orbits inside its stable run, so that a simulation started on it stays on it.
+
+    Returns
+    -------
+    (label, DataFrame, int) or None
+        Branch label, its orbit table (``periodic_points``) and the row of point B.
+    """
+    cands = []
+    for label, po, _parent in study.periodic:
+        if "/ PD" in label:          # period-1 families only
+            continue
+        df = study.periodic_points(po).reset_index(drop=True)
+        amp = (df["alpha_deg"] - df["alpha_min_deg"]).to_numpy()
+        for run in _stable_runs(df):
+            core = run[inner:-inner] if run.size > 2 * inner else run[run.size // 2:run.size // 2 + 1]
+            i = int(core[np.argmin(np.abs(df["cp"].to_numpy()[core] - target_deg))])
+            cands.append((amp[i] < LARGE_LCO_DEG, abs(float(df["cp"].iloc[i]) - target_deg), label, df, i))
+    if not cands:
+        return None
+    _, _, label, df, i = min(cands, key=lambda c: (c[0], c[1]))
+    return label, df, i
 
 
 def _stable_lco_range(c2):
@@ -203,23 +282,69 @@ def _stable_lco_range(c2):
     return (float(stab["cp"].min()), float(stab["cp"].max())), df
 
 
-def _bistable_start(c2, cl, alpha_com, study=None):
-    """A start just outside an unstable LCO that surrounds a stable trim at alpha_com, if one exists."""
+def _bistable_start(c2, cl, alpha_com, study=None, factor=1.05):
+    """A start ``factor`` times the way out to the smallest unstable LCO around the stable trim at alpha_com.
+
+    The smallest unstable period-1 orbit within 0.05 deg of ``alpha_com`` is the basin boundary of the
+    trim (Fig. 20); ``factor`` > 1 starts just outside it, < 1 just inside. None if there is none.
+    """
     if study is None and not c2:
         return None
     st = study if study is not None else c2.studies["C2"]
-    for _label, po, _parent in st.periodic:
+    best = None
+    for label, po, _parent in st.periodic:
+        if "/ PD" in label:
+            continue
         pts = po.points
         cp = np.degrees(pts["p"].to_numpy())
         unst = ~pts["stable"].to_numpy()
-        idx = np.flatnonzero(unst & (np.abs(cp - alpha_com) < 0.05))
-        if idx.size:
-            i = int(idx[np.argmin(np.abs(cp[idx] - alpha_com))])
-            t, X = po.orbit(i)
-            xe, _ = cl.trim(float(cp[i]))
-            k = int(np.argmax(X[:, 0]))
-            return float(cp[i]), xe + 1.05 * (X[k] - xe)
-    return None
+        amp = np.degrees(pts["max_alpha"].to_numpy() - pts["min_alpha"].to_numpy())
+        for i in np.flatnonzero(unst & (np.abs(cp - alpha_com) < 0.05)):
+            if best is None or amp[i] < best[0]:
+                best = (amp[i], po, int(i), float(cp[i]))
+    if best is None:
+        return None
+    _, po, i, cp_i = best
+    t, X = po.orbit(i)
+    xe, _ = cl.trim(cp_i)
+    k = int(np.argmax(X[:, 0]))
+    return cp_i, xe + factor * (X[k] - xe)
+
+
+def _fig20_alpha_com(study, target_deg=12.5, inner=2):
+    """alpha_com of the Fig. 20 experiment: nearest the paper's 12.5 deg where the trim is bistable.
+
+    Bistable: below the first Hopf point (stable trims), a stable large LCO (amplitude >= LARGE_LCO_DEG, at
+    least ``inner`` orbits inside its stable run) and a smaller unstable LCO (the basin boundary) within
+    0.05 deg. The paper's 12.5 deg itself when it qualifies; None when nothing does.
+    """
+    hb = [s["cp"] for s in study.special_points() if s["type"] == "HB" and s["branch"] == "equilibrium"]
+    first_hb = min(hb) if hb else -math.inf
+    tabs = [study.periodic_points(po).reset_index(drop=True) for lab, po, _ in study.periodic if "/ PD" not in lab]
+    unst = [(t["cp"].to_numpy()[~t["stable"].to_numpy(bool)],
+             (t["alpha_deg"] - t["alpha_min_deg"]).to_numpy()[~t["stable"].to_numpy(bool)]) for t in tabs]
+    best = None
+    for t in tabs:
+        amp = (t["alpha_deg"] - t["alpha_min_deg"]).to_numpy()
+        cp = t["cp"].to_numpy()
+        for run in _stable_runs(t):
+            for i in (run[inner:-inner] if run.size > 2 * inner else []):
+                if amp[i] < LARGE_LCO_DEG or cp[i] >= first_hb:
+                    continue
+                boundary = any(np.any((np.abs(c - cp[i]) < 0.05) & (a < amp[i])) for c, a in unst)
+                if boundary and (best is None or abs(cp[i] - target_deg) < abs(best - target_deg)):
+                    best = float(cp[i])
+    return best
+
+
+def _verdict(hist, t_end):
+    """What a run ends on: ``trim``, ``LCO`` (steady envelope), or the envelope trend; and its last-30 % range."""
+    tr = envelope_trend(hist["t"].to_numpy(), hist["alpha_deg"].to_numpy(), t_min=0.5 * t_end)
+    tail = hist[hist["t"] > 0.7 * t_end]
+    swing = float(tail["alpha_deg"].max() - tail["alpha_deg"].min())
+    word = "trim" if swing < 0.05 or tr["verdict"] == "none" else {"steady": "LCO", "growing": "growing",
+                                                                      "decaying": "decaying"}[tr["verdict"]]
+    return word, float(tail["alpha_deg"].min()), float(tail["alpha_deg"].max())
 
 
 @styled
@@ -236,18 +361,54 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
     runs, notes = {}, []
     t_end = 150.0 if quick else 300.0
     runs["A (3.45 deg)"] = simulate(cl, alpha_com_deg=3.45, t_end=t_end, perturb={"alpha": math.radians(2.0)}).to_pandas()
-    rng, lco_df = _stable_lco_range(c2)
-    b_cmd = 16.5
-    if rng is not None and not (rng[0] <= 16.5 <= rng[1]):
-        b_cmd = round(0.5 * (rng[0] + rng[1]), 3)
-        notes.append(f"point B: the workbench's stable LCO exists for alpha_com in [{rng[0]:.2f}, {rng[1]:.2f}] deg, "
-                     f"so B is taken at {b_cmd} deg instead of the paper's 16.5 deg")
-    runs[f"B ({b_cmd} deg)"] = simulate(cl, alpha_com_deg=b_cmd, t_end=t_end, perturb={"alpha": math.radians(0.5)}).to_pandas()
-    start = _bistable_start(c2, cl, 12.5)
-    if start is not None:
+    # point B (Fig. 18): a stable orbit of the diagram near the paper's 16.5 deg, the simulation started on it
+    pb = _point_b(c2.studies["C2"]) if c2 and c2.studies["C2"].periodic else None
+    b_cmd, b_branch, cmp = 16.5, "", None
+    if pb is None:
+        runs[f"B ({b_cmd} deg)"] = simulate(cl, alpha_com_deg=b_cmd, t_end=t_end,
+                                            perturb={"alpha": math.radians(0.5)}).to_pandas()
+        notes.append("point B: the diagram has no stable LCO, so B is flown from the trim at the paper's 16.5 deg")
+    else:
+        b_branch, bdf, ib = pb
+        b_cmd = float(bdf["cp"].iloc[ib])
+        po = next(po for lab, po, _ in c2.studies["C2"].periodic if lab == b_branch)
+        tb, Xb = po.orbit(ib)
+        x0 = np.array(Xb[int(np.argmax(Xb[:, 0]))], dtype=float)
+        x0[0] += math.radians(0.2)   # off the orbit: the run must be attracted back to it
+        hb_ = runs[f"B ({b_cmd:.2f} deg)"] = simulate(cl, alpha_com_deg=b_cmd, t_end=t_end, x0=x0).to_pandas()
+        if abs(b_cmd - 16.5) > 0.05:
+            notes.append(f"point B: the stable LCO nearest the paper's 16.5 deg is at alpha_com = {b_cmd:.2f} deg on "
+                         f"'{b_branch}'")
+        lco = lco_from_history(hb_["t"], hb_["alpha_deg"], t_min=0.6 * t_end)
+        row = bdf.iloc[ib]
+        cmp = pd.DataFrame([
+            {"quantity": "max alpha, deg", "simulation": lco["max"], "periodic branch": float(row["alpha_deg"])},
+            {"quantity": "min alpha, deg", "simulation": lco["min"], "periodic branch": float(row["alpha_min_deg"])},
+            {"quantity": "amplitude (max-min), deg", "simulation": lco["max"] - lco["min"],
+             "periodic branch": float(row["alpha_deg"] - row["alpha_min_deg"])},
+            {"quantity": "period, s", "simulation": lco["period"], "periodic branch": float(row["period_s"])},
+        ])
+        cmp["relative difference"] = (cmp["simulation"] - cmp["periodic branch"]) / cmp["periodic branch"]
+    # point C and the Fig. 20 experiment: just inside and just outside the unstable LCO around the trim
+    fig20 = []
+    c_target = _fig20_alpha_com(c2.studies["C2"]) if c2 and c2.studies["C2"].periodic else None
+    for factor, where in ((0.95, "inside"), (1.05, "outside")):
+        start = None if c_target is None else _bistable_start(c2, cl, c_target, factor=factor)
+        if start is None:
+            continue
         c_cmd, x0 = start
-        runs[f"C ({c_cmd:.2f} deg)"] = simulate(cl, alpha_com_deg=c_cmd, t_end=t_end, x0=x0).to_pandas()
-        notes.append("point C: started 5 % outside the unstable LCO around the stable trim (its outer basin)")
+        key = f"C {where} ({c_cmd:.2f} deg)"
+        # 300 s also in quick mode: the outside start needs ~150 s to settle on the large LCO
+        runs[key] = simulate(cl, alpha_com_deg=c_cmd, t_end=FIG20_T_S, x0=x0).to_pandas()
+        end, lo_, hi_ = _verdict(runs[key], FIG20_T_S)
+        fig20.append({"start": where, "factor": factor, "alpha_com_deg": c_cmd, "alpha0_deg": math.degrees(x0[0]),
+                      "ends_on": end, "alpha_min_last30_deg": lo_, "alpha_max_last30_deg": hi_})
+    fig20 = pd.DataFrame(fig20)
+    if len(fig20):
+        notes.append("point C (Fig. 20): started 5 % inside and 5 % outside the unstable LCO around the stable trim at "
+                     f"{fmt_number(float(fig20['alpha_com_deg'].iloc[0]), 2)} deg (the bistable alpha_com nearest the "
+                     "paper's 12.5 deg: a stable large LCO exists there): the inside start ends on "
+                     f"{fig20['ends_on'].iloc[0]}, the outside start on {fig20['ends_on'].iloc[-1]}")
     else:
         runs["C (12.5 deg)"] = simulate(cl, alpha_com_deg=12.5, t_end=t_end, perturb={"alpha": math.radians(3.0)}).to_pandas()
         notes.append("point C: this model has no unstable LCO around the stable trim at 12.5 deg (no bistability), so "
@@ -255,32 +416,16 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
     if ramp_result is None:
         ramp_result = ramp_job(data, quick)
     rdf, t_ramp, ramp = ramp_result
-    # LCO at B vs periodic branch (interpolated on the stable part)
-    cmp = None
-    if lco_df is not None and rng is not None:
-        stab = lco_df[lco_df["stable"]].sort_values("cp")
-        b = runs[f"B ({b_cmd} deg)"]
-        lco = lco_from_history(b["t"], b["alpha_deg"], t_min=0.6 * t_end)
-        amax = float(np.interp(b_cmd, stab["cp"], stab["alpha_deg"]))
-        amin = float(np.interp(b_cmd, stab["cp"], stab["alpha_min_deg"]))
-        per = float(np.interp(b_cmd, stab["cp"], stab["period_s"]))
-        cmp = pd.DataFrame([
-            {"quantity": "max alpha, deg", "simulation": lco["max"], "periodic branch": amax},
-            {"quantity": "min alpha, deg", "simulation": lco["min"], "periodic branch": amin},
-            {"quantity": "amplitude (max-min), deg", "simulation": lco["max"] - lco["min"], "periodic branch": amax - amin},
-            {"quantity": "period, s", "simulation": lco["period"], "periodic branch": per},
-        ])
-        cmp["relative difference"] = (cmp["simulation"] - cmp["periodic branch"]) / cmp["periodic branch"]
     # oscillation about the slowly moving command (not the drift of alpha with alpha_com)
     dev = rdf["alpha_deg"] - rdf["alpha_com_deg"]
     ramp_lco = lco_from_history(rdf["t"], dev, t_min=0.9 * rdf["t"].iloc[-1])
     out = TimeHistoryResult(runs=runs, ramp=rdf, ramp_seconds=t_ramp, lco_compare=cmp, ramp_spec=ramp, notes=notes,
-                            point_B_deg=b_cmd, ramp_end_lco=ramp_lco)
+                            point_B_deg=b_cmd, ramp_end_lco=ramp_lco, point_B_branch=b_branch, fig20=fig20)
     if report is not None:
         report.section("Time histories of C2+SCAS-C0 (Figs. 17-20)")
         report.text(
             "scipy solve_ivp, LSODA (Adams/BDF switching) with the analytic closed-loop Jacobian at rtol 1e-8, "
-            f"atol 1e-10. The slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
+            f"atol 1e-10 (the ramp at rtol {RAMP_RTOL:g}, atol {RAMP_RTOL * 1e-2:g}). The slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
             f"{ramp.duration_s:.0f} s of flight, no speed-up) used {rdf.attrs['method']} ({rdf.attrs['nfev']} "
             f"f-evaluations, {t_ramp:.1f} s wall in a worker process). Over the last 10 % of the ramp alpha - alpha_com "
             f"stays in [{ramp_lco['min']:.4f}, {ramp_lco['max']:.4f}] deg"
@@ -295,16 +440,27 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
         axs[-1].set_xlabel("t [s]")
         report.figure(fig, "Figs. 17, 18, 20 analogues: responses at points A, B and C",
                       interactive=time_history_plotly(runs, title="C2+SCAS-C0 time histories at points A, B, C"))
-        fig, ax = plt.subplots(figsize=(8, 3.2), layout="constrained")
-        ax.plot(rdf["alpha_com_deg"], rdf["alpha_deg"], lw=0.5)
+        fig, ax = plt.subplots(figsize=(8, 4.2), layout="constrained")
+        if c2 is not None:
+            # the ramp over the bifurcation diagram: where it leaves the trim and which LCO it lands on
+            pad = 0.15 * (ramp.end_deg - ramp.start_deg)
+            study_figure(c2.studies["C2"], "Fig. 19: slow ramp over the C2+SCAS-C0 diagram", ax=ax,
+                         xlim=(min(ramp.start_deg, ramp.end_deg) - pad, max(ramp.start_deg, ramp.end_deg) + pad))
+        ax.plot(rdf["alpha_com_deg"], rdf["alpha_deg"], lw=0.4, color="tab:red", alpha=0.7, label="ramp simulation")
         ax.set_xlabel("alpha_com [deg]")
         ax.set_ylabel("alpha [deg]")
-        ax.set_title("Fig. 19: slow ramp of alpha_com")
+        ax.legend(fontsize=7, loc="upper left")
+        if c2 is None:
+            ax.set_title("Fig. 19: slow ramp of alpha_com")
         report.figure(fig, "Fig. 19 analogue: alpha during the quasi-steady alpha_com ramp",
                       interactive=time_history_plotly({"ramp": rdf}, title="Fig. 19: slow ramp of alpha_com",
                                                       x="alpha_com_deg", x_label="alpha_com [deg]"))
         if cmp is not None:
-            report.table(cmp, f"LCO at point B ({b_cmd} deg): simulation (last 40 % of the run) vs periodic branch")
+            report.table(cmp, f"LCO at point B ({b_cmd:.2f} deg, on '{b_branch}'): simulation (last 40 % of the run) "
+                              "vs the computed orbit")
+        if fig20 is not None and len(fig20):
+            report.table(fig20, "Fig. 20 experiment: starts 5 % inside and 5 % outside the unstable LCO around the "
+                                "stable trim, and what each run ends on")
     return out
 
 
@@ -517,7 +673,8 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
     t0 = time.perf_counter()
     lo, hi = _closed_loop_window(fleet)
     st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(lo, hi), label=f"{ac.config}+SCAS-C0"),
-                         periodic=True, pd_depth=1, po_p_window_deg=(lo, hi + BEYOND_ENVELOPE_DEG))
+                         periodic=True, pd_depth=1, po_p_window_deg=(lo, hi + BEYOND_ENVELOPE_DEG),
+                         period_max=PERIOD_MAX_S)
     secs = time.perf_counter() - t0
     rows = [{"type": TYPE_NAMES.get(s["type"], s["type"]), "alpha_com_deg": s["cp"], "alpha_deg": s["alpha_deg"],
              "l1": s["l1"], "branch": s["branch"]} for s in st.special_points()]
@@ -557,17 +714,17 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
             f"The flexibility-margin curve has a generalised-Hopf point at k = {k_gh:.4f}; on its supercritical side "
             f"(k = {k:g}, i.e. modal frequencies {fmt_number(100 * (1 - k / 0.5), 0)} % below C2's) the special points "
             f"are: {_structure_words(tab, hb_c2)}; compare with Table 5 (Hopf 15.05, periodic folds 15.08 and 11.71 deg). "
-            "With the shipped C2 data (k = 0.5) the Hopf is further from degeneracy and the "
-            f"LCO closes on a second Hopf point instead. Fig. 20 experiment: {c_note}. Continuation: {secs:.1f} s.")
+            f"Fig. 20 experiment: {c_note}. Continuation: {secs:.1f} s.")
         report.table(tab, f"Special points of C1x{k:g}+SCAS-C0 (alpha of periodic points = orbit maximum)")
         fig, axs = plt.subplots(2 if hist is not None else 1, 1, figsize=(8, 7.5 if hist is not None else 4.3),
                                 squeeze=False, layout="constrained")
-        study_figure(st, f"C1x{k:g}+SCAS-C0", ax=axs[0, 0], xlim=(8, 22))
         if hist is not None:
+            # the lower panel first: the diagram's special-point labels are placed on the final layout
             axs[1, 0].plot(hist["t"], hist["alpha_deg"], lw=0.7)
             axs[1, 0].set_xlabel("t [s]")
             axs[1, 0].set_ylabel("alpha [deg]")
             axs[1, 0].set_title("Fig. 20 analogue: start just outside the unstable LCO", fontsize=9)
+        study_figure(st, f"C1x{k:g}+SCAS-C0", ax=axs[0, 0], xlim=(8, 22))
         report.figure(fig, "Bistability: stable trims coexist with a large stable LCO between the periodic fold "
                            "and the Hopf point",
                       interactive=study_plotly(st, title=f"C1x{k:g}+SCAS-C0: alpha vs alpha_com", x_range=(8, 22)))

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from b1ctrl.paper.reference import TABLE3, TABLE5
+from b1ctrl.paper.reference import TABLE3, TABLE5, TYPE_NAMES
 from b1ctrl.report.formatting import MISSING, fmt_number, fmt_range
 
 __all__ = [
@@ -31,13 +31,14 @@ __all__ = [
 #: Stiffness factor of C2 on the C1 frequencies (Table 2: C2 = C1 / 2 to within 0.2 %).
 C2_STIFFNESS = 0.5
 
-#: Paper values the shipped data were fitted to (studies/calibrate_rigid.py, studies/calibrate_elastic.py):
-#: agreement there is by construction and is no evidence for the model.
+#: Paper values the shipped data were fitted to (studies/calibrate_joint.py, which reuses the design functions
+#: of studies/calibrate_rigid.py, and studies/calibrate_elastic.py): agreement there is by construction and is
+#: no evidence for the model.
 CALIBRATION_TARGETS = {
-    "Table 3 folds": "studies/calibrate_rigid.py (rigid tables fitted to Table 3 and Fig. 7)",
-    "C2 unstable above alpha": "studies/calibrate_elastic.py (C2 fold 1 pulled towards 4.5 deg)",
+    "Table 3 folds": "studies/calibrate_joint.py (rigid tables fitted to Table 3 and Fig. 7)",
+    "C2 unstable above alpha": "studies/calibrate_joint.py (C2 fold 1 pulled towards 4.5 deg, folds 2-3 removed)",
     "Table 4 elastic": "studies/calibrate_elastic.py (C1 elastic eigenvalues at 1.15 deg towards Table 4)",
-    "Table 5 #1 Hopf": "studies/calibrate_elastic.py (Re of the C2+SCAS-C0 short period at 15.05 deg towards 0)",
+    "Table 5 #1 Hopf": "studies/calibrate_joint.py (Re of the C2+SCAS-C0 short period at 15.05 deg towards 0)",
 }
 
 
@@ -254,6 +255,8 @@ def findings(r):
                 None, "scas_c0.studies['C2'] first periodic branch (alpha_deg, alpha_min_deg, period_s, stable)",
                 {"alpha_max_deg": float(df["alpha_deg"].max()), "amplitude_max_deg": float(amp.max()),
                  "stable_fraction": float(df["stable"].mean())}))
+        if st is not None and st.periodic:
+            out.append(_c2_structure(st))
     # --- flexibility margin and the GH points --------------------------------------------
     m = r.margin
     if m is not None and np.isfinite(m.margin_k):
@@ -348,6 +351,40 @@ def findings(r):
                                " (sp_zeta; level, its argmax); scas_c1.stable_everywhere", vals))
     # --- LCO at point B and efficiency ----------------------------------------------------
     th = r.th
+    if th is not None and th.ramp is not None and len(th.ramp) > 10:
+        rdf = th.ramp
+        dev = (rdf["alpha_deg"] - rdf["alpha_com_deg"]).to_numpy()
+        acom = rdf["alpha_com_deg"].to_numpy()
+        # the largest alpha over windows of 1/20 of the ramp: its rise is the jump of Fig. 19
+        nb = 20
+        edges = np.linspace(acom.min(), acom.max(), nb + 1)
+        peak = [float(np.max(rdf["alpha_deg"].to_numpy()[(acom >= lo) & (acom <= hi)]))
+                for lo, hi in zip(edges[:-1], edges[1:]) if np.any((acom >= lo) & (acom <= hi))]
+        rise = peak[-1] - peak[0] if peak else float("nan")
+        jumps = np.diff(peak) if len(peak) > 1 else np.array([0.0])
+        k = int(np.argmax(jumps))
+        at = 0.5 * (edges[k + 1] + edges[k + 2]) if len(peak) > 1 else float("nan")
+        out.append(Finding(
+            "ramp_jump",
+            f"Fig. 19 ramp (alpha_com {fmt_number(th.ramp_spec.start_deg, 2)} -> {fmt_number(th.ramp_spec.end_deg, 2)} deg "
+            f"at {th.ramp_spec.rate_degps:g} deg/s): the largest alpha rises from {fmt_number(peak[0], 2)} to "
+            f"{fmt_number(max(peak), 2)} deg; the largest step between neighbouring 1/{nb} windows of the ramp is "
+            f"{fmt_number(float(jumps[k]), 2)} deg near alpha_com {fmt_number(at, 2)} deg"
+            + (" (a jump to a large-amplitude LCO, as in the paper)." if jumps[k] > 3.0 else " (no jump to a large LCO)."),
+            (bool(max(peak) - peak[0] > 3.0) if abs(th.ramp_spec.end_deg - th.ramp_spec.start_deg) >= 0.1 else None),
+            "th.ramp (alpha_deg per 1/20 of the alpha_com range)",
+            {"peak_first_deg": peak[0], "peak_max_deg": max(peak), "rise_deg": rise, "largest_step_deg": float(jumps[k]),
+             "step_at_deg": at, "deviation_max_deg": float(dev.max())}))
+    f20 = getattr(th, "fig20", None) if th is not None else None
+    if f20 is not None and len(f20):
+        ends = dict(zip(f20["start"], f20["ends_on"]))
+        ok = ends.get("inside") == "trim" and ends.get("outside") == "LCO"
+        out.append(Finding(
+            "fig20_starts",
+            f"Fig. 20 experiment at alpha_com = {fmt_number(float(f20['alpha_com_deg'].iloc[0]), 2)} deg: a start 5 % "
+            f"inside the unstable LCO ends on {ends.get('inside', 'not run')}, one 5 % outside on "
+            f"{ends.get('outside', 'not run')}" + (" (the paper's bistability)." if ok else "."),
+            bool(ok), "th.fig20 (ends_on)", {"ends": ends}))
     if th is not None and th.lco_compare is not None:
         c = th.lco_compare.set_index("quantity")
         ra = float(c.loc["amplitude (max-min), deg", "relative difference"])
@@ -437,6 +474,65 @@ def efficiency_comparison(r):
     return pd.DataFrame(rows), f
 
 
+def _c2_structure(st, large_deg=3.0):
+    """The Table 5 structure of the shipped C2 + SCAS-C0, measured on its periodic branches (one Finding).
+
+    Hopf point and criticality; how the Hopf's own LCO loses stability; the large-LCO family (orbits of
+    amplitude >= ``large_deg``): its periodic folds and period doublings, and whether it is an isola; the
+    bistable window (stable large LCO and stable trim at the same alpha_com, below the first Hopf point).
+    """
+    sp = st.special_points()
+    hb = sorted((s for s in sp if s["type"] == "HB" and s["branch"] == "equilibrium"), key=lambda s: s["cp"])
+    first = hb[0] if hb else None
+    lab0 = "LCO from HB1"
+    loss = next((s for s in sorted((s for s in sp if s["branch"] == lab0 and s["type"] in ("LPC", "PD", "NS")),
+                                   key=lambda s: abs(s["cp"] - first["cp"]) if first else 0)), None)
+    fams, window = [], None
+    for lab, po, parent in st.periodic:
+        if "/ PD" in lab:
+            continue
+        df = st.periodic_points(po)
+        amp = (df["alpha_deg"] - df["alpha_min_deg"]).to_numpy()
+        stab = df["stable"].to_numpy(bool)
+        if not (stab & (amp >= large_deg)).any():
+            continue
+        # the bistable window: the widest run of consecutive stable large orbits, clipped at the first Hopf
+        idx = np.flatnonzero(stab & (amp >= large_deg))
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            cp_run = df["cp"].to_numpy()[run]
+            lo = float(cp_run.min())
+            hi = float(cp_run.max()) if first is None else min(float(cp_run.max()), first["cp"])
+            if hi > lo and (window is None or hi - lo > window[1] - window[0]):
+                window = (lo, hi)
+        lpc = sorted(s["cp"] for s in sp if s["branch"] == lab and s["type"] == "LPC")
+        pdp = sorted(s["cp"] for s in sp if s["branch"] == lab and s["type"] == "PD")
+        fams.append((lab, parent, lpc, pdp, str(po.status)))
+    parts = []
+    if first is not None:
+        parts.append(f"supercritical Hopf at {fmt_number(first['cp'], 3)} deg (l1 = {fmt_number(first['l1'], 3)})"
+                     if first["l1"] < 0 else f"subcritical Hopf at {fmt_number(first['cp'], 3)} deg")
+    if loss is not None:
+        parts.append(f"its LCO loses stability at a {TYPE_NAMES.get(loss['type'], loss['type']).lower()} at "
+                     f"{fmt_number(loss['cp'], 3)} deg ({loss['cp'] - first['cp']:+.3f} deg)")
+    for lab, parent, lpc, pdp, status in fams:
+        kind = "an isola (closed branch, not connected to a Hopf point)" if (parent == "orbit" and "closed" in status) \
+            else f"'{lab}'"
+        parts.append(f"a stable large LCO (amplitude >= {large_deg:g} deg) on {kind}, periodic folds at "
+                     + (", ".join(fmt_number(v, 3) for v in lpc) or "none") + " deg and period doublings at "
+                     + (", ".join(fmt_number(v, 3) for v in pdp) or "none") + " deg")
+    if window is not None:
+        parts.append(f"stable trims and the stable large LCO coexist for alpha_com {fmt_number(window[0], 2)}-"
+                     f"{fmt_number(window[1], 2)} deg ({fmt_number(window[1] - window[0], 2)} deg wide, the widest "
+                     "stretch of stable large orbits; paper 11.71-15.05)")
+    holds = bool(first is not None and first["l1"] < 0 and window is not None and window[1] - window[0] >= 2.0
+                 and sum(len(f[3]) for f in fams) >= 2)
+    return Finding("c2_structure", "C2+SCAS-C0 (Table 5 structure): " + "; ".join(parts) + ".", holds,
+                   "scas_c0.studies['C2'] special points and period-1 branches (stable, amplitude)",
+                   {"hopf_deg": None if first is None else first["cp"], "loss": None if loss is None else
+                    (loss["type"], loss["cp"]), "bistable_window_deg": window,
+                    "families": [{"label": f[0], "LPC": f[2], "PD": f[3]} for f in fams]})
+
+
 def _close(a, b, tol):
     return a is not None and b is not None and np.isfinite(a) and np.isfinite(b) and abs(a - b) <= tol
 
@@ -477,8 +573,19 @@ def paper_vs_workbench(r):
         v = r.flex.onset.get("C2", np.nan)
         add("C2 unstable above alpha (Sec. IV.B)", "4.5 deg", fmt_number(v, 2, "deg"), True, _close(v, 4.5, 0.05),
             "calibration target met", "calibration target (" + CALIBRATION_TARGETS["C2 unstable above alpha"] + ") not "
-            "met: constant strip-theory coefficients cannot remove folds 2-3 and keep fold 1 at 4.5 deg "
-            "(docs/elastic_coupling.md)")
+            "met to the paper's digits (docs/elastic_coupling.md Sec. 9)")
+        to = getattr(r.flex, "trim_order", None)
+        if to is not None and len(to):
+            work = "; ".join(f"{row['side']}, delta_sht {fmt_number(row['delta_sht_deg'], 2)} deg: alpha C0 / C1 / C2 = "
+                             f"{fmt_number(row['alpha_C0_deg'], 3)} / {fmt_number(row['alpha_C1_deg'], 3)} / "
+                             f"{fmt_number(row['alpha_C2_deg'], 3)} deg" for _, row in to.iterrows())
+            holds = to["flexible_higher"].to_numpy(dtype=bool)
+            add("Sec. IV.B: the flexible models trim at relatively higher alpha (equal delta_sht)", "C0 < C1 < C2",
+                work, False, bool(holds.any()),
+                "holds on the " + " and ".join(to["side"][holds]) + (" (the branches cross at A, so it can hold on one "
+                                                                      "side only)" if not holds.all() else ""),
+                "does not hold on either side of A: the C2-fold calibration steepened the rigid slope below fold 1 "
+                "(docs/elastic_coupling.md Sec. 9, trade-off 6)")
         m = r.flex.modes.get("C1")
         for lam_p, name in zip([complex(-0.52, 12.4), complex(-2.67, 17.8), complex(-0.44, 21.2), complex(-0.30, 22.0)],
                                ["elastic 1", "elastic 2", "elastic 3", "elastic 4"]):
@@ -521,20 +628,22 @@ def paper_vs_workbench(r):
             ok = any(abs(v - acom) <= 0.005 for v in vals)
             target = lab == 1
             if vals and typ == "Hopf":
-                why = ("calibration target not met: the fit of the elastic coefficients ("
-                       + CALIBRATION_TARGETS["Table 5 #1 Hopf"] + ") stops the first Hopf at "
-                       f"{fmt_number(vals[0], 2)} deg, because pulling it to {acom} deg creates an extra Hopf near "
-                       "8.5 deg (docs/elastic_coupling.md)")
+                why = (f"calibration target not met: the joint calibration ({CALIBRATION_TARGETS['Table 5 #1 Hopf']}) "
+                       f"leaves the Hopf at {fmt_number(vals[0], 2)} deg ({vals[0] - acom:+.2f} deg); the knots that "
+                       "move it lower also move Table 3's fold 3 and the Fig. 7 split by more than 0.01 deg or bring "
+                       "back C2's folds 2-3 (docs/elastic_coupling.md Sec. 10, trade-off 10)")
                 if len(vals) > 1:
-                    why += ("; the second Hopf at " + ", ".join(fmt_number(v, 2) for v in vals[1:])
-                            + " deg, where the LCO branch closes, has no counterpart in the paper (its LCO folds back "
-                            "instead)")
+                    why += ("; the further Hopf point(s) at " + ", ".join(fmt_number(v, 2) for v in vals[1:])
+                            + " deg have no counterpart in the paper")
             elif vals:
-                why = "found at a different alpha_com: the representative data place the structure elsewhere"
+                near = match.iloc[int(np.argmin(np.abs(match["alpha_com_deg"].to_numpy(dtype=float) - acom)))]
+                why = (f"found at a different alpha_com: nearest {fmt_number(near['alpha_com_deg'], 2)} deg "
+                       f"({near['alpha_com_deg'] - acom:+.2f} deg, alpha {fmt_number(near['alpha_deg'], 2)} deg) on "
+                       f"'{near['branch']}'; the representative tables place the structure elsewhere")
             else:
-                why = ("not found: with the representative data the LCO branch of C2 closes on a second Hopf point "
-                       "instead of folding back, so there are no periodic folds or period doublings "
-                       "(the structure appears on a softer aircraft of the stiffness family, row below)")
+                why = (f"not found: the C2+SCAS-C0 diagram computed here has no {typ.lower()} "
+                       + ("(no periodic branch was computed)" if not (c2["branch"] != "equilibrium").any() else
+                          "on any of its periodic branches"))
             add(f"Table 5 #{lab} {typ} (alpha_com deg)", f"alpha_com {acom} / alpha {a}", got, target, ok,
                 "agrees", why)
         if len(hb):

@@ -133,10 +133,12 @@ def write_time_histories(dp: DataProducts, res):
         The study.
     """
     for k, df in res.runs.items():
-        _history(dp, f"history_{_slug(k.split()[0])}.csv", df, f"time history of C2+SCAS-C0 at point {k}")
+        _history(dp, f"history_{_slug(k.split('(')[0])}.csv", df, f"time history of C2+SCAS-C0 at point {k}")
     _history(dp, "history_ramp.csv", res.ramp, "Fig. 19: the slow alpha_com ramp of C2+SCAS-C0")
     if res.lco_compare is not None:
         dp.write("lco_point_B.csv", res.lco_compare, "LCO at point B: simulation vs periodic branch")
+    if getattr(res, "fig20", None) is not None and len(res.fig20):
+        dp.write("fig20_starts.csv", res.fig20, "Fig. 20: starts inside / outside the unstable LCO and what they end on")
 
 
 def write_scas_c1(dp: DataProducts, res):

@@ -59,6 +59,8 @@ class FlexibleStudyResult:
         Configuration -> BifurcationStudy.
     crosscheck : DataFrame
         Linear prediction beside the continuation's special points.
+    trim_order : DataFrame or None
+        Trim alpha of C0/C1/C2 at equal delta_sht on each side of point A (Sec. IV.B's "higher alpha").
     """
 
     special: pd.DataFrame
@@ -68,6 +70,7 @@ class FlexibleStudyResult:
     modes: dict
     studies: dict
     crosscheck: pd.DataFrame
+    trim_order: pd.DataFrame | None = None
 
 
 @dataclass
@@ -126,6 +129,11 @@ class TimeHistoryResult:
         alpha_com of point B (Fig. 18), deg.
     ramp_end_lco : dict
         Amplitude and period of the oscillation at the end of the ramp.
+    point_B_branch : str
+        Label of the periodic branch point B was taken on ("" if none).
+    fig20 : DataFrame or None
+        The Fig. 20 starts just inside and just outside the unstable LCO: ``start``, ``alpha_com_deg``,
+        ``alpha0_deg``, ``ends_on`` (trim / LCO / growing / decaying), alpha range over the last 30 %.
     """
 
     runs: dict
@@ -136,6 +144,8 @@ class TimeHistoryResult:
     notes: list
     point_B_deg: float
     ramp_end_lco: dict
+    point_B_branch: str = ""
+    fig20: pd.DataFrame | None = None
 
 
 @dataclass

@@ -139,13 +139,22 @@ def flexible_study(report=None, data=None):
          "|eta|": float(np.linalg.norm(tp2.x[2:6]))},
         {"config": "C0", "alpha_deg": tp0.alpha_deg, "delta_sht_deg": tp0.delta_sht_deg, "|eta|": 0.0},
     ])
+    # Sec. IV.B "the flexible models trim at relatively higher alpha": at equal delta_sht on either side of A
+    # (the branches cross there, so the order can only hold on one side)
+    dA = float(tp0.delta_sht_deg)
+    order_rows = []
+    for side, d in (("TED side of A (delta_sht above A)", dA + 0.5), ("beyond A (delta_sht below A)", dA - 1.5)):
+        al = {c: float(cfgs[c].trim(delta_sht_deg=d, alpha_guess_deg=tpA.alpha_deg).alpha_deg) for c in ("C0", "C1", "C2")}
+        order_rows.append({"side": side, "delta_sht_deg": d, **{f"alpha_{c}_deg": v for c, v in al.items()},
+                           "flexible_higher": bool(al["C0"] < al["C1"] < al["C2"])})
+    trim_order = pd.DataFrame(order_rows)
     bodes = [bode(ac.linearize(ac.trim(alpha_deg=1.15)), "delta_sht", "q", label=c) for c, ac in cfgs.items()]
     mtabs = {c: modes(ac.linearize(ac.trim(alpha_deg=1.15))) for c, ac in cfgs.items()}
     # C0 is cross-checked by the rigid study; listing it here too would repeat its rows in the report
     cross = pd.concat([crosscheck(linear_prediction(cfgs[c], "delta_sht", grid_step_deg=DEFAULT_GRID_STEP_DEG), st)
                        for c, st in studies.items() if c != "C0"], ignore_index=True)
     out = FlexibleStudyResult(special=sp, onset=onset, point_A=A_tab, bode=bodes, modes=mtabs, studies=studies,
-                              crosscheck=cross)
+                              crosscheck=cross, trim_order=trim_order)
     if report is not None:
         report.section("Unaugmented flexible models C1 and C2 (Sec. IV.B, Figs. 8-11)")
         report.text(

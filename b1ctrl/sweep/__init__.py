@@ -2,10 +2,10 @@
 
 >>> from b1ctrl import sweep
 >>> spec = sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(14.0, 17.0),
-...                        vary=[sweep.parse_vary("stiffness=0.5:0.7:2")])
+...                        vary=[sweep.parse_vary("stiffness=0.5:0.9:2")])
 >>> df = sweep.run(spec, workers=0)           # 0: in this process; default: local Dask workers
 >>> [round(v, 2) for v in df["hopf_onset_deg"]], df["hopf_in_envelope"].tolist()
-([15.68, nan], [True, False])
+([15.58, nan], [True, False])
 """
 from b1ctrl.sweep.perturb import RIGID_TARGETS, check_target, perturbed_aircraft
 from b1ctrl.sweep.runner import BLAS_ENV, run
