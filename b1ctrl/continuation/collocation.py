@@ -19,6 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import _kernels as krn
 from ._common import ContinuationError, broadcasts
 
 __all__ = [
@@ -324,6 +325,10 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     N = mesh.size - 1
     n = Xn.shape[1]
     h = np.diff(mesh)
+    k = krn.get()
+    if k is not None:
+        return _assemble_compiled(k, fun, B, h, np.ascontiguousarray(Xn, dtype=float), T, p,
+                                  need_jac)
     Xj = Xn[_interval_nodes(N, m)]
     Xc = B.Lz @ Xj                    # (N, m, n): batched products, cheaper than einsum here
     dXc = B.Dz @ Xj
@@ -344,6 +349,27 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     Fp = fun.dfdp(Xcol, p).T.reshape(N, m, n)
     dp = (-hT * Fp).ravel()
     return r, blocks, dT, dp, Fc
+
+
+def _assemble_compiled(k, fun, B, h, Xn, T, p, need_jac):
+    """:func:`assemble` with the per-point products in compiled loops (:mod:`._kernels`); the
+    user's ``f`` (and Jacobian) are called exactly as on the numpy path."""
+    m = B.m
+    N, n = h.size, Xn.shape[1]
+    Xcol = k.colloc_points(Xn, B.Lz, m)
+    F = fun(Xcol, p)
+    if not np.all(np.isfinite(F)):
+        raise FloatingPointError("f returned non-finite values on the orbit")
+    F = np.ascontiguousarray(F)
+    T = float(T)
+    if not need_jac:
+        r, _, _, _ = k.colloc_blocks(Xn, F, np.empty((0, n, n)), F, h, T, B.Lz, B.Dz, m,
+                                       False)
+        return r, None, None, None, F.T.reshape(N, m, n)
+    A = np.ascontiguousarray(fun.jacobian(Xcol, p, F), dtype=float)
+    Fp = np.ascontiguousarray(fun.dfdp(Xcol, p), dtype=float)
+    r, blocks, dT, dp = k.colloc_blocks(Xn, F, A, Fp, h, T, B.Lz, B.Dz, m, True)
+    return r, blocks, dT, dp, F.T.reshape(N, m, n)
 
 
 def interval_error_monitor(mesh, Xn, ncol):

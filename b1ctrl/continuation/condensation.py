@@ -39,6 +39,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from . import _kernels as krn
+
 __all__ = ["CondensedFactor", "condense", "permutation_parity", "DENSE_MAX", "GROWTH_MAX"]
 
 #: Largest reduced system factored densely. Measured on the AUTO demos (n = 2, 3;
@@ -245,6 +247,46 @@ class CondensedFactor:
         return -self.W[:, -n:, :n]
 
 
+class _CompiledFactor(CondensedFactor):
+    """:class:`CondensedFactor` from the compiled kernels (:mod:`._kernels`).
+
+    The reduced system is factored by a structured elimination of the mesh-point values in
+    turn (:func:`._kernels_nb._reduce`, AUTO-07p's reduction), O(N n^3) instead of the dense
+    LU's O((N n)^3); the interval LUs are kept and reused by :meth:`solve`.
+    """
+
+    def __init__(self, k, out, N, m, n, rc, sigma):
+        _, LU, piv, WA, yc, cI, rI, PAN, PPIV, LB, FLU, FPIV, sign = out
+        super().__init__(None, WA[:, :, :n + 2], cI, rI, None, N, m, n, rc=rc,
+                         yc=yc if rc is not None else None)
+        self._k, self._f = k, (LU, piv, WA, cI, rI, yc)
+        self._r = (PAN, PPIV, LB, FLU, FPIV)
+        self._rc_known = rc if rc is not None else np.empty(0)
+        self._sign = sign * sigma
+
+    def solve(self, rhs):
+        return self._k.struct_solve(*self._f, self._rc_known,
+                                    np.ascontiguousarray(rhs, dtype=float), *self._r,
+                                    self.N, self.m, self.n)
+
+    def det_sign(self):
+        return self._sign
+
+
+def _condense_compiled(k, blocks, dT, dp, cphase, row, rc):
+    N, m, n, m1, _ = blocks.shape
+    A = np.ascontiguousarray(blocks, dtype=float).reshape(N, m * n, m1 * n)
+    use_rc = rc is not None
+    out = k.condense_struct(A, np.ascontiguousarray(dT, dtype=float),
+                            np.ascontiguousarray(dp, dtype=float),
+                            np.ascontiguousarray(rc, dtype=float) if use_rc else dT, use_rc,
+                            np.ascontiguousarray(cphase, dtype=float),
+                            np.ascontiguousarray(row, dtype=float), N, m, n, GROWTH_MAX)
+    if out[0] != 0:
+        return None
+    return _CompiledFactor(k, out, N, m, n, rc, _layout(N, m, n)[2])
+
+
 def condense(blocks, dT, dp, cphase, row, dense_max=None, rc=None):
     """Condensed factorisation of the bordered collocation matrix.
 
@@ -278,6 +320,9 @@ def condense(blocks, dT, dp, cphase, row, dense_max=None, rc=None):
     N, m, n, m1, _ = blocks.shape
     mn, q = m * n, (m - 1) * n
     nx = (N * m + 1) * n
+    k = krn.get()
+    if k is not None:
+        return _condense_compiled(k, blocks, dT, dp, cphase, row, rc)
     A = blocks.reshape(N, mn, m1 * n)
     AIR = A[:, :, n:]
     # one batched LU per interval block for W = A_j^{-1} [A_left, dT, dp] and, as one more
