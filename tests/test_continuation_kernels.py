@@ -217,3 +217,23 @@ def test_branches_agree_on_both_paths():
             assert list(a.special.type) == list(b.special.type)
             _close(a.special[["p", "period"]].to_numpy(), b.special[["p", "period"]].to_numpy(),
                    1e-9)
+
+
+@needs_numba
+@pytest.mark.parametrize("spread,N", [(0.05, 20), (3.0, 25), (5.0, 60)])
+def test_floquet_multipliers_both_paths(spread, N):
+    """Multipliers from one group (well-conditioned monodromy) and from many (multipliers
+    spanning exp(+-spread N)): the same on both paths, relative to their modulus, to 1e-12."""
+    rng = np.random.default_rng(N)
+    n = 3
+    Sx = rng.standard_normal((n, n))
+    D = np.diag([spread, 0.0, -spread])
+    P = np.array([sla_expm(Sx @ (D + 0.1 * rng.standard_normal((n, n))) @ np.linalg.inv(Sx))
+                  for _ in range(N)])
+    a, b = _both(lambda: flq.multipliers(P))
+    assert np.all(np.isfinite(a)) and np.all(np.abs(a - b) <= 1e-12 * np.maximum(np.abs(a), 1.0))
+
+
+def sla_expm(A):
+    import scipy.linalg as sla
+    return sla.expm(A)

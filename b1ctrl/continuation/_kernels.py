@@ -78,4 +78,8 @@ def warm_up():
     st, LU, piv, WA, cI, rI, Bx, Bg, s = k._eliminate(Ab, dT, dp, r, True, np.ones(nx),
                                                       np.ones(nx + 2), N, m, n, 1e8)
     k.reduced_dense(WA, Bx, Bg, N, m, n)
+    P = np.ascontiguousarray(rng.standard_normal((3, n, n)))
+    k.floquet_groups(P, 1e6)
+    k.floquet_groups(P, 1.0)
+    k.cluster_roots(np.ones(2 * n, complex), 2, n)
     return time.process_time() - t0

@@ -558,3 +558,99 @@ def struct_solve(LU, piv, WA, cI, rI, yc, rc_known, rhs, PAN, PPIV, LB, FLU, FPI
     y, red = _interval_rhs(LU, piv, WA, cI, rI, yc, rc_known, rhs, N, m, n)
     sol = _solve_reduced(PAN, PPIV, LB, FLU, FPIV, red, N, n)
     return _back_substitute(WA, y, sol, N, m, n)
+
+
+# ------------------------------------------------------------------ Floquet multipliers
+@_jit
+def _cond2(C):
+    """2-norm condition number, inf where not finite or singular (as floquet._conds)."""
+    for v in C.ravel():
+        if not np.isfinite(v):
+            return np.inf
+    s = np.linalg.svd(C)[1]
+    if not (s[-1] > 0.0):
+        return np.inf
+    c = s[0] / s[-1]
+    return c if c >= 0.0 else np.inf
+
+
+@_jit
+def _monodromy(P):
+    """floquet.monodromy: pairwise products, the later interval on the left."""
+    Q = P.copy()
+    k = Q.shape[0]
+    while k > 1:
+        h = k // 2
+        for i in range(h):
+            Q[i] = Q[2 * i + 1] @ Q[2 * i]
+        if k % 2:
+            Q[h] = Q[k - 1]
+            k = h + 1
+        else:
+            k = h
+    return Q[0].copy()
+
+
+@_jit
+def floquet_groups(P, cond_max):
+    """Products of consecutive transfer matrices kept while their condition number stays
+    below ``cond_max`` (floquet._grouped_products, one interval at a time) -> (G, n, n)."""
+    N, n, _ = P.shape
+    M = _monodromy(P)
+    if _cond2(M) <= cond_max:
+        out = np.empty((1, n, n))
+        out[0] = M
+        return out
+    groups = np.empty((N, n, n))
+    G = 0
+    Q = P[0].copy()
+    for j in range(1, N):
+        C = P[j] @ Q
+        if _cond2(C) > cond_max:
+            groups[G] = Q
+            G += 1
+            Q = P[j].copy()
+        else:
+            Q = C
+    groups[G] = Q
+    G += 1
+    return groups[:G].copy()
+
+
+@_jit
+def cluster_roots(lam, G, n):
+    """floquet._cluster_roots: the n multipliers from the n*G eigenvalues of the lifted
+    problem (G-th roots of each), grouped by distance in (log|mu|, arg mu)."""
+    k = lam.size
+    lr = np.empty(k)
+    li = np.empty(k)
+    for i in range(k):
+        z = lam[i]
+        if abs(z) < 1e-300:
+            z = 1e-300 + 0j
+        lz = np.log(z)
+        lr[i] = G * lz.real
+        li[i] = G * lz.imag
+    free = np.ones(k, np.bool_)
+    out = np.empty(n, np.complex128)
+    dist = np.empty(k)
+    for r in range(n):
+        s = 0
+        while not free[s]:
+            s += 1
+        for i in range(k):
+            if free[i]:
+                da = li[i] - li[s]
+                dist[i] = abs(lr[i] - lr[s]) + abs(np.arctan2(np.sin(da), np.cos(da)))
+            else:
+                dist[i] = np.inf
+        members = np.argsort(dist, kind="mergesort")[:G]
+        re = 0.0
+        im = 0.0
+        for i in members:
+            free[i] = False
+            re += lr[i]
+            da = li[i] - li[s]
+            im += np.arctan2(np.sin(da), np.cos(da))
+        out[r] = np.exp((re / G) + 1j * (li[s] + im / G))
+    return out

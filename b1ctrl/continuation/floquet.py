@@ -23,6 +23,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from . import _kernels as krn
+
 __all__ = [
     "transfer_matrices",
     "multipliers",
@@ -179,7 +181,11 @@ def multipliers(P, cond_max=1e6):
     # make every single transfer matrix look ill-conditioned and the grouping then degenerates to
     # one group per interval (a lifted eigenproblem N times larger than needed).
     P = _balanced(P)
-    Q = _grouped_products(P, cond_max)
+    k = krn.get()
+    if k is not None:   # the same grouping, one interval at a time in compiled loops
+        Q = k.floquet_groups(np.ascontiguousarray(P, dtype=float), float(cond_max))
+    else:
+        Q = _grouped_products(P, cond_max)
     G = len(Q)
     if G == 1:
         mu = np.linalg.eigvals(Q[0])
@@ -189,7 +195,10 @@ def multipliers(P, cond_max=1e6):
             r = ((g + 1) % G) * n
             C[r:r + n, g * n:(g + 1) * n] = Q[g]
         lam = sla.eigvals(C, overwrite_a=True, check_finite=False)
-        mu = _cluster_roots(lam, G, n)
+        if k is not None:
+            mu = k.cluster_roots(np.asarray(lam, dtype=complex), G, n)
+        else:
+            mu = _cluster_roots(lam, G, n)
     mu = np.asarray(mu, dtype=complex)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
