@@ -70,7 +70,10 @@ runs b1ctrl's default instead (mesh doubled up to 4 NTST whenever the estimate e
 (the ``ab`` families near their homoclinic orbits then reach ntst = 280).  A UZSTOP value
 of the principal parameter becomes the window edge on the side of the start
 (``p_min``/``p_max``), a PERIOD stop ``period_max``; ISW/MXBF branch switching at
-equilibrium BPs becomes ``branch.switch`` (b1ctrl follows each new branch both ways);
+equilibrium BPs becomes ``branch.switch`` at the first |MXBF| branch points, both ways for
+MXBF > 0 and 'forward' only for MXBF < 0 (AUTO: one way), and ISW=-1 at a periodic BP a switch
+followed 'forward' (AUTO: one way); b1ctrl's 'forward' on a switched branch is increasing p, or
+along the largest component where the branch leaves at constant p;
 special-point types AUTO's ILP/ISP switch off are dropped from b1ctrl's side too.  Every
 demo's constants give the period zero weight in the arclength (THL = {11: 0}); b1ctrl's
 ``period_weight=0`` is the same norm and is passed on every periodic branch
@@ -260,28 +263,34 @@ def _bp_rows(eq):
     return [r for _, r in sp.iterrows() if r["type"] == "BP"]
 
 
-def _eq_switch_all(cn, f, eq, out, group, depth=0, seen=None, **opts):
-    """AUTO's MXBF: switch at every BP (recursively, new BPs only)."""
+def _eq_switch_all(cn, f, eq, out, group, mxbf, depth=0, seen=None, budget=None, **opts):
+    """AUTO's MXBF: switch at the first |MXBF| BPs (recursively, new BPs only), both ways for
+    MXBF > 0 and one way ('forward') for MXBF < 0, as AUTO traces them."""
     seen = [] if seen is None else seen
+    budget = [abs(mxbf)] if budget is None else budget
     for bp in _bp_rows(eq):
         key = np.concatenate([[bp["p"]], np.asarray(bp["x"])])
         if any(np.max(np.abs(key - k)) < 1e-5 * (1 + np.max(np.abs(k))) for k in seen):
             continue
+        if budget[0] <= 0:
+            return
+        budget[0] -= 1
         seen.append(key)
         try:
-            br = eq.switch(bp, **dict(opts, directions="both"))
+            br = eq.switch(bp, **dict(opts, directions="both" if mxbf > 0 else "forward"))
         except Exception as exc:  # noqa: BLE001
             out.append(("eq", group, "end", float("nan"), float("nan"),
                         f"switch failed: {exc}"))
             continue
         # the switched branch re-detects the BP it starts from: drop that row
         x0 = float(np.asarray(bp["x"])[0])
-        out.extend(r for r in _specials("eq", group, br, both_ends=True)
+        out.extend(r for r in _specials("eq", group, br, both_ends=mxbf > 0)
                    if not (r[2] == "BP" and abs(r[3] - bp["p"]) < 1e-6 * (1 + abs(bp["p"]))
                            and abs(r[4] - x0) < 1e-6 * (1 + abs(x0))))
         yield br
         if depth < 3:
-            yield from _eq_switch_all(cn, f, br, out, group, depth + 1, seen, **opts)
+            yield from _eq_switch_all(cn, f, br, out, group, mxbf, depth + 1, seen, budget,
+                                      **opts)
 
 
 # ---------------------------------------------------------------------------- ab
@@ -343,7 +352,7 @@ def b1_lrz(cn):
                 "detect": ("HB", "BP")}
     eq = cn.equilibria(f, [0.0, 0.0, 0.0], 0.0, directions="forward", **opts)
     out = _specials("eq", "", eq)
-    branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))
+    branches = list(_eq_switch_all(cn, f, eq, out, "", 10, **opts))
     for br in [eq] + branches:
         for hb in _hb_rows(br):
             po = cn.periodic(f, br, hb, p_max=30.0, **_mesh(35), ncol=4, ds=0.5, ds_max=5.0,
@@ -363,7 +372,7 @@ def b1_pp2(cn):
     opts = {"p_min": 0.0, "p_max": 1.0, "vectorized": True, "ds": 0.02, "ds_max": 0.06, "max_points": 100}
     eq = cn.equilibria(f, [0.0, 0.0], 0.0, directions="forward", **opts)
     out = _specials("eq", "", eq)
-    branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))
+    branches = list(_eq_switch_all(cn, f, eq, out, "", 10, **opts))
     hbs = [(br, hb) for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
         br, hb = hbs[0]
@@ -385,7 +394,7 @@ def b1_tor(cn):
                 "max_points": 125}
     eq = cn.equilibria(f, [0.0, 0.0, 0.0], -0.9, directions="forward", **opts)
     out = _specials("eq", "", eq)
-    branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))   # AUTO: MXBF=10
+    branches = list(_eq_switch_all(cn, f, eq, out, "", 10, **opts))   # AUTO: MXBF=10
     hbs = [hb for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
         po = cn.periodic(f, eq, hbs[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
@@ -393,9 +402,11 @@ def b1_tor(cn):
         out += _specials("po", "", po)
         bps = [s for s in po.special_points if s.type == "BP"]
         if bps:
-            # AUTO: ISW=-1 at BP1, one direction; b1ctrl follows the new branch both ways
+            # AUTO: ISW=-1 at BP1, one direction (the two directions of this symmetry-breaking
+            # branch are images of each other: the same p, T and special points)
             sw = cn.periodic(f, po, bps[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
-                             ds=0.001, ds_max=0.01, max_points=_mp(90), vectorized=True, jac=jac)
+                             ds=0.001, ds_max=0.01, max_points=_mp(90), vectorized=True, jac=jac,
+                             direction="forward")
             out += _specials("po", "BP switch", sw)
     return out
 
@@ -440,7 +451,7 @@ def b1_chu(cn):
     opts = {"vectorized": True, "ds": 0.01, "ds_max": 0.1, "max_points": 100, "detect": ("HB", "BP")}
     eq = cn.equilibria(f, [0.0, 0.0, 0.0], -1.0, directions="forward", **opts)
     out = _specials("eq", "", eq)
-    branches = list(_eq_switch_all(cn, f, eq, out, "", **opts))   # AUTO: MXBF=-2
+    branches = list(_eq_switch_all(cn, f, eq, out, "", -2, **opts))   # AUTO: MXBF=-2
     hbs = [(br, hb) for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
         po = cn.periodic(f, hbs[0][0], hbs[0][1], **_mesh(25), ncol=4, ds=0.01, ds_max=0.1,

@@ -351,3 +351,27 @@ def test_switch_follows_the_new_branch_both_ways_whatever_the_parent_direction()
     one = eq.switch(bp[0], direction="forward")      # an explicit direction is kept
     xo = one.points["x0"].to_numpy()
     assert (xo.max() > 0.9) != (xo.min() < -0.9)
+
+
+def test_forward_on_a_switched_branch_is_increasing_p_or_the_largest_component():
+    """'forward' on a switched branch starts along the second null direction with a positive p
+    component; where it has none (a pitchfork: the new branch leaves at constant p), with its
+    largest component positive (here x increasing)."""
+    import b1ctrl.continuation as cn
+
+    pitch = lambda x, p: np.array([p * x[0] - x[0] ** 3])
+    eq = cn.equilibria(pitch, [0.0], -1.0, p_min=-1.0, p_max=1.0, directions="forward",
+                       ds=0.05, ds_max=0.05)
+    bp = [s for s in eq.special_points if s.type == "BP"][0]
+    up = eq.switch(bp, direction="forward").points["x0"].to_numpy()
+    down = eq.switch(bp, direction="backward").points["x0"].to_numpy()
+    assert up.max() > 0.9 and up.min() > -1e-6
+    assert down.min() < -0.9 and down.max() < 1e-6
+    # the vertical branch p = 0 of x' = x p, crossed by x = 0: forward along +p
+    cross = lambda x, p: np.array([x[0] * p])
+    eq = cn.equilibria(cross, [-1.0], 0.0, p_min=-1.0, p_max=1.0, directions="forward",
+                       ds=0.05, ds_max=0.05, max_points=60)
+    bps = [s for s in eq.special_points if s.type == "BP"]
+    assert len(bps) == 1 and abs(bps[0].x[0]) < 1e-8
+    fw = eq.switch(bps[0], direction="forward")
+    assert abs(fw.p[-1] - 1.0) < 1e-12 and np.all(np.abs(fw.x[:, 0]) < 1e-8)

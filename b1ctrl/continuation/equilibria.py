@@ -274,7 +274,11 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         Maximum Newton iterations per step.
     direction : {'both', 'forward', 'backward', 1, -1}
         Default 'both': both sides of ``p0``, joined into one branch. 'forward' (1) starts
-        with increasing ``p`` (at a start on a fold: along the tangent).
+        with increasing ``p`` (at a start on a fold: along the tangent). On a switched branch
+        (``bp``) it starts along the second null direction (orthogonal to the parent branch)
+        with its ``p`` component positive, or, where it has none (a pitchfork), its largest
+        component; the branch itself may then turn to decreasing ``p`` where it crosses the
+        parent obliquely.
     directions : str, optional
         Alias of ``direction`` (the name used before the option vocabulary was unified).
     detect : sequence of {'LP', 'HB', 'BP'}
@@ -383,8 +387,13 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
     if switching:
         z0 = np.concatenate([x0, [p0]])
         t_second = np.asarray(bp["tangents"][1], dtype=float)
+        t_second = t_second / drv.wnorm(t_second)
+        # 'forward': the second null direction with a positive p component, or its largest
+        # component positive where it has none (documented under ``direction``)
+        ref = (t_second[n] if abs(t_second[n]) > 1e-12
+               else t_second[np.argmax(np.abs(t_second))])
         J0 = pb.jacobian(z0)
-        P0 = Point(z0, t_second / drv.wnorm(t_second), J0)
+        P0 = Point(z0, -t_second if ref < 0 else t_second, J0)
         pb.describe(P0)
     else:
         x0 = _check_start(sys, x0, p0, newton_tol, max_newton)

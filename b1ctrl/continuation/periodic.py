@@ -689,7 +689,10 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     direction : {'both', 'forward', 'backward', 1, -1}, optional
         For an orbit start (default 'both'): which side(s) of ``p0`` to follow ('forward' or
         1: increasing p). Hopf and PD starts follow the new branch away from the bifurcation
-        (default 'forward'; 'both' is not meaningful there and is read as 'forward').
+        (default 'forward'; 'both' is not meaningful there and is read as 'forward'). A BP
+        switch follows the new branch both ways by default; 'forward' starts it along the
+        second null direction with its p component positive (where it has none, as at a
+        symmetry-breaking pitchfork: its largest component), as for equilibria.
     detect : bool
         Detect and locate LPC/PD/NS/BP.
     mesh_tol : float
@@ -923,6 +926,11 @@ def _switch_at_bp(parent, row, setup, o, ncol, order):
         # exactly singular in floating point: the null vector from a dense SVD
         v = np.linalg.svd(A.toarray())[2][-1]
     t2 = v / math.sqrt(v @ (pb.w * v))
+    # 'forward' as for an equilibrium branch switched onto: a positive p component, or the
+    # largest component positive where it has none
+    ref = t2[-1] if abs(t2[-1]) > 1e-12 else t2[np.argmax(np.abs(t2))]
+    if ref < 0:
+        t2 = -t2
     eps = o["amplitude"] * max(1.0, float(np.max(np.abs(X0))))
     names = parent.state_names
     reason = ""
