@@ -109,14 +109,13 @@ def _conds(Q):
 
 def _balanced(P):
     """``D^-1 P_j D`` with D from balancing the mean generator ``sum_j (P_j - I)``."""
-    from scipy.linalg import matrix_balance
-
     G = P.sum(axis=0) - P.shape[0] * np.eye(P.shape[1])
     if not np.all(np.isfinite(G)) or not np.any(G):
         return P
-    try:
-        _, (scale, _perm) = matrix_balance(G, permute=False, separate=True)
-    except (ValueError, np.linalg.LinAlgError):
+    # LAPACK's gebal (scaling only) directly: scipy.linalg.matrix_balance(G, permute=False,
+    # separate=True) calls the same routine, with a dozen microseconds of checks around it
+    _, _, _, scale, info = sla.lapack.dgebal(G, scale=1, permute=0)
+    if info != 0:
         return P
     if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
         return P

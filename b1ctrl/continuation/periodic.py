@@ -384,8 +384,8 @@ class _PeriodicProblem(Problem):
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
         # (the trivial one shows it), which would give false PD/NS.
-        trust = max(_nontrivial(self.mu(A))[1],
-                    _nontrivial(self.mu(B))[1]) <= self.o["floquet_tol"]
+        trust = max(self._test(A, "terr", _trivial_error),
+                    self._test(B, "terr", _trivial_error)) <= self.o["floquet_tol"]
         if not trust:
             return out
         if fold:
@@ -396,10 +396,21 @@ class _PeriodicProblem(Problem):
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
         for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
-            a, b = psi(self.mu(A)), psi(self.mu(B))
+            a, b = self._test(A, kind, psi), self._test(B, kind, psi)
             if a * b < 0:
-                out.append(Crossing(kind, lambda Z, psi=psi: psi(self.mu(Z)), a, b))
+                out.append(Crossing(kind, lambda Z, kind=kind, psi=psi: self._test(Z, kind, psi),
+                                    a, b))
         return out
+
+    def _test(self, P, key, fn):
+        """``fn(mu)`` at ``P``, computed once per point (a step's end is the next one's start)."""
+        mu = self.mu(P)
+        cache = P.data.get("tests")
+        if cache is None or cache[0] is not mu:      # (a copied point may share P.data's items)
+            cache = P.data["tests"] = (mu, {})
+        if key not in cache[1]:
+            cache[1][key] = fn(mu)
+        return cache[1][key]
 
     def refine(self, c, Z, A, B):
         if c.kind in ("PD", "NS"):
@@ -496,6 +507,10 @@ def _pattern(N, m, n):
 def _nontrivial(mu):
     k = flq.trivial_index(mu)
     return np.delete(mu, k), abs(mu[k] - 1.0)
+
+
+def _trivial_error(mu):
+    return _nontrivial(mu)[1]
 
 
 def _psi_pd(mu):

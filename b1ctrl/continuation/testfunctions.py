@@ -94,8 +94,15 @@ class FunctionSystem:
         PR = np.asarray(PR, dtype=float)
         if PR.ndim == 1:
             groups = [(np.arange(k), PR)]
+        elif PR.shape[0] == 1 and k <= 64 and np.all(np.isfinite(PR)):
+            # one parameter (the usual case) and a few columns (a difference Jacobian): the
+            # groups np.unique would give (values ascending, columns in order), from a dict
+            cols = {}
+            for j, v in enumerate(PR[0].tolist()):
+                cols.setdefault(v, []).append(j)
+            groups = [(np.array(cols[v]), np.array([v])) for v in sorted(cols)]
         elif PR.shape[0] == 1:
-            # one parameter (the usual case): a plain 1-D unique, far cheaper than axis=0
+            # one parameter: a plain 1-D unique, far cheaper than axis=0
             uniq, inv = np.unique(PR[0], return_inverse=True)
             groups = [(np.flatnonzero(inv == g), uniq[g:g + 1]) for g in range(uniq.size)]
         else:
