@@ -237,3 +237,14 @@ def test_floquet_multipliers_both_paths(spread, N):
 def sla_expm(A):
     import scipy.linalg as sla
     return sla.expm(A)
+
+
+@needs_numba
+@pytest.mark.parametrize("N,m", [(7, 4), (20, 3), (33, 6)])
+def test_orbit_extrema_both_paths(N, m):
+    """The max and min of each state over an orbit (dense evaluation, parabolic refinement)."""
+    mesh, Xn, _ = _orbit(3, N, m, seed=N)
+    sol = per._Sol(mesh, Xn, 1.0, 0.0)
+    (amx, amn), (bmx, bmn) = _both(lambda: per._extrema(sol, m))
+    _close(amx, bmx, 1e-14)
+    _close(amn, bmn, 1e-14)

@@ -82,4 +82,5 @@ def warm_up():
     k.floquet_groups(P, 1e6)
     k.floquet_groups(P, 1.0)
     k.cluster_roots(np.ones(2 * n, complex), 2, n)
+    k.orbit_extrema(np.linspace(0.0, 1.0, N + 1), Xn, Lz, m, 8 * N)
     return time.process_time() - t0

@@ -93,6 +93,51 @@ def _lu_solve_vec(a, piv, b):
             s -= a[i, k] * b[k]
         b[i] = s / a[i, i]
 
+@_jit
+def _lu_augmented(M, k_n, piv):
+    """LU with partial pivoting of the leading ``k_n`` columns of ``M`` (k_n, k_n + r), the
+    trailing ``r`` columns eliminated along (one pass), then solved by back-substitution:
+    afterwards ``M[:, :k_n]`` holds L and U as :func:`_lu` leaves them and ``M[:, k_n:]`` the
+    solution. Returns (status, sign of det) as :func:`_lu`."""
+    w = M.shape[1]
+    sgn = 1.0
+    for k in range(k_n):
+        p = k
+        mx = abs(M[k, k])
+        for i in range(k + 1, k_n):
+            v = abs(M[i, k])
+            if v > mx:
+                mx = v
+                p = i
+        piv[k] = p
+        if M[p, k] == 0.0:
+            return 1, 0.0
+        if p != k:
+            sgn = -sgn
+            for c in range(w):
+                t = M[k, c]
+                M[k, c] = M[p, c]
+                M[p, c] = t
+        d = M[k, k]
+        if d < 0.0:
+            sgn = -sgn
+        inv = 1.0 / d
+        for i in range(k + 1, k_n):
+            l = M[i, k] * inv
+            M[i, k] = l
+            if l != 0.0:
+                for c in range(k + 1, w):
+                    M[i, c] -= l * M[k, c]
+    for i in range(k_n - 1, -1, -1):
+        inv = 1.0 / M[i, i]
+        for c in range(k_n, w):
+            s = M[i, c]
+            for q in range(i + 1, k_n):
+                s -= M[i, q] * M[q, c]
+            M[i, c] = s * inv
+    return 0, sgn
+
+
 # ------------------------------------------------------------------ collocation
 @_jit
 def colloc_points(Xn, Lz, m):
@@ -173,23 +218,28 @@ def _eliminate(A, dT, dp, rc, use_rc, cphase, row, N, m, n, growth_max):
     Bx = np.empty((2, N + 1, n))
     Bg = np.zeros((2, 2))
     sign_air = 1.0
+    M = np.empty((mn, mn + nr))
     for j in range(N):
         Lj = LU[j]
         Wj = WA[j]
         for r_ in range(mn):
             for c in range(mn):
-                Lj[r_, c] = A[j, r_, n + c]
+                M[r_, c] = A[j, r_, n + c]
             for c in range(n):
-                Wj[r_, c] = A[j, r_, c]
-            Wj[r_, n] = dT[j * mn + r_]
-            Wj[r_, n + 1] = dp[j * mn + r_]
+                M[r_, mn + c] = A[j, r_, c]
+            M[r_, mn + n] = dT[j * mn + r_]
+            M[r_, mn + n + 1] = dp[j * mn + r_]
             if use_rc:
-                Wj[r_, n + 2] = rc[j * mn + r_]
-        st, s = _lu(Lj, piv[j])
+                M[r_, mn + n + 2] = rc[j * mn + r_]
+        st, s = _lu_augmented(M, mn, piv[j])
         if st != 0:
             return 1, LU, piv, WA, cI, rI, Bx, Bg, 0.0
         sign_air *= s
-        _lu_solve_cols(Lj, piv[j], Wj)
+        for r_ in range(mn):
+            for c in range(mn):
+                Lj[r_, c] = M[r_, c]
+            for c in range(nr):
+                Wj[r_, c] = M[r_, mn + c]
         for r_ in range(mn):
             for c in range(n + 2):
                 v = abs(Wj[r_, c])
@@ -654,3 +704,54 @@ def cluster_roots(lam, G, n):
             im += np.arctan2(np.sin(da), np.cos(da))
         out[r] = np.exp((re / G) + 1j * (li[s] + im / G))
     return out
+
+
+# ------------------------------------------------------------------ orbit summaries
+@_jit
+def orbit_extrema(mesh, Xn, coef, m, k):
+    """Max and min of each state over the orbit (periodic._extrema): the piecewise polynomial
+    at ``k`` equally spaced times (basis values by Horner's scheme on ``coef``), the extreme
+    samples refined by a parabola through their neighbours."""
+    N = mesh.shape[0] - 1
+    n = Xn.shape[1]
+    X = np.zeros((k, n))
+    L = np.empty(m + 1)
+    j = 0
+    for q in range(k):
+        tau = q / k
+        while j < N - 1 and mesh[j + 1] <= tau:
+            j += 1
+        h = mesh[j + 1] - mesh[j]
+        s = (tau - mesh[j]) / h
+        for i in range(m + 1):
+            v = coef[0, i]
+            for c in range(1, coef.shape[0]):
+                v = v * s + coef[c, i]
+            L[i] = v
+        for c in range(n):
+            acc = 0.0
+            for i in range(m + 1):
+                acc += L[i] * Xn[j * m + i, c]
+            X[q, c] = acc
+    mx = np.empty(n)
+    mn = np.empty(n)
+    for c in range(n):
+        for side in range(2):
+            sgn = 1.0 if side == 0 else -1.0
+            ib = 0
+            best = sgn * X[0, c]
+            for q in range(1, k):
+                v = sgn * X[q, c]
+                if v > best:
+                    best = v
+                    ib = q
+            y0 = best
+            ym = sgn * X[(ib - 1) % k, c]
+            yp = sgn * X[(ib + 1) % k, c]
+            den = yp - 2 * y0 + ym
+            corr = (yp - ym) ** 2 / (8.0 * den) if den < 0 else 0.0
+            if side == 0:
+                mx[c] = y0 - corr
+            else:
+                mn[c] = -(y0 - corr)
+    return mx, mn

@@ -31,6 +31,7 @@ from dataclasses import replace
 from . import collocation as col
 from . import condensation as cnd
 from . import floquet as flq
+from . import _kernels as krn
 from ._common import ContinuationError, Status, fd_jacobian
 from .driver import ContinuationOptions, Crossing, Driver, Point, Problem, Run, join_runs, resolve_direction
 from .results import SpecialPoint, special_frame
@@ -543,6 +544,11 @@ def _extrema(sol, ncol):
     """Max and min of each state over the orbit (dense evaluation + parabolic refinement)."""
     N = sol.mesh.size - 1
     k = 8 * N
+    kn = krn.get()
+    if kn is not None:
+        return kn.orbit_extrema(np.ascontiguousarray(sol.mesh, dtype=float),
+                                np.ascontiguousarray(sol.Xn, dtype=float),
+                                col.basis(ncol)._coef, ncol, k)
     tau = np.arange(k) / k
     X = col.evaluate(sol.mesh, sol.Xn, tau, ncol)
     out = []
