@@ -153,7 +153,9 @@ class Crossing:
 
     ``psi(point) -> float``; ``a, b`` its values at the ends; ``sign_only``: only the sign of
     ``psi`` is meaningful (bisection instead of regula falsi); ``tol``: relative arclength
-    tolerance of the location.
+    tolerance of the location; ``warm``: the trial points may start Newton from their neighbour
+    (a regular point of the curve's system: not a branch point or another zero where the Newton
+    matrix is singular).
     """
 
     kind: str
@@ -162,6 +164,7 @@ class Crossing:
     b: float
     tol: float = 1e-10
     sign_only: bool = False
+    warm: bool = False
 
 
 class Problem:
@@ -401,7 +404,7 @@ class Driver:
         return math.sqrt(max(self.wdot(a, a, w), 0.0))
 
     def correct(self, zp, row, target=0.0, t_ref=None, J0=None, max_newton=None,
-                border_is_tangent=False):
+                border_is_tangent=False, z0=None):
         """Newton on ``[G(z); row.(z - zp) - target] = 0`` from ``zp``.
 
         Parameters
@@ -421,6 +424,9 @@ class Driver:
             ``row`` is ``w * t_ref``: the last factorisation also serves for the tangent and the
             problem data at the solution (otherwise they are computed from ``[J; w t]``, so that
             data such as a determinant sign always refer to the same kind of bordered matrix).
+        z0 : ndarray, optional
+            First iterate (default ``zp``): the equations, hence the solution, are those of
+            ``zp``; only the start differs.
 
         Returns
         -------
@@ -429,7 +435,7 @@ class Driver:
         pb = self.pb
         tol = self.o.newton_tol
         maxit = self.o.max_newton if max_newton is None else max_newton
-        z = np.array(zp, dtype=float)
+        z = np.array(zp if z0 is None else z0, dtype=float)
         J = J0 if pb.chord else None
         fresh = J is None
         last = np.inf
@@ -523,14 +529,27 @@ class Driver:
         self.pb.describe(P)
         return P
 
-    def step(self, A, ds):
-        """Pseudo-arclength step of length ``ds`` from ``A`` (a :class:`Point`)."""
+    def step(self, A, ds, near=None):
+        """Pseudo-arclength step of length ``ds`` from ``A`` (a :class:`Point`).
+
+        ``near``: an optional ``(Z, s)``, a point already on the branch at arclength ``s`` from
+        ``A`` (along ``A``'s tangent): Newton starts from ``Z``'s tangent predictor instead of
+        ``A``'s, for the same equations (the location of special points, whose trial points
+        close in on each other)."""
         # A fresh Jacobian at the predictor: quadratic convergence makes the iteration count a
         # reliable step-size signal, and at a branch point A's Jacobian is singular on the
         # hyperplane of the second branch.
         self.pb.prepare(A)
-        return self.correct(A.z + ds * A.t, self.pb.weights(A.z) * A.t, 0.0, t_ref=A.t,
-                            border_is_tangent=True)
+        w = self.pb.weights(A.z)
+        z0 = None
+        if near is not None:
+            # along Z's tangent onto the hyperplane of the step (unless the branch turned)
+            Z, s = near
+            dot = float(np.sum(w * A.t * Z.t))
+            if dot > 0.5:
+                z0 = Z.z + ((ds - s) / dot) * Z.t
+        return self.correct(A.z + ds * A.t, w * A.t, 0.0, t_ref=A.t, border_is_tangent=True,
+                            z0=z0)
 
     # ---------------------------------------------------------------- location
     def locate(self, A, B, c, first=False):
@@ -547,6 +566,7 @@ class Driver:
         """
         sa, sb = 0.0, self.wdot(A.t, B.z - A.z)
         fa, fb = c.a, c.b
+        Za, Zb = None, B          # the points at the bracket ends (A's predictor for sa = 0)
         best = None
         side = 0
         if first and c.sign_only:
@@ -563,7 +583,19 @@ class Driver:
                 s = sb - fb * (sb - sa) / (fb - fa)
                 if not (min(sa, sb) < s < max(sa, sb)):
                     s = 0.5 * (sa + sb)
-            Z, _ = self.step(A, s)
+            # Newton from the bracket end nearest in s (the trial points close in on the zero;
+            # B or a trial point on the far side), with A's tangent predictor as the fall-back.
+            # Only where the zero is a regular point (c.warm): at a branch point the Newton
+            # matrix is singular, and an iterate started next to it jumps off.
+            Z = None
+            if not c.warm:
+                pass
+            elif Zb is not None and abs(s - sb) < abs(s - sa):
+                Z, _ = self.step(A, s, near=(Zb, sb))
+            elif Za is not None:
+                Z, _ = self.step(A, s, near=(Za, sa))
+            if Z is None:
+                Z, _ = self.step(A, s)
             if Z is None and best is None:
                 s = 0.5 * (sa + sb)  # one retry at the midpoint before giving up
                 Z, _ = self.step(A, s)
@@ -577,12 +609,12 @@ class Driver:
                     or (not c.sign_only and abs(fs) <= 1e-10 * max(abs(c.a), abs(c.b)))):
                 break
             if np.sign(fs) == np.sign(fb):
-                sb, fb = s, fs
+                sb, fb, Zb = s, fs, Z
                 if side == -1:
                     fa *= 0.5
                 side = -1
             else:
-                sa, fa = s, fs
+                sa, fa, Za = s, fs, Z
                 if side == 1:
                     fb *= 0.5
                 side = 1
@@ -594,7 +626,7 @@ class Driver:
             a, b = self._event_value(A, ev), self._event_value(B, ev)
             if np.isfinite(a) and np.isfinite(b) and a * b < 0:
                 out.append(Crossing(ev.label, lambda P, ev=ev: self._event_value(P, ev), a, b,
-                                    tol=1e-12))
+                                    tol=1e-12, warm=True))
         return out
 
     def _event_value(self, P, ev):

@@ -184,7 +184,7 @@ class _EquilibriumProblem(DenseProblem):
         # branch): both the fold and the branch-point tests are degenerate there.
         skip = self.switching and first
         if "LP" in self.detect and not skip and A.t[n] * B.t[n] < 0:
-            out.append(Crossing("LP", lambda Z: Z.t[n], A.t[n], B.t[n], tol=1e-6))
+            out.append(Crossing("LP", lambda Z: Z.t[n], A.t[n], B.t[n], tol=1e-6, warm=True))
         a, b = A.data["bpdet"], B.data["bpdet"]
         if "BP" in self.detect and not skip and a * b < 0:
             out.append(Crossing("BP", lambda Z: float(np.linalg.det(np.vstack([Z.J, Z.t]))),
@@ -207,7 +207,7 @@ class _EquilibriumProblem(DenseProblem):
                     k = critical_pair(lam, itol)
                     return np.nan if k is None else float(lam[k].real)
 
-                out.append(Crossing("HB", psi, pa, pb, tol=1e-6))
+                out.append(Crossing("HB", psi, pa, pb, tol=1e-6, warm=True))
         return out
 
     def refine(self, c, Z, A, B):

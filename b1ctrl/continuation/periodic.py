@@ -381,7 +381,7 @@ class _PeriodicProblem(Problem):
         # near a homoclinic orbit) is not a fold
         fold = pA * pB < 0 and max(abs(pA), abs(pB)) > self.o["fold_tol"]
         if fold:
-            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB))
+            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB, warm=True))
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
         # (the trivial one shows it), which would give false PD/NS.
@@ -400,7 +400,7 @@ class _PeriodicProblem(Problem):
             a, b = self._test(A, kind, psi), self._test(B, kind, psi)
             if a * b < 0:
                 out.append(Crossing(kind, lambda Z, kind=kind, psi=psi: self._test(Z, kind, psi),
-                                    a, b))
+                                    a, b, warm=True))
         return out
 
     def _test(self, P, key, fn):
