@@ -248,3 +248,19 @@ def test_orbit_extrema_both_paths(N, m):
     (amx, amn), (bmx, bmn) = _both(lambda: per._extrema(sol, m))
     _close(amx, bmx, 1e-14)
     _close(amn, bmn, 1e-14)
+
+
+@needs_numba
+def test_condition_numbers_of_the_grouping():
+    """The grouping's 2-norm condition number (one-sided Jacobi) against numpy's, at any scale
+    of the entries (products of transfer matrices reach 1e+-130), and inf where singular."""
+    k = krn.get()
+    rng = np.random.default_rng(1)
+    for n in (2, 3, 5):
+        for _ in range(100):
+            A = (rng.standard_normal((n, n)) @ np.diag(10.0 ** rng.uniform(-3, 3, n))
+                 @ rng.standard_normal((n, n)) * 10.0 ** rng.uniform(-150, 150))
+            c = np.linalg.cond(A)
+            assert abs(k._cond2(A) - c) <= 1e-8 * c
+    assert k._cond2(np.zeros((3, 3))) == np.inf
+    assert k._cond2(np.array([[1.0, np.nan], [0.0, 1.0]])) == np.inf

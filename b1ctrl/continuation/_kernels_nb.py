@@ -613,32 +613,103 @@ def struct_solve(LU, piv, WA, cI, rI, yc, rc_known, rhs, PAN, PPIV, LB, FLU, FPI
 # ------------------------------------------------------------------ Floquet multipliers
 @_jit
 def _cond2(C):
-    """2-norm condition number, inf where not finite or singular (as floquet._conds)."""
+    """2-norm condition number, inf where not finite or singular (as floquet._conds), from the
+    singular values by one-sided Jacobi rotations (Hestenes; relative accuracy, small n)."""
+    n = C.shape[0]
     for v in C.ravel():
         if not np.isfinite(v):
             return np.inf
-    s = np.linalg.svd(C)[1]
-    if not (s[-1] > 0.0):
+    big = 0.0
+    for v in C.ravel():
+        big = max(big, abs(v))
+    if big == 0.0:
         return np.inf
-    c = s[0] / s[-1]
+    U = C / big            # the condition number is scale-free; no overflow in the sums below
+    for sweep in range(60):
+        off = 0.0
+        for i in range(n - 1):
+            for j in range(i + 1, n):
+                a = 0.0
+                b = 0.0
+                g = 0.0
+                for k in range(n):
+                    a += U[k, i] * U[k, i]
+                    b += U[k, j] * U[k, j]
+                    g += U[k, i] * U[k, j]
+                ab = np.sqrt(a) * np.sqrt(b)
+                if g == 0.0 or abs(g) <= 1e-15 * ab:
+                    continue
+                off = max(off, abs(g) / ab)
+                zeta = (b - a) / (2.0 * g)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / np.sqrt(1.0 + t * t)
+                sn = cs * t
+                for k in range(n):
+                    ui = U[k, i]
+                    uj = U[k, j]
+                    U[k, i] = cs * ui - sn * uj
+                    U[k, j] = sn * ui + cs * uj
+        if off <= 1e-15:
+            break
+    smax = 0.0
+    smin = np.inf
+    for i in range(n):
+        sv = 0.0
+        for k in range(n):
+            sv += U[k, i] * U[k, i]
+        sv = np.sqrt(sv)
+        smax = max(smax, sv)
+        smin = min(smin, sv)
+    if not (smin > 0.0):
+        return np.inf
+    c = smax / smin
     return c if c >= 0.0 else np.inf
+
+
+@_jit
+def _mm_into(out, A, B):
+    """out = A @ B for small square matrices (plain loops: no BLAS binding or array
+    assignment machinery to compile); ``out`` must not overlap ``A`` or ``B``."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.0
+        for k in range(n):
+            a = A[i, k]
+            for j in range(n):
+                out[i, j] += a * B[k, j]
+
+
+@_jit
+def _copy_into(out, A):
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = A[i, j]
 
 
 @_jit
 def _monodromy(P):
     """floquet.monodromy: pairwise products, the later interval on the left."""
-    Q = P.copy()
-    k = Q.shape[0]
+    N, n, _ = P.shape
+    Q = np.empty((N, n, n))
+    for g in range(N):
+        _copy_into(Q[g], P[g])
+    tmp = np.empty((n, n))
+    k = N
     while k > 1:
         h = k // 2
         for i in range(h):
-            Q[i] = Q[2 * i + 1] @ Q[2 * i]
+            _mm_into(tmp, Q[2 * i + 1], Q[2 * i])
+            _copy_into(Q[i], tmp)
         if k % 2:
-            Q[h] = Q[k - 1]
+            _copy_into(Q[h], Q[k - 1])
             k = h + 1
         else:
             k = h
-    return Q[0].copy()
+    M = np.empty((n, n))
+    _copy_into(M, Q[0])
+    return M
 
 
 @_jit
@@ -649,22 +720,27 @@ def floquet_groups(P, cond_max):
     M = _monodromy(P)
     if _cond2(M) <= cond_max:
         out = np.empty((1, n, n))
-        out[0] = M
+        _copy_into(out[0], M)
         return out
     groups = np.empty((N, n, n))
     G = 0
-    Q = P[0].copy()
+    Q = np.empty((n, n))
+    C = np.empty((n, n))
+    _copy_into(Q, P[0])
     for j in range(1, N):
-        C = P[j] @ Q
+        _mm_into(C, P[j], Q)
         if _cond2(C) > cond_max:
-            groups[G] = Q
+            _copy_into(groups[G], Q)
             G += 1
-            Q = P[j].copy()
+            _copy_into(Q, P[j])
         else:
-            Q = C
-    groups[G] = Q
+            _copy_into(Q, C)
+    _copy_into(groups[G], Q)
     G += 1
-    return groups[:G].copy()
+    out = np.empty((G, n, n))
+    for g in range(G):
+        _copy_into(out[g], groups[g])
+    return out
 
 
 @_jit
