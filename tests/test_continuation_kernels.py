@@ -264,3 +264,13 @@ def test_condition_numbers_of_the_grouping():
             assert abs(k._cond2(A) - c) <= 1e-8 * c
     assert k._cond2(np.zeros((3, 3))) == np.inf
     assert k._cond2(np.array([[1.0, np.nan], [0.0, 1.0]])) == np.inf
+
+
+@needs_numba
+def test_difference_jacobian_both_paths():
+    """The central-difference Jacobian of ODEFunction: the same perturbed states and quotients
+    on both paths, so the same numbers (to the last bit)."""
+    X = np.random.default_rng(4).standard_normal((3, 17)) * [[1.0], [30.0], [0.01]]
+    fun = col.ODEFunction(_lorenz, 3, vectorized=True)
+    a, b = _both(lambda: fun.jacobian(X, 28.0))
+    assert a.shape == b.shape == (17, 3, 3) and np.array_equal(a, b)

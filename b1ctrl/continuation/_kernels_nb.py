@@ -831,3 +831,42 @@ def orbit_extrema(mesh, Xn, coef, m, k):
             else:
                 mn[c] = -(y0 - corr)
     return mx, mn
+
+
+# ------------------------------------------------------------------ difference Jacobian
+@_jit
+def fd_points(X, rel):
+    """The states of a central-difference Jacobian (collocation.ODEFunction.jacobian): for
+    every point ``X[:, i]`` and direction ``d`` the points ``X +- h e_d``,
+    ``h = rel * max(1, |X|)``, as columns ``[plus (d, i) | minus (d, i)]`` -> (n, 2 n k), h."""
+    n, k = X.shape
+    h = np.empty((n, k))
+    out = np.empty((n, 2 * n * k))
+    for c in range(n):
+        for i in range(k):
+            h[c, i] = rel * max(1.0, abs(X[c, i]))
+    for c in range(n):
+        for d in range(n):
+            for i in range(k):
+                col = d * k + i
+                v = X[c, i]
+                if c == d:
+                    out[c, col] = v + h[d, i]
+                    out[c, n * k + col] = v - h[d, i]
+                else:
+                    out[c, col] = v + 0.0
+                    out[c, n * k + col] = v - 0.0
+    return out, h
+
+
+@_jit
+def fd_jacobian(F2, h):
+    """``J[i, c, d] = (F+[c, (d, i)] - F-[c, (d, i)]) / (2 h[d, i])`` from :func:`fd_points`."""
+    n, k = h.shape
+    J = np.empty((k, n, n))
+    for c in range(n):
+        for d in range(n):
+            for i in range(k):
+                col = d * k + i
+                J[i, c, d] = (F2[c, col] - F2[c, n * k + col]) / (2.0 * h[d, i])
+    return J

@@ -178,6 +178,10 @@ class ODEFunction:
                 raise ContinuationError(f"jac returned shape {J.shape}, expected {(k, n, n)}")
             return J
         # central differences, all n perturbations of all k points in one call
+        kn = krn.get()
+        if kn is not None:          # the same points and quotients, in compiled loops
+            Xpm, h = kn.fd_points(np.ascontiguousarray(X), 6e-6)
+            return kn.fd_jacobian(np.ascontiguousarray(self(Xpm, p), dtype=float), h)
         h = 6e-6 * np.maximum(1.0, np.abs(X))                # (n, k), ~eps^(1/3)
         E = np.eye(n)[:, :, None] * h[None, :, :]            # (n_comp, n_dir, k)
         Xp = (X[:, None, :] + E).reshape(n, n * k)
