@@ -107,9 +107,19 @@ def special_frame(points, columns, floats=("p", "period", "l1", "omega")):
     -------
     pandas.DataFrame
     """
-    df = pd.DataFrame([{c: getattr(s, c) for c in columns} for s in points], columns=columns)
     cast = {c: float for c in floats if c in columns}
-    return df.astype(cast) if cast else df
+    if not points:
+        df = pd.DataFrame([], columns=columns)
+        return df.astype(cast) if cast else df
+    # column by column (a dict of lists builds faster than a list of row dicts), the float
+    # columns cast as they are built
+    data = {}
+    for c in columns:
+        vals = [getattr(s, c) for s in points]
+        if c in cast:
+            vals = np.asarray(vals, dtype=float)
+        data[c] = vals
+    return pd.DataFrame(data, columns=columns)
 
 
 @dataclass
