@@ -265,9 +265,7 @@ def node_weights(mesh, ncol):
     B = basis(ncol)
     N = mesh.size - 1
     h = np.diff(mesh)
-    W = np.zeros(N * B.m + 1)
-    np.add.at(W, _interval_nodes(N, B.m), h[:, None] * B.wnode[None, :])
-    return W
+    return _scatter_intervals(h[:, None] * B.wnode[None, :], N, B.m)
 
 
 def phase_row(mesh, Xref, ncol):
@@ -283,9 +281,17 @@ def phase_row(mesh, Xref, ncol):
     Xj = Xref[_interval_nodes(N, m)]
     dX = np.einsum("ki,jic->jkc", B.Dz, Xj)          # h_j cancels against the quadrature h_j
     coef = np.einsum("k,ki,jkc->jic", B.w, B.Lz, dX)  # (N, m+1, n)
-    c = np.zeros((N * m + 1, Xref.shape[1]))
-    np.add.at(c, _interval_nodes(N, m), coef)
-    return c
+    return _scatter_intervals(coef, N, m)
+
+
+def _scatter_intervals(v, N, m):
+    """Sum per-interval node values ``v (N, m+1, ...)`` onto the global nodes (neighbouring
+    intervals share their end node): ``np.add.at`` on the interval nodes, without its cost.
+    Each shared node gets its two terms in one addition, the same sum in either order."""
+    out = np.zeros((N * m + 1,) + v.shape[2:])
+    out[:N * m].reshape((N, m) + v.shape[2:])[...] = v[:, :m]
+    out[m::m] += v[:, m]
+    return out
 
 
 @lru_cache(maxsize=32)
