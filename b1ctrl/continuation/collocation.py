@@ -19,6 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import _kernels as krn
 from ._common import ContinuationError, broadcasts
 
 __all__ = [
@@ -177,6 +178,10 @@ class ODEFunction:
                 raise ContinuationError(f"jac returned shape {J.shape}, expected {(k, n, n)}")
             return J
         # central differences, all n perturbations of all k points in one call
+        kn = krn.get()
+        if kn is not None:          # the same points and quotients, in compiled loops
+            Xpm, h = kn.fd_points(np.ascontiguousarray(X), 6e-6)
+            return kn.fd_jacobian(np.ascontiguousarray(self(Xpm, p), dtype=float), h)
         h = 6e-6 * np.maximum(1.0, np.abs(X))                # (n, k), ~eps^(1/3)
         E = np.eye(n)[:, :, None] * h[None, :, :]            # (n_comp, n_dir, k)
         Xp = (X[:, None, :] + E).reshape(n, n * k)
@@ -260,9 +265,7 @@ def node_weights(mesh, ncol):
     B = basis(ncol)
     N = mesh.size - 1
     h = np.diff(mesh)
-    W = np.zeros(N * B.m + 1)
-    np.add.at(W, _interval_nodes(N, B.m), h[:, None] * B.wnode[None, :])
-    return W
+    return _scatter_intervals(h[:, None] * B.wnode[None, :], N, B.m)
 
 
 def phase_row(mesh, Xref, ncol):
@@ -278,9 +281,17 @@ def phase_row(mesh, Xref, ncol):
     Xj = Xref[_interval_nodes(N, m)]
     dX = np.einsum("ki,jic->jkc", B.Dz, Xj)          # h_j cancels against the quadrature h_j
     coef = np.einsum("k,ki,jkc->jic", B.w, B.Lz, dX)  # (N, m+1, n)
-    c = np.zeros((N * m + 1, Xref.shape[1]))
-    np.add.at(c, _interval_nodes(N, m), coef)
-    return c
+    return _scatter_intervals(coef, N, m)
+
+
+def _scatter_intervals(v, N, m):
+    """Sum per-interval node values ``v (N, m+1, ...)`` onto the global nodes (neighbouring
+    intervals share their end node): ``np.add.at`` on the interval nodes, without its cost.
+    Each shared node gets its two terms in one addition, the same sum in either order."""
+    out = np.zeros((N * m + 1,) + v.shape[2:])
+    out[:N * m].reshape((N, m) + v.shape[2:])[...] = v[:, :m]
+    out[m::m] += v[:, m]
+    return out
 
 
 @lru_cache(maxsize=32)
@@ -324,6 +335,10 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     N = mesh.size - 1
     n = Xn.shape[1]
     h = np.diff(mesh)
+    k = krn.get()
+    if k is not None:
+        return _assemble_compiled(k, fun, B, h, np.ascontiguousarray(Xn, dtype=float), T, p,
+                                  need_jac)
     Xj = Xn[_interval_nodes(N, m)]
     Xc = B.Lz @ Xj                    # (N, m, n): batched products, cheaper than einsum here
     dXc = B.Dz @ Xj
@@ -344,6 +359,27 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     Fp = fun.dfdp(Xcol, p).T.reshape(N, m, n)
     dp = (-hT * Fp).ravel()
     return r, blocks, dT, dp, Fc
+
+
+def _assemble_compiled(k, fun, B, h, Xn, T, p, need_jac):
+    """:func:`assemble` with the per-point products in compiled loops (:mod:`._kernels`); the
+    user's ``f`` (and Jacobian) are called exactly as on the numpy path."""
+    m = B.m
+    N, n = h.size, Xn.shape[1]
+    Xcol = k.colloc_points(Xn, B.Lz, m)
+    F = fun(Xcol, p)
+    if not np.all(np.isfinite(F)):
+        raise FloatingPointError("f returned non-finite values on the orbit")
+    F = np.ascontiguousarray(F)
+    T = float(T)
+    if not need_jac:
+        r, _, _, _ = k.colloc_blocks(Xn, F, np.empty((0, n, n)), F, h, T, B.Lz, B.Dz, m,
+                                       False)
+        return r, None, None, None, F.T.reshape(N, m, n)
+    A = np.ascontiguousarray(fun.jacobian(Xcol, p, F), dtype=float)
+    Fp = np.ascontiguousarray(fun.dfdp(Xcol, p), dtype=float)
+    r, blocks, dT, dp = k.colloc_blocks(Xn, F, A, Fp, h, T, B.Lz, B.Dz, m, True)
+    return r, blocks, dT, dp, F.T.reshape(N, m, n)
 
 
 def interval_error_monitor(mesh, Xn, ncol):

@@ -31,6 +31,7 @@ from dataclasses import replace
 from . import collocation as col
 from . import condensation as cnd
 from . import floquet as flq
+from . import _kernels as krn
 from ._common import ContinuationError, Status, fd_jacobian
 from .driver import ContinuationOptions, Crossing, Driver, Point, Problem, Run, join_runs, resolve_direction
 from .results import SpecialPoint, special_frame
@@ -380,12 +381,12 @@ class _PeriodicProblem(Problem):
         # near a homoclinic orbit) is not a fold
         fold = pA * pB < 0 and max(abs(pA), abs(pB)) > self.o["fold_tol"]
         if fold:
-            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB))
+            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB, warm=True))
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
         # (the trivial one shows it), which would give false PD/NS.
-        trust = max(_nontrivial(self.mu(A))[1],
-                    _nontrivial(self.mu(B))[1]) <= self.o["floquet_tol"]
+        trust = max(self._test(A, "terr", _trivial_error),
+                    self._test(B, "terr", _trivial_error)) <= self.o["floquet_tol"]
         if not trust:
             return out
         if fold:
@@ -396,10 +397,21 @@ class _PeriodicProblem(Problem):
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
         for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
-            a, b = psi(self.mu(A)), psi(self.mu(B))
+            a, b = self._test(A, kind, psi), self._test(B, kind, psi)
             if a * b < 0:
-                out.append(Crossing(kind, lambda Z, psi=psi: psi(self.mu(Z)), a, b))
+                out.append(Crossing(kind, lambda Z, kind=kind, psi=psi: self._test(Z, kind, psi),
+                                    a, b, warm=True))
         return out
+
+    def _test(self, P, key, fn):
+        """``fn(mu)`` at ``P``, computed once per point (a step's end is the next one's start)."""
+        mu = self.mu(P)
+        cache = P.data.get("tests")
+        if cache is None or cache[0] is not mu:      # (a copied point may share P.data's items)
+            cache = P.data["tests"] = (mu, {})
+        if key not in cache[1]:
+            cache[1][key] = fn(mu)
+        return cache[1][key]
 
     def refine(self, c, Z, A, B):
         if c.kind in ("PD", "NS"):
@@ -498,6 +510,10 @@ def _nontrivial(mu):
     return np.delete(mu, k), abs(mu[k] - 1.0)
 
 
+def _trivial_error(mu):
+    return _nontrivial(mu)[1]
+
+
 def _psi_pd(mu):
     nt, _ = _nontrivial(mu)
     return float(np.real(np.prod((1.0 + nt) / (1.0 + np.abs(nt)))))
@@ -528,6 +544,11 @@ def _extrema(sol, ncol):
     """Max and min of each state over the orbit (dense evaluation + parabolic refinement)."""
     N = sol.mesh.size - 1
     k = 8 * N
+    kn = krn.get()
+    if kn is not None:
+        return kn.orbit_extrema(np.ascontiguousarray(sol.mesh, dtype=float),
+                                np.ascontiguousarray(sol.Xn, dtype=float),
+                                col.basis(ncol)._coef, ncol, k)
     tau = np.arange(k) / k
     X = col.evaluate(sol.mesh, sol.Xn, tau, ncol)
     out = []
@@ -689,7 +710,10 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     direction : {'both', 'forward', 'backward', 1, -1}, optional
         For an orbit start (default 'both'): which side(s) of ``p0`` to follow ('forward' or
         1: increasing p). Hopf and PD starts follow the new branch away from the bifurcation
-        (default 'forward'; 'both' is not meaningful there and is read as 'forward').
+        (default 'forward'; 'both' is not meaningful there and is read as 'forward'). A BP
+        switch follows the new branch both ways by default; 'forward' starts it along the
+        second null direction with its p component positive (where it has none, as at a
+        symmetry-breaking pitchfork: its largest component), as for equilibria.
     detect : bool
         Detect and locate LPC/PD/NS/BP.
     mesh_tol : float
@@ -923,6 +947,11 @@ def _switch_at_bp(parent, row, setup, o, ncol, order):
         # exactly singular in floating point: the null vector from a dense SVD
         v = np.linalg.svd(A.toarray())[2][-1]
     t2 = v / math.sqrt(v @ (pb.w * v))
+    # 'forward' as for an equilibrium branch switched onto: a positive p component, or the
+    # largest component positive where it has none
+    ref = t2[-1] if abs(t2[-1]) > 1e-12 else t2[np.argmax(np.abs(t2))]
+    if ref < 0:
+        t2 = -t2
     eps = o["amplitude"] * max(1.0, float(np.max(np.abs(X0))))
     names = parent.state_names
     reason = ""
