@@ -289,8 +289,9 @@ def periodic_structure(m, ntst=30, probe=LCO_PROBE, max_points_probe=70):
     * The large-LCO probe: a simulation at ``alpha_com = probe`` from the trim with alpha raised by
       8 deg; if it settles on an LCO (alpha swing > 3 deg over the last 30 s), that orbit is continued
       by the engine (``periodic(..., orbit=...)``, both directions, ``max_points_probe`` steps each; an
-      isola is traversed repeatedly, so folds are merged to 0.01 deg). The bistable window is
-      ``[lowest fold, min(highest stable orbit, Hopf)]``: stable trims and a stable large LCO coexist.
+      isola is traversed repeatedly, so folds are merged to 0.01 deg). The bistable window is the
+      widest run of consecutive stable orbits of amplitude >= 3 deg, clipped at the Hopf point: stable
+      trims and a stable large LCO coexist there.
     """
     import time
 
@@ -301,7 +302,7 @@ def periodic_structure(m, ntst=30, probe=LCO_PROBE, max_points_probe=70):
     cl = closed_loop(m["acs"]["C2"], "scas-c0", schedule=m["schedule"])
     t0 = time.perf_counter()
     st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(-10.0, 25.0), label="C2+SCAS-C0"),
-                         periodic=True, pd_depth=0, ntst=ntst, po_p_window_deg=(-10.0, 30.0))
+                         periodic=True, pd_depth=0, ntst=ntst, po_p_window_deg=(-10.0, 30.0), period_max=30.0)
     sp = [s for s in st.special_points() if s["branch"] != "equilibrium" and -10 <= s["cp"] <= 20]
     hop = {"LPC": sorted(s["cp"] for s in sp if s["type"] == "LPC"), "PD": sorted(s["cp"] for s in sp if s["type"] == "PD"),
            "changes": sorted(((s["type"], s["cp"]) for s in sp if s["type"] in ("LPC", "PD", "NS")), key=lambda v: v[1]),
@@ -337,10 +338,17 @@ def periodic_structure(m, ntst=30, probe=LCO_PROBE, max_points_probe=70):
             pts = br.points
             cp = np.degrees(pts["p"].to_numpy())
             stab = pts["stable"].to_numpy(dtype=bool)
+            amp = np.degrees(pts["max_alpha"].to_numpy() - pts["min_alpha"].to_numpy())
             h = hopf_point(m)
-            if big["LPC"] and stab.any():
-                hi = float(cp[stab].max()) if h is None else min(float(cp[stab].max()), h[0])
-                big["bistable_window"] = (big["LPC"][0], hi)
+            # the widest run of consecutive stable large orbits (>= 3 deg), clipped at the Hopf point: there
+            # a stable large LCO and the stable trim coexist (between the isola's PDs its orbits are unstable)
+            idx = np.flatnonzero(stab & (amp >= 3.0))
+            for run in (np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if idx.size else []):
+                lo = float(cp[run].min())
+                hi = float(cp[run].max()) if h is None else min(float(cp[run].max()), h[0])
+                w = big["bistable_window"]
+                if hi > lo and (w is None or hi - lo > w[1] - w[0]):
+                    big["bistable_window"] = (lo, hi)
         except Exception as exc:  # noqa: BLE001 - a failed probe is reported, not fatal
             big["status"] = f"continuation failed: {exc}"
     else:

@@ -673,8 +673,8 @@ def softer_c2_study(report=None, data=None, c2=None, margin=None, t_end=300.0):
     t0 = time.perf_counter()
     lo, hi = _closed_loop_window(fleet)
     st = run_bifurcation(closed_loop_problem(cl, cp_range_deg=(lo, hi), label=f"{ac.config}+SCAS-C0"),
-                         periodic=True, pd_depth=1, po_p_window_deg=(lo, hi + BEYOND_ENVELOPE_DEG),
-                         period_max=PERIOD_MAX_S)
+                         periodic=True, pd_depth=0, po_p_window_deg=(lo, hi + BEYOND_ENVELOPE_DEG),
+                         period_max=PERIOD_MAX_S)   # PDs reported, not switched: the shipped C2 study switches them
     secs = time.perf_counter() - t0
     rows = [{"type": TYPE_NAMES.get(s["type"], s["type"]), "alpha_com_deg": s["cp"], "alpha_deg": s["alpha_deg"],
              "l1": s["l1"], "branch": s["branch"]} for s in st.special_points()]
