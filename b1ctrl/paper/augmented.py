@@ -228,8 +228,9 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     return df, time.perf_counter() - t0, ramp
 
 
-#: Length of the Fig. 20 runs, s.
-FIG20_T_S = 300.0
+#: Length of the Fig. 20 runs, s: the outside start overshoots the large LCO and needs 400-500 s to settle
+#: on it (measured at 13.1 deg: still decaying at 300 s, steady from 450 s to 900 s).
+FIG20_T_S = 600.0
 
 #: Orbits of at least this amplitude (max - min alpha, deg) form the "large LCO" of Table 5.
 LARGE_LCO_DEG = 3.0
@@ -398,7 +399,7 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
             continue
         c_cmd, x0 = start
         key = f"C {where} ({c_cmd:.2f} deg)"
-        # 300 s also in quick mode: the outside start needs ~150 s to settle on the large LCO
+        # the same length in quick mode: the outside start needs several hundred seconds to settle
         runs[key] = simulate(cl, alpha_com_deg=c_cmd, t_end=FIG20_T_S, x0=x0).to_pandas()
         end, lo_, hi_ = _verdict(runs[key], FIG20_T_S)
         fig20.append({"start": where, "factor": factor, "alpha_com_deg": c_cmd, "alpha0_deg": math.degrees(x0[0]),

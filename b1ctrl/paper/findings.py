@@ -487,7 +487,7 @@ def _c2_structure(st, large_deg=3.0):
     lab0 = "LCO from HB1"
     loss = next((s for s in sorted((s for s in sp if s["branch"] == lab0 and s["type"] in ("LPC", "PD", "NS")),
                                    key=lambda s: abs(s["cp"] - first["cp"]) if first else 0)), None)
-    fams, window = [], None
+    fams, stable_big = [], []
     for lab, po, parent in st.periodic:
         if "/ PD" in lab:
             continue
@@ -496,17 +496,21 @@ def _c2_structure(st, large_deg=3.0):
         stab = df["stable"].to_numpy(bool)
         if not (stab & (amp >= large_deg)).any():
             continue
-        # the bistable window: the widest run of consecutive stable large orbits, clipped at the first Hopf
-        idx = np.flatnonzero(stab & (amp >= large_deg))
-        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
-            cp_run = df["cp"].to_numpy()[run]
-            lo = float(cp_run.min())
-            hi = float(cp_run.max()) if first is None else min(float(cp_run.max()), first["cp"])
-            if hi > lo and (window is None or hi - lo > window[1] - window[0]):
-                window = (lo, hi)
+        stable_big.extend(df["cp"].to_numpy()[stab & (amp >= large_deg)].tolist())
         lpc = sorted(s["cp"] for s in sp if s["branch"] == lab and s["type"] == "LPC")
         pdp = sorted(s["cp"] for s in sp if s["branch"] == lab and s["type"] == "PD")
-        fams.append((lab, parent, lpc, pdp, str(po.status)))
+        pd2 = distinct_values([s["cp"] for s in sp if s["branch"].startswith(lab + " / PD") and s["type"] == "PD"], 3)
+        fams.append((lab, parent, lpc, pdp, str(po.status), pd2))
+    # the bistable window: the widest cluster of alpha_com where some stable large orbit exists (orbits at
+    # most 0.5 deg apart; the branch tables are not ordered in alpha_com), clipped at the first Hopf point
+    window = None
+    cps = np.sort(np.asarray(stable_big, dtype=float))
+    if cps.size:
+        for grp in np.split(cps, np.flatnonzero(np.diff(cps) > 0.5) + 1):
+            lo = float(grp.min())
+            hi = float(grp.max()) if first is None else min(float(grp.max()), first["cp"])
+            if hi > lo and (window is None or hi - lo > window[1] - window[0]):
+                window = (lo, hi)
     parts = []
     if first is not None:
         parts.append(f"supercritical Hopf at {fmt_number(first['cp'], 3)} deg (l1 = {fmt_number(first['l1'], 3)})"
@@ -514,23 +518,26 @@ def _c2_structure(st, large_deg=3.0):
     if loss is not None:
         parts.append(f"its LCO loses stability at a {TYPE_NAMES.get(loss['type'], loss['type']).lower()} at "
                      f"{fmt_number(loss['cp'], 3)} deg ({loss['cp'] - first['cp']:+.3f} deg)")
-    for lab, parent, lpc, pdp, status in fams:
+    for lab, parent, lpc, pdp, status, pd2 in fams:
         kind = "an isola (closed branch, not connected to a Hopf point)" if (parent == "orbit" and "closed" in status) \
             else f"'{lab}'"
         parts.append(f"a stable large LCO (amplitude >= {large_deg:g} deg) on {kind}, periodic folds at "
                      + (", ".join(fmt_number(v, 3) for v in lpc) or "none") + " deg and period doublings at "
-                     + (", ".join(fmt_number(v, 3) for v in pdp) or "none") + " deg")
+                     + (", ".join(fmt_number(v, 3) for v in pdp) or "none") + " deg"
+                     + (" (on its period-2 branches: " + ", ".join(fmt_number(v, 3) for v in pd2) + " deg)" if pd2 else ""))
     if window is not None:
         parts.append(f"stable trims and the stable large LCO coexist for alpha_com {fmt_number(window[0], 2)}-"
                      f"{fmt_number(window[1], 2)} deg ({fmt_number(window[1] - window[0], 2)} deg wide, the widest "
                      "stretch of stable large orbits; paper 11.71-15.05)")
+    n_pd = len(distinct_values([v for f in fams for v in list(f[3]) + list(f[5])], 2))
     holds = bool(first is not None and first["l1"] < 0 and window is not None and window[1] - window[0] >= 2.0
-                 and sum(len(f[3]) for f in fams) >= 2)
+                 and n_pd >= 2)
     return Finding("c2_structure", "C2+SCAS-C0 (Table 5 structure): " + "; ".join(parts) + ".", holds,
                    "scas_c0.studies['C2'] special points and period-1 branches (stable, amplitude)",
                    {"hopf_deg": None if first is None else first["cp"], "loss": None if loss is None else
                     (loss["type"], loss["cp"]), "bistable_window_deg": window,
-                    "families": [{"label": f[0], "LPC": f[2], "PD": f[3]} for f in fams]})
+                    "families": [{"label": f[0], "LPC": f[2], "PD": f[3], "PD_period2": f[5]} for f in fams],
+                    "n_period_doublings": n_pd})
 
 
 def _close(a, b, tol):
