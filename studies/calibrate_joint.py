@@ -35,6 +35,14 @@ jig constants, and calibrate_joint_params.json; deterministic: least squares fro
 the calibrate_rigid start, no random numbers), ``--check`` to only measure the shipped data, and
 ``--check [--periodic] --params FILE`` to measure a candidate (tables built in a temporary directory;
 ``studies/calibrate_joint_params_lco.json`` is the Sec. 10 candidate).
+
+Sec. 11 options (docs/elastic_coupling.md): a parameter file may carry its own ``h_knots_deg`` (a finer
+knot set, ``--insert-knots``), ``table_step_deg`` (breakpoint spacing of the written aero_rigid.csv,
+``--table-step``), ``modes`` (the 36 mode-shape parameters of calibrate_elastic, fitted with
+``--fit-modes`` jointly with the rigid parameters) and ``options`` (``--below-margin``, ``--hopf-scale``,
+``--above-from``, ``--re-sp-term``), so a refit from it uses the same residuals. ``--check`` also reports
+the closed-loop twins of the rigid table (:func:`closed_loop_twins`), a lower bound on the C2 + SCAS-C0
+Hopf that no elastic data can beat. ``studies/calibrate_joint_params_hopf.json`` is the Sec. 11 candidate.
 """
 from __future__ import annotations
 
@@ -90,6 +98,54 @@ SLOPE_GRID = np.arange(-10.0, 20.0 + 1e-9, 0.05)
 # (CM_q within 10 % of the strip model's -19.7 /rad, the consistency tests/test_strip.py checks)
 LB = np.concatenate([np.full(H_KNOTS.size, -20.0), [-1.2, -0.2, 0.3], [-21.5]])
 UB = np.concatenate([np.full(H_KNOTS.size, 2.0), [-0.2, 0.2, 1.0], [-18.0]])
+TABLE_STEP = 0.5  # deg, breakpoint spacing of the written aero_rigid.csv (calibrate_rigid.GRID)
+# Options of the joint fit (docs/elastic_coupling.md Sec. 11). The defaults reproduce the Sec. 9 / 10 fits;
+# a parameter file may override the knot set and the table spacing, and may carry mode-shape values.
+OPTS = {
+    "fit_modes": False,  # also free the 36 mode-shape parameters of calibrate_elastic (strip description)
+    "modes": None,  # stored mode-shape parameters (calibrate_elastic.pack order) or None: the shipped description
+    "below_margin": MARGIN_BELOW,  # 1/s, every C2 + SCAS-C0 mode Re <= -margin below HOPF - 0.25 deg
+    "hopf_scale": None,  # deg: residual (Hopf - HOPF) / scale (None: the Re_sp(HOPF) -> 0 residual only)
+    "above_from": HOPF + 0.5,  # deg: the slow closed-loop roots unstable from here to 20 deg (no second Hopf)
+    "re_sp_term": None,  # the Re_sp(15.05) -> 0 residual: None = on unless hopf_scale is set; True / False forces it
+}
+
+
+_DEFAULT_OPTS = dict(OPTS)
+
+
+def configure(meta=None, **opts):
+    """Knot set, table spacing and mode values of a parameter file (``meta``), plus fit options.
+
+    A file without ``h_knots_deg`` / ``table_step_deg`` / ``modes`` keeps the module defaults, so the
+    Sec. 9 / Sec. 10 parameter files give the tables they gave before."""
+    global H_KNOTS, LB, UB, TABLE_STEP
+    meta = {} if meta is None else meta
+    H_KNOTS = np.asarray(meta.get("h_knots_deg", H_KNOTS), dtype=float)
+    TABLE_STEP = float(meta.get("table_step_deg", TABLE_STEP))
+    cr.GRID = np.round(np.arange(-10.0, 20.0 + 1e-9, TABLE_STEP), 9)
+    LB = np.concatenate([np.full(H_KNOTS.size, -20.0), [-1.2, -0.2, 0.3], [-21.5]])
+    UB = np.concatenate([np.full(H_KNOTS.size, 2.0), [-0.2, 0.2, 1.0], [-18.0]])
+    if meta.get("modes") is not None:
+        OPTS["modes"] = np.asarray(meta["modes"], dtype=float)
+    OPTS.update({k: v for k, v in opts.items() if v is not None})
+
+
+def _description(modes):
+    """The shipped strip description, with ``modes`` (calibrate_elastic.pack order) if given."""
+    import calibrate_elastic as ce
+
+    desc = strip.load_description(default_data_dir() / "b1_description.json")
+    return desc if modes is None else ce.unpack(desc, np.asarray(modes, dtype=float))
+
+
+def split_params(x):
+    """(rigid design parameters, mode values or None) of a fit vector."""
+    nr = H_KNOTS.size + 4
+    x = np.asarray(x, dtype=float)
+    if OPTS["fit_modes"]:
+        return x[:nr], x[nr:]
+    return x[:nr], OPTS["modes"]
 
 
 def initial_params():
@@ -100,12 +156,16 @@ def initial_params():
 
 
 def build(params, tmp: Path, desc=None):
-    """Data directory with the rigid table of ``params`` and the strip coefficients (jig at the new A)."""
+    """Data directory with the rigid table of ``params`` and the strip coefficients (jig at the new A).
+
+    ``params`` is a fit vector (:func:`split_params`: rigid parameters, then the mode values when
+    the modes are fitted); ``desc`` overrides the strip description."""
     dd = default_data_dir()
     shutil.copy(dd / "aircraft.json", tmp / "aircraft.json")
-    cols = cr.design(np.asarray(params), H_KNOTS)
+    rigid, modes = split_params(params)
+    cols = cr.design(rigid, H_KNOTS)
     cr.write_table(cols, tmp / "aero_rigid.csv")
-    desc = strip.load_description(dd / "b1_description.json") if desc is None else desc
+    desc = _description(modes) if desc is None else desc
     c0 = b1ctrl.aircraft("C0", data=tmp)
     tp = c0.trim(alpha_deg=desc["jig"]["alpha_deg"])
     coef = strip.generate(desc, jig_trim=(tp.x[0], tp.u[0], tp.x[1]), chat_s=c0.chat)
@@ -147,6 +207,38 @@ def frozen_real_root(ac, schedule, commands=RESTORE_COMMANDS, grid=RESTORE_GRID)
     return worst
 
 
+def closed_loop_twins(ac0, split=HOPF - 0.2, step=0.01):
+    """Latest alpha_2 >= ``split`` whose C0 linearization equals the one at some alpha_1 < ``split`` (deg).
+
+    All derivative columns of the rigid table except CZ0 / CM0 are constant and the elastic coefficients
+    are constant (as in the paper), so the closed-loop Jacobian of any configuration + SCAS-C0 on the
+    trim at alpha_com depends on alpha_com only through the pair (Z_alpha, M_alpha) = (A[0, 0], A[1, 0])
+    of the C0 trim Jacobian: the design model of the gains and the only alpha-dependent plant entries.
+    Where the path of that pair for alpha >= ``split`` crosses the path for alpha < ``split`` the two
+    closed loops coincide (up to the gain-schedule interpolation), for every mode shape, strip
+    description or CM_q. With C2 + SCAS-C0 stable below the Hopf window and unstable from the Hopf to
+    20 deg, the Hopf must lie above every such alpha_2: a lower bound set by the rigid table alone
+    (docs/elastic_coupling.md Sec. 11). Returns (alpha_1, alpha_2) of the latest crossing, or None.
+    """
+    G = np.arange(-10.0, 20.0 + 1e-9, step)
+    sw = trim_sweep(ac0, G)
+    A, _ = ac0.jacobian(sw.x.T, sw.u.T)
+    pts = np.c_[A[:, 0, 0], A[:, 1, 0]]
+    lo, hi = G < split, G >= split
+    P, Q = pts[lo], pts[hi]
+    p, r = P[:-1, None, :], (P[1:] - P[:-1])[:, None, :]
+    q, u = Q[None, :-1, :], (Q[1:] - Q[:-1])[None, :, :]
+    den = r[..., 0] * u[..., 1] - r[..., 1] * u[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((q - p)[..., 0] * u[..., 1] - (q - p)[..., 1] * u[..., 0]) / den
+        v = ((q - p)[..., 0] * r[..., 1] - (q - p)[..., 1] * r[..., 0]) / den
+    i, j = np.nonzero((t >= 0) & (t <= 1) & (v >= 0) & (v <= 1))
+    if i.size == 0:
+        return None
+    k = np.argmax(j + v[i, j])
+    return float(G[lo][i[k]] + step * t[i[k], j[k]]), float(G[hi][j[k]] + step * v[i[k], j[k]])
+
+
 def crossings(grid, re):
     """alpha_com values (deg) where ``re`` changes sign, linearly interpolated."""
     # only between finite values: -inf marks "no short-period pair" (it split into real roots)
@@ -171,6 +263,7 @@ def measure(data_dir):
         "C2_folds": [f.alpha_deg for f in trim_folds(acs["C2"])],
         "C2_slope_roots": crossings(SLOPE_GRID, s2),
         "C2_min_slope_above": float(s2[SLOPE_GRID >= 5.5].min()),
+        "C2_max_slope_low": float(s2[SLOPE_GRID <= 3.5].max()),
         "C2_slope_at_fold_target": float(np.interp(C2_FOLD, SLOPE_GRID, s2)),
         "C1_min_slope_pocket": float(s1[pocket].min()),
         "cl_re_C2": re2, "cl_sp_C2": sp2, "cl_slow_C2": slow2, "cl_re_C1": re1,
@@ -207,9 +300,9 @@ def residuals(params, tmp, verbose=False):
         m = measure(tmp)
         hb = hopf_point(m)
     except Exception:  # a trial table whose trims fail (no trim solution, singular design)
-        return np.full(_NRES, 30.0)
+        return np.full(_nres(), 30.0)
     if len(m["folds"]) != 3:
-        return np.full(_NRES, 30.0)
+        return np.full(_nres(), 30.0)
     r = []
     # Table 3 and the Fig. 7 splits, tight: they are kept as calibrate_rigid has them (within 0.01 deg)
     for (a, d, q), (at, dt, qt) in zip(m["folds"], cr.FOLDS):
@@ -223,30 +316,82 @@ def residuals(params, tmp, verbose=False):
     r.append((m["delta_ends"][0] - cr.DELTA_END_TARGETS[0]) / 0.5)
     r.append(max(0.0, abs(m["delta_ends"][1]) - 20.0) / 0.5)  # within the tail's authority
     r += list(0.05 * np.diff(np.asarray(params[:H_KNOTS.size]), 2))
+    r += [0.0] * (_NRES_RIGID_KNOTS - (H_KNOTS.size - 2))  # fixed length for any knot set
     # C2 fold at 4.5 deg through the slope there (continuous, unlike the fold position itself)
     r.append(m["C2_slope_at_fold_target"] / C2_FOLD_SCALE)
     r.append(max(0.0, 0.04 - m["C2_min_slope_above"]) / 0.01)
     r.append(max(0.0, m["C1_min_slope_pocket"] + 0.08) / 0.01)
     g, re2, sp2, re1 = CL_GRID, m["cl_re_C2"], m["cl_sp_C2"], m["cl_re_C1"]
-    r.append(float(np.interp(HOPF, g, sp2)) / 0.02)  # Re_sp(15.05 deg) -> 0 (Table 5 label 1)
+    # Re_sp(15.05 deg) -> 0 (Table 5 label 1); with the Hopf-location residual (hopf_scale) this term is
+    # dropped: it also pulls the whole damping curve up, and the 8-10 deg hump binds first (Sec. 11)
+    re_sp_on = OPTS["hopf_scale"] is None if OPTS["re_sp_term"] is None else bool(OPTS["re_sp_term"])
+    r.append(float(np.interp(HOPF, g, sp2)) / 0.02 if re_sp_on else 0.0)
     r.append(0.0 if hb is None else (hb[1] - L1_TARGET) / L1_SCALE)
-    r.append(max(0.0, float(re2[g <= HOPF - 0.25 + 1e-9].max()) + MARGIN_BELOW) / BELOW_SCALE)
+    r.append(max(0.0, float(re2[g <= HOPF - 0.25 + 1e-9].max()) + OPTS["below_margin"]) / BELOW_SCALE)
     # all modes here: far above the Hopf the closed-loop pair may split into real (divergent) roots
     slow2 = m["cl_slow_C2"]
-    r.append(max(0.0, MARGIN_ABOVE - float(slow2[g >= HOPF + 0.5 - 1e-9].min())) / 0.01)
+    r.append(max(0.0, MARGIN_ABOVE - float(slow2[g >= OPTS["above_from"] - 1e-9].min())) / 0.01)
     r.append(max(0.0, float(re1.max()) + MARGIN_C1) / 0.01)
     r.append(max(0.0, m["C2_frozen_real_root"] + MARGIN_RESTORE) / 0.05)  # restoring region (Sec. 10)
+    # Hopf location itself (option): the first crossing within the window of hopf_point, else 2.5 deg high
+    hs = OPTS["hopf_scale"]
+    r.append(0.0 if hs is None else ((HOPF + 2.5 if hb is None else hb[0]) - HOPF) / hs)
+    # C2 keeps exactly one fold: its trim slope stays negative below 3.5 deg (it nearly touches 0 at -4 deg)
+    r.append(max(0.0, m["C2_max_slope_low"] + 0.005) / 0.002)
+    if OPTS["fit_modes"]:
+        r += mode_residuals(m, split_params(params)[1])
     r = np.asarray(r)
     if verbose:
         print(np.round(r, 2))
     return r
 
 
-_NRES = 9 + 3 + 4 + 3 + 2 + (H_KNOTS.size - 2) + 3 + 2 + 3 + 1
+_NRES_RIGID_KNOTS = 30  # smoothness entries reserved (a knot set may have up to 32 knots)
+_NRES_MODES = 7 + 8 + 4 * 5  # mode_residuals: hinges, mean axes (2 per mode), fuselage smoothness (5 per mode)
+
+
+def _nres():
+    return 9 + 3 + 4 + 3 + 2 + _NRES_RIGID_KNOTS + 3 + 2 + 3 + 1 + 2 + (_NRES_MODES if OPTS["fit_modes"] else 0)
+
+
+def mode_residuals(m, modes):
+    """Terms of calibrate_elastic that hold the strip description plausible when its mode shapes are fitted.
+
+    Table 4 (C1 elastic modes 1, 3, 4 within 0.75, mode 2 within 2.9: the measured limits of the shipped
+    shapes), every elastic mode of C1 and C2 stable at cruise (Re <= -0.1; C2's mode 2 shipped at -0.095
+    is held at its value), the C2 short period at most 0.8 x C0's (Fig. 11), near-mean-axes shapes and
+    smooth fuselage lines (the soft terms of calibrate_elastic.residuals)."""
+    import math
+
+    import calibrate_elastic as ce
+
+    desc = _description(modes)
+    f1 = ce.cruise_modes(m["acs"]["C1"])[1]
+    f2 = ce.cruise_modes(m["acs"]["C2"])[1]
+    r = []
+    if f1.size == 4 and f2.size == 4:
+        d = np.abs(f1 - ce.TABLE4)
+        r += [max(0.0, float(d[[0, 2, 3]].max()) - 0.75) / 0.01, max(0.0, float(d[1]) - 2.9) / 0.01,
+              max(0.0, 0.1 + float(f1.real.max())) / 0.01, max(0.0, 0.09 + float(f2.real.max())) / 0.01]
+    else:
+        r += [20.0] * 4
+    sp = {k: ce.cruise_modes(m["acs"][k])[0] for k in ("C0", "C1", "C2")}
+    r.append(max(0.0, 0.1 + float(sp["C2"].real)) / 0.01)
+    r.append(max(0.0, abs(sp["C2"]) / abs(sp["C0"]) - 0.8) / 0.02)
+    r.append(max(0.0, abs(sp["C2"]) - abs(sp["C1"]) + 0.02) / 0.01)  # C2 < C1 (Fig. 11 ordering)
+    gm = strip.generalized_masses(desc)
+    M, Iyy = gm["mass_kg"], gm["Iyy_kgm2"]
+    for mi, a, b in zip([md["generalized_mass_kgm2"] for md in desc["modes"]], gm["mean_axis_residuals"]["sum_m_phi_kgm"],
+                        gm["mean_axis_residuals"]["sum_m_phi_x_kgm2"]):
+        r += [a / math.sqrt(M * mi) / 0.2, b / math.sqrt(Iyy * mi) / 0.2]
+    for md in desc["modes"]:
+        r += list(0.5 * np.diff(np.asarray(md["fuselage_values"]), 2))
+    return r
 
 
 def report(m):
     """Printable summary of the measured targets."""
+    twins = closed_loop_twins(m["acs"]["C0"])
     out = {
         "C0 folds (alpha, delta_sht, q)": [tuple(round(v, 4) for v in f) for f in m["folds"]],
         "C0 short-period splits (deg)": [round(s, 4) for s in m["splits"]],
@@ -262,6 +407,8 @@ def report(m):
         "C2+SCAS-C0 Hopf (alpha_com deg, l1)": hopf_point(m),
         "C2+SCAS-C0 min slow-root Re from 15.55 to 20 deg": round(float(m["cl_slow_C2"][CL_GRID >= HOPF + 0.5 - 1e-9].min()), 4),
         "C2+SCAS-C0 frozen-gain largest real root, alpha 15.5-30 deg (restoring if < 0)": round(m["C2_frozen_real_root"], 4),
+        "closed-loop twins (alpha_1 < 14.85 <= alpha_2, same C0 (Z_alpha, M_alpha)): latest pair, deg "
+        "(the Hopf lies above alpha_2 for any elastic data)": None if twins is None else tuple(round(v, 3) for v in twins),
     }
     return "\n".join(f"{k}: {v}" for k, v in out.items())
 
@@ -301,6 +448,16 @@ def periodic_structure(m, ntst=30, probe=LCO_PROBE, max_points_probe=70):
            "changes": sorted(((s["type"], s["cp"]) for s in sp if s["type"] in ("LPC", "PD", "NS")), key=lambda v: v[1]),
            "seconds": time.perf_counter() - t0,
            "status": [str(po.status) for _, po, _ in st.periodic]}
+    # the first stability change met walking along the Hopf's branch from the Hopf (not the lowest-alpha one:
+    # a branch that folds back reaches its fold near the Hopf first), named after the nearest detected point
+    hop["first_along"] = None
+    if st.periodic:
+        pts = st.periodic[0][1].points
+        stab = pts["stable"].to_numpy(dtype=bool)
+        flip = np.flatnonzero(stab[1:] != stab[0])
+        if flip.size and hop["changes"]:
+            cp_change = float(np.degrees(pts["p"].to_numpy()[flip[0]]))
+            hop["first_along"] = min(hop["changes"], key=lambda v: abs(v[1] - cp_change))
     t0 = time.perf_counter()
     big = {"LPC": [], "PD": [], "bistable_window": None, "status": None}
     r = simulate(cl, alpha_com_deg=probe, t_end=200.0, perturb={"alpha": np.radians(8.0)}, rtol=1e-9, atol=1e-11, dt_out=0.01)
@@ -375,8 +532,8 @@ def check_targets(m, periodic=False):
         lco = periodic_structure(m)
         h = hb[0] if hb is not None else np.nan
         hop, big = lco["hopf_branch"], lco["large_lco"]
-        first = next(((t, c) for t, c in hop["changes"]), None)
-        rows.append(("Hopf's LCO loses stability within 0.5 deg of the Hopf (first LPC/PD/NS on its branch)",
+        first = hop["first_along"]
+        rows.append(("Hopf's LCO loses stability within 0.5 deg of the Hopf (first LPC/PD/NS along its branch)",
                      None if first is None else (first[0], round(first[1], 3)),
                      first is not None and abs(first[1] - h) <= 0.5))
         rows.append(("periodic fold within 0.5 deg of the Hopf on its branch (paper: LPC 15.08)",
@@ -398,6 +555,51 @@ def check_targets(m, periodic=False):
     return rows
 
 
+def _start(args):
+    """Parameter-file contents, configured module state and the start fit vector."""
+    import calibrate_elastic as ce
+
+    meta = json.loads(args.params.read_text()) if args.params.exists() else {}
+    p0 = np.asarray(meta["params"], dtype=float) if meta else initial_params()
+    if args.insert_knots:
+        # the same h curve re-expressed on a finer knot set (values of the current spline at the new knots)
+        knots = np.asarray(meta.get("h_knots_deg", H_KNOTS), dtype=float)
+        new = np.unique(np.concatenate([knots, [float(v) for v in args.insert_knots.split(",")]]))
+        h = CubicSpline(knots, p0[:knots.size], bc_type="natural")(new)
+        p0 = np.concatenate([h, p0[knots.size:]])
+        meta["h_knots_deg"] = new.tolist()
+    if args.table_step is not None:
+        meta["table_step_deg"] = args.table_step
+    opts = {k: v for k, v in meta.get("options", {}).items() if k in OPTS}
+    for k in ("below_margin", "hopf_scale", "above_from"):
+        if getattr(args, k) is not None:
+            opts[k] = getattr(args, k)
+    if args.fit_modes:
+        opts["fit_modes"] = True
+    if args.re_sp_term is not None:
+        opts["re_sp_term"] = args.re_sp_term == "on"
+    configure(meta, **opts)
+    for item in args.set or []:  # hand edits of knot values, "KNOT=VALUE" (deg = log-scale value)
+        k, v = (float(t) for t in item.split("="))
+        i = int(np.argmin(np.abs(H_KNOTS - k)))
+        if abs(H_KNOTS[i] - k) > 1e-9:
+            raise SystemExit(f"--set: no knot at {k} deg")
+        p0[i] = v
+    if OPTS["fit_modes"]:
+        modes = OPTS["modes"] if OPTS["modes"] is not None else ce.pack(_description(None))
+        p0 = np.concatenate([p0, modes])
+    return meta, p0
+
+
+def _bounds():
+    import calibrate_elastic as ce
+
+    if not OPTS["fit_modes"]:
+        return LB, UB
+    lo, hi = ce.bounds(_description(None))
+    return np.concatenate([LB, lo]), np.concatenate([UB, hi])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="only measure the shipped data")
@@ -410,17 +612,34 @@ def main(argv=None):
     ap.add_argument("--max-nfev", type=int, default=60)
     ap.add_argument("--no-write", action="store_true", help="fit and store the parameters only")
     ap.add_argument("--params", type=Path, default=PARAMS, help="start (and result) parameter file")
+    ap.add_argument("--out", type=Path, default=None, help="result parameter file (default: --params)")
     ap.add_argument("--c2-fold-scale", type=float, default=0.01,
                     help="scale of the C2 fold residual (larger: weaker; for trade-off studies)")
     ap.add_argument("--write-only", action="store_true",
                     help="write the shipped tables from the stored parameters (no fit)")
+    # Sec. 11 options (stored in the result file's "options", so a refit from it uses the same residuals)
+    ap.add_argument("--fit-modes", action="store_true",
+                    help="also fit the 36 mode-shape parameters of the strip description (stored as 'modes')")
+    ap.add_argument("--below-margin", type=float, default=None,
+                    help=f"1/s, C2 + SCAS-C0 damped below {HOPF - 0.25} deg (default {MARGIN_BELOW})")
+    ap.add_argument("--hopf-scale", type=float, default=None,
+                    help="deg: add the residual (Hopf - 15.05) / scale (default: none)")
+    ap.add_argument("--above-from", type=float, default=None,
+                    help=f"deg: C2 + SCAS-C0 unstable from here to 20 deg (default {HOPF + 0.5})")
+    ap.add_argument("--table-step", type=float, default=None, help="deg, breakpoint spacing of aero_rigid.csv (default 0.5)")
+    ap.add_argument("--insert-knots", default=None, help="comma-separated h knots (deg) added to the start file's set")
+    ap.add_argument("--re-sp-term", choices=("on", "off"), default=None,
+                    help="force the Re_sp(15.05) -> 0 residual on/off (default: on unless --hopf-scale)")
+    ap.add_argument("--set", action="append", metavar="KNOT=VALUE", help="set the h value at a knot (repeatable)")
+    ap.add_argument("--no-fit", action="store_true", help="store the (edited) start parameters in --out without fitting")
     args = ap.parse_args(argv)
     if args.check:
         if args.params != PARAMS or args.candidate:
             # a candidate parameter file: build its tables in a temporary directory (shipped data untouched)
+            meta, p0 = _start(args)
             keep = tempfile.TemporaryDirectory(prefix="b1ctrl-candidate-")  # removed at exit
             td = keep.name
-            build(np.asarray(json.loads(args.params.read_text())["params"]), Path(td))
+            build(p0, Path(td))
             m = measure(Path(td))
             print(f"candidate {args.params} built in {td}")
         else:
@@ -431,20 +650,35 @@ def main(argv=None):
             print(f"[{'met' if ok else 'NOT met'}] {name}: {value}")
         return 0 if (all(ok for *_, ok in rows) or not args.strict) else 1
     globals()["C2_FOLD_SCALE"] = args.c2_fold_scale  # read by residuals()
-    p0 = np.asarray(json.loads(args.params.read_text())["params"]) if args.params.exists() else initial_params()
+    meta, p0 = _start(args)
     if args.write_only:
         write_shipped(p0)
         return 0
+    lb, ub = _bounds()
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
-        sol = least_squares(residuals, np.clip(p0, LB + 1e-9, UB - 1e-9), args=(tmp,), bounds=(LB, UB),
-                            diff_step=1e-4, x_scale=1.0, xtol=1e-10, max_nfev=args.max_nfev, verbose=2)
+        if args.no_fit:
+            class sol:  # noqa: N801 - the stored start, in the shape of a least_squares result
+                x = p0
+                cost = 0.5 * float(np.sum(residuals(p0, tmp) ** 2))
+        else:
+            sol = least_squares(residuals, np.clip(p0, lb + 1e-9, ub - 1e-9), args=(tmp,), bounds=(lb, ub),
+                                diff_step=1e-4, x_scale=1.0, xtol=1e-10, max_nfev=args.max_nfev, verbose=2)
         residuals(sol.x, tmp, verbose=True)
         build(sol.x, tmp)
         print(report(measure(tmp)))
-    args.params.write_text(json.dumps({"h_knots_deg": H_KNOTS.tolist(), "params": list(map(float, sol.x)),
-                                  "cost": float(sol.cost)}, indent=1) + "\n")
-    print(f"wrote {args.params}")
+    rigid, modes = split_params(sol.x)
+    out = {"h_knots_deg": H_KNOTS.tolist(), "params": list(map(float, rigid)), "cost": float(sol.cost)}
+    if TABLE_STEP != 0.5:
+        out["table_step_deg"] = TABLE_STEP
+    if modes is not None:
+        out["modes"] = list(map(float, modes))
+    opts = {k: (bool(v) if k == "fit_modes" else v) for k, v in OPTS.items() if k != "modes"}
+    if any(opts[k] != v for k, v in _DEFAULT_OPTS.items() if k != "modes"):
+        out["options"] = opts
+    dest = args.out if args.out is not None else args.params
+    dest.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {dest}")
     if not args.no_write:
         write_shipped(sol.x)
     return 0
@@ -464,8 +698,15 @@ def write_shipped(params):
         "C_Z = CZ0 + CZ_alpha*alpha + CZ_delta_sht*delta_sht + CZ_delta_cv*delta_cv + CZ_q*q*c/(2V); C_M likewise (Eqs. 4-5).",
     ]
     out = default_data_dir() / "aero_rigid.csv"
-    cr.write_table(cr.design(np.asarray(params), H_KNOTS), out, comments)
+    rigid, modes = split_params(params)
+    cr.write_table(cr.design(rigid, H_KNOTS), out, comments)
     print(f"wrote {out}")
+    if modes is not None:  # the fitted mode shapes go into the description the elastic table is generated from
+        from b1ctrl.aircraft.datafiles import write_atomic
+
+        dpath = default_data_dir() / "b1_description.json"
+        write_atomic(dpath, json.dumps(_description(modes), indent=1) + "\n")
+        print(f"wrote {dpath}")
     subprocess.run([sys.executable, str(ROOT / "studies" / "calibrate_elastic.py"), "--no-fit"], check=True)
 
 
