@@ -9,39 +9,47 @@ _jit = njit(cache=True, nogil=True)
 
 # ------------------------------------------------------------------ small dense LU
 @_jit
-def _lu(a, piv):
-    """In-place LU with partial pivoting (LAPACK getf2's pivot choice) of a small square
-    matrix. Returns (status, sign of det): status 1 when a pivot is exactly zero."""
-    k_n = a.shape[0]
+def _pivot_eliminate(M, k_n, piv):
+    """Gaussian elimination with partial pivoting (LAPACK getf2's pivot choice) of the leading
+    ``k_n`` columns of ``M`` (k_n, w), the trailing ``w - k_n`` columns transformed along.
+    Returns (status, sign of det of the leading block): status 1 when a pivot is exactly zero."""
+    w = M.shape[1]
     sgn = 1.0
     for k in range(k_n):
         p = k
-        mx = abs(a[k, k])
+        mx = abs(M[k, k])
         for i in range(k + 1, k_n):
-            v = abs(a[i, k])
+            v = abs(M[i, k])
             if v > mx:
                 mx = v
                 p = i
         piv[k] = p
-        if a[p, k] == 0.0:
+        if M[p, k] == 0.0:
             return 1, 0.0
         if p != k:
             sgn = -sgn
-            for c in range(k_n):
-                t = a[k, c]
-                a[k, c] = a[p, c]
-                a[p, c] = t
-        d = a[k, k]
+            for c in range(w):
+                t = M[k, c]
+                M[k, c] = M[p, c]
+                M[p, c] = t
+        d = M[k, k]
         if d < 0.0:
             sgn = -sgn
         inv = 1.0 / d
         for i in range(k + 1, k_n):
-            l = a[i, k] * inv
-            a[i, k] = l
+            l = M[i, k] * inv
+            M[i, k] = l
             if l != 0.0:
-                for c in range(k + 1, k_n):
-                    a[i, c] -= l * a[k, c]
+                for c in range(k + 1, w):
+                    M[i, c] -= l * M[k, c]
     return 0, sgn
+
+
+@_jit
+def _lu(a, piv):
+    """In-place LU with partial pivoting of a small square matrix. Returns (status, sign of
+    det): status 1 when a pivot is exactly zero."""
+    return _pivot_eliminate(a, a.shape[0], piv)
 
 @_jit
 def _lu_solve_cols(a, piv, b):
@@ -100,34 +108,9 @@ def _lu_augmented(M, k_n, piv):
     afterwards ``M[:, :k_n]`` holds L and U as :func:`_lu` leaves them and ``M[:, k_n:]`` the
     solution. Returns (status, sign of det) as :func:`_lu`."""
     w = M.shape[1]
-    sgn = 1.0
-    for k in range(k_n):
-        p = k
-        mx = abs(M[k, k])
-        for i in range(k + 1, k_n):
-            v = abs(M[i, k])
-            if v > mx:
-                mx = v
-                p = i
-        piv[k] = p
-        if M[p, k] == 0.0:
-            return 1, 0.0
-        if p != k:
-            sgn = -sgn
-            for c in range(w):
-                t = M[k, c]
-                M[k, c] = M[p, c]
-                M[p, c] = t
-        d = M[k, k]
-        if d < 0.0:
-            sgn = -sgn
-        inv = 1.0 / d
-        for i in range(k + 1, k_n):
-            l = M[i, k] * inv
-            M[i, k] = l
-            if l != 0.0:
-                for c in range(k + 1, w):
-                    M[i, c] -= l * M[k, c]
+    status, sgn = _pivot_eliminate(M, k_n, piv)
+    if status:
+        return status, sgn
     for i in range(k_n - 1, -1, -1):
         inv = 1.0 / M[i, i]
         for c in range(k_n, w):
