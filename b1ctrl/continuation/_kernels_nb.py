@@ -11,14 +11,16 @@ _jit = njit(cache=True, nogil=True)
 @_jit
 def _pivot_eliminate(M, k_n, piv):
     """Gaussian elimination with partial pivoting (LAPACK getf2's pivot choice) of the leading
-    ``k_n`` columns of ``M`` (k_n, w), the trailing ``w - k_n`` columns transformed along.
-    Returns (status, sign of det of the leading block): status 1 when a pivot is exactly zero."""
+    ``k_n`` columns of ``M`` (rows, w), pivots chosen among all rows, the trailing columns
+    transformed along. Returns (status, sign of the row permutation times the pivots' signs):
+    status 1 when a pivot is exactly zero."""
+    rows = M.shape[0]
     w = M.shape[1]
     sgn = 1.0
     for k in range(k_n):
         p = k
         mx = abs(M[k, k])
-        for i in range(k + 1, k_n):
+        for i in range(k + 1, rows):
             v = abs(M[i, k])
             if v > mx:
                 mx = v
@@ -36,7 +38,7 @@ def _pivot_eliminate(M, k_n, piv):
         if d < 0.0:
             sgn = -sgn
         inv = 1.0 / d
-        for i in range(k + 1, k_n):
+        for i in range(k + 1, rows):
             l = M[i, k] * inv
             M[i, k] = l
             if l != 0.0:
@@ -352,33 +354,10 @@ def _reduce(WA, Bx, Bg, N, m, n):
             P[c, 3 * n + 1] = Cg[c, 1]
             P[n + c, 3 * n] = WA[j, q + c, n]
             P[n + c, 3 * n + 1] = WA[j, q + c, n + 1]
-        for k in range(n):
-            pk = k
-            mx = abs(P[k, k])
-            for i in range(k + 1, n2):
-                v = abs(P[i, k])
-                if v > mx:
-                    mx = v
-                    pk = i
-            PPIV[j, k] = pk
-            if P[pk, k] == 0.0:
-                return 1, PAN, PPIV, LB, C0, PPIV[0], 0.0
-            if pk != k:
-                sign = -sign
-                for c in range(w):
-                    t = P[k, c]
-                    P[k, c] = P[pk, c]
-                    P[pk, c] = t
-            d = P[k, k]
-            if d < 0.0:
-                sign = -sign
-            inv = 1.0 / d
-            for i in range(k + 1, n2):
-                l = P[i, k] * inv
-                P[i, k] = l
-                if l != 0.0:
-                    for c in range(k + 1, w):
-                        P[i, c] -= l * P[k, c]
+        st, sg = _pivot_eliminate(P, n, PPIV[j])
+        if st:
+            return 1, PAN, PPIV, LB, C0, PPIV[0], 0.0
+        sign *= sg
         # border rows: eliminate x_j with the pivot rows (U11, U12)
         for b in range(2):
             for k in range(n):
