@@ -252,8 +252,8 @@ def _point_b(study, target_deg=16.5, inner=2):
 
     Returns
     -------
-    (label, DataFrame, int) or None
-        Branch label, its orbit table (``periodic_points``) and the row of point B.
+    (label, PeriodicBranch, DataFrame, int) or None
+        Branch label, the branch, its orbit table (``periodic_points``) and the row of point B.
     """
     cands = []
     for label, po, _parent in study.periodic:
@@ -264,23 +264,10 @@ def _point_b(study, target_deg=16.5, inner=2):
         for run in _stable_runs(df):
             core = run[inner:-inner] if run.size > 2 * inner else run[run.size // 2:run.size // 2 + 1]
             i = int(core[np.argmin(np.abs(df["cp"].to_numpy()[core] - target_deg))])
-            cands.append((amp[i] < LARGE_LCO_DEG, abs(float(df["cp"].iloc[i]) - target_deg), label, df, i))
+            cands.append((amp[i] < LARGE_LCO_DEG, abs(float(df["cp"].iloc[i]) - target_deg), label, po, df, i))
     if not cands:
         return None
-    _, _, label, df, i = min(cands, key=lambda c: (c[0], c[1]))
-    return label, df, i
-
-
-def _stable_lco_range(c2):
-    """(cp_min, cp_max) in deg of the stable part of the first periodic branch of C2+SCAS-C0, or None."""
-    if not c2 or not c2.studies["C2"].periodic:
-        return None, None
-    st = c2.studies["C2"]
-    df = st.periodic_points(st.periodic[0][1])
-    stab = df[df["stable"]]
-    if len(stab) < 2:
-        return None, df
-    return (float(stab["cp"].min()), float(stab["cp"].max())), df
+    return min(cands, key=lambda c: (c[0], c[1]))[2:]
 
 
 def _bistable_start(c2, cl, alpha_com, study=None, factor=1.05):
@@ -370,9 +357,8 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
                                             perturb={"alpha": math.radians(0.5)}).to_pandas()
         notes.append("point B: the diagram has no stable LCO, so B is flown from the trim at the paper's 16.5 deg")
     else:
-        b_branch, bdf, ib = pb
+        b_branch, po, bdf, ib = pb
         b_cmd = float(bdf["cp"].iloc[ib])
-        po = next(po for lab, po, _ in c2.studies["C2"].periodic if lab == b_branch)
         tb, Xb = po.orbit(ib)
         x0 = np.array(Xb[int(np.argmax(Xb[:, 0]))], dtype=float)
         x0[0] += math.radians(0.2)   # off the orbit: the run must be attracted back to it
