@@ -82,16 +82,23 @@ def _lu_solve_cols(a, piv, b):
             b[i, c] *= inv
 
 @_jit
-def _lu_solve_vec(a, piv, b):
-    """Solve ``a x = b`` in place for a vector ``b`` (LAPACK getrs' convention for ``piv``:
-    row ``k`` interchanged with row ``piv[k]``, in order)."""
-    k_n = a.shape[0]
+def _interchange(b, piv, k_n):
+    """Apply the first ``k_n`` row interchanges of ``piv`` to the vector ``b`` in place, in order
+    (LAPACK getrs' convention: row ``k`` with row ``piv[k]``)."""
     for k in range(k_n):
         p = piv[k]
         if p != k:
             t = b[k]
             b[k] = b[p]
             b[p] = t
+
+
+@_jit
+def _lu_solve_vec(a, piv, b):
+    """Solve ``a x = b`` in place for a vector ``b`` (LAPACK getrs' convention for ``piv``:
+    row ``k`` interchanged with row ``piv[k]``, in order)."""
+    k_n = a.shape[0]
+    _interchange(b, piv, k_n)
     for i in range(k_n):
         s = b[i]
         for k in range(i):
@@ -423,12 +430,7 @@ def _solve_reduced(PAN, PPIV, LB, FLU, FPIV, red, N, n):
         for c in range(n):
             wj[c] = cr[c]
             wj[n + c] = red[j * n + c]
-        for k in range(n):          # the row interchanges (whole rows, as in _lu), then L
-            pk = PPIV[j, k]
-            if pk != k:
-                t = wj[k]
-                wj[k] = wj[pk]
-                wj[pk] = t
+        _interchange(wj, PPIV[j], n)   # the row interchanges (whole rows, as in _lu), then L
         for k in range(n):
             v = wj[k]
             if v != 0.0:
