@@ -1,12 +1,15 @@
-"""Time histories of the closed loop with scipy's ``solve_ivp`` (Figs. 17-20).
+"""Time histories of the closed loop (Figs. 17-20): a compiled DOP853, or scipy's solvers.
 
 Integrator choice. The closed loops are only mildly stiff (actuator poles at -20 and -50 rad/s,
 lightly damped elastic modes up to ~22 rad/s), and the long runs (the Fig. 19 ramp: 46,700 s of
-flight) are dominated by the number of right-hand-side calls. ``LSODA`` (ODEPACK, compiled) switches
-between Adams (non-stiff) and BDF (stiff) automatically and takes one or two f-evaluations per step,
-which makes the real-time-scale ramp tractable without speeding it up; ``Radau`` is available for
-checks. Default tolerances ``rtol = 1e-8``, ``atol = 1e-10`` (rad, rad/s): the LCO amplitude and
-period converge to better than 1e-5 relative under a tenfold tightening (see the tests).
+flight) are dominated by the cost of a right-hand-side call. The default (``method="auto"``) runs
+DOP853 (explicit Runge-Kutta 8(5,3)) and the closed loop's right-hand side in one numba loop
+(:mod:`b1ctrl.dop853`, :mod:`b1ctrl.laws.compiled`): about 0.2 microseconds a call against 20 through
+Python, so the ramp takes 3.7 s at rtol 1e-8 where LSODA through Python took 54 s at 1e-6. Where there
+is no compiled form (numba off, gains designed on the fly) it falls back to ``LSODA`` (ODEPACK:
+Adams/BDF switching, one or two f-evaluations per step); ``Radau`` and the other scipy solvers are
+available for checks. Default tolerances ``rtol = 1e-8``, ``atol = 1e-10`` (rad, rad/s): the LCO
+amplitude and period converge to better than 1e-5 relative under a tenfold tightening (see the tests).
 """
 from __future__ import annotations
 
@@ -35,7 +38,7 @@ LIMITS = {
 #: Default guards: steps of the integrator and wall-clock seconds.
 MAX_STEPS = 5_000_000
 MAX_WALL_S = 600.0
-_METHODS = ("LSODA", "Radau", "BDF", "DOP853", "RK45", "RK23")
+_METHODS = ("auto", "LSODA", "Radau", "BDF", "DOP853", "RK45", "RK23")
 
 
 @dataclass
@@ -202,7 +205,7 @@ def _check_range(name, v, lo, hi, lo_open=False):
 
 
 def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0=None, perturb=None,
-             method="LSODA", rtol=1e-8, atol=1e-10, max_step=np.inf, n_out=None, dt_out=None,
+             method="auto", rtol=1e-8, atol=1e-10, max_step=np.inf, n_out=None, dt_out=None,
              max_steps=MAX_STEPS, max_wall_s=MAX_WALL_S):
     """Simulate the closed loop ``cl`` (from :func:`b1ctrl.laws.closed_loop`).
 
@@ -222,7 +225,11 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
     perturb : dict, optional
         State name -> SI increment added to the start.
     method : str
-        A :mod:`scipy.integrate` solver: LSODA (default), Radau, BDF, DOP853, RK45, RK23.
+        ``"auto"`` (default): DOP853 compiled with the closed loop's right-hand side
+        (:mod:`b1ctrl.dop853`, 15-20x faster than LSODA through Python on these loops) where the
+        loop has a compiled form and numba is on, else LSODA. Or a :mod:`scipy.integrate` solver:
+        LSODA, Radau, BDF, DOP853 (compiled where possible: the same method), RK45, RK23. The
+        result's ``method`` names the one used.
     rtol, atol : float
         Tolerances (1e-13..1e-2 and 1e-16..1e-2).
     max_step : float
@@ -328,6 +335,16 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
         kw["jac"] = lambda t, x: cl.jacobian(x, cmd_rad(t))
     t0 = time.perf_counter()
+    prm = _compiled_params(cl, ramp, a0) if method in ("auto", "DOP853") else None
+    if method == "auto" and prm is None:
+        method = "LSODA"
+    if prm is not None:
+        T, X, status, message, stats = _dop853_compiled(prm, x0, t_eval, t_end, rtol, atol, max_step, max_steps,
+                                                        max_wall_s, t0)
+        return SimulationResult(t=T, x=X, state_names=list(cl.states),
+                                alpha_com_deg=np.array([float(cmd(t)) for t in T]) if ramp else np.full(T.shape, a0),
+                                status=status, message=message, wall_s=time.perf_counter() - t0,
+                                method="DOP853 (compiled)", rtol=rtol, atol=atol, **stats)
     if method == "LSODA" and _lsoda_outputs_available():
         T, X, status, message, stats = _lsoda_outputs(rhs, kw.get("jac"), x0, t_eval, t_end, rtol, atol, max_step,
                                                       max_steps, max_wall_s, t0)
@@ -378,6 +395,75 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
                             status=int(status), message=message, nfev=int(solver.nfev),
                             njev=int(getattr(solver, "njev", 0) or 0), nlu=int(getattr(solver, "nlu", 0) or 0),
                             wall_s=wall, method=method, rtol=rtol, atol=atol, steps=steps)
+
+
+def _compiled_params(cl, ramp, a0_deg):
+    """Parameters of the compiled closed-loop right-hand side, or None (no numba, or no compiled form)."""
+    from b1ctrl.continuation._kernels import AVAILABLE
+
+    if not AVAILABLE or type(cl).__name__ != "ClosedLoop":
+        return None
+    from b1ctrl.laws.compiled import closed_loop_params
+
+    if ramp is not None:
+        r0, r1 = math.radians(ramp.start_deg), math.radians(ramp.end_deg)
+        rate = math.copysign(math.radians(abs(ramp.rate_degps)), r1 - r0)
+        return closed_loop_params(cl, r0, r1, rate)
+    a = math.radians(a0_deg)
+    return closed_loop_params(cl, a, a, 0.0)
+
+
+#: Output samples per compiled chunk: Python (and the wall-clock guard) is entered between chunks.
+_CHUNK = 500
+
+
+def _dop853_compiled(prm, x0, t_eval, t_end, rtol, atol, max_step, max_steps, max_wall_s, t0):
+    """DOP853 and the closed-loop right-hand side in one compiled loop (:mod:`b1ctrl.dop853`).
+
+    Returns the same ``T, X, status, message, stats`` as :func:`_lsoda_outputs`; the wall-clock
+    guard is checked every ``_CHUNK`` output samples (and at least every 100,000 steps).
+    """
+    import time
+
+    from b1ctrl.dop853 import TABLEAU
+    from b1ctrl.laws.compiled import closed_loop_chunk, closed_loop_initial_step, closed_loop_rhs
+
+    n = x0.size
+    y = np.array(x0, dtype=float)
+    f = np.empty(n)
+    closed_loop_rhs(0.0, y, prm, f)
+    ms = float(max_step) if math.isfinite(max_step) else np.inf
+    h0 = closed_loop_initial_step(prm, 0.0, y, f, float(t_end), float(rtol), float(atol), ms)
+    state = np.array([0.0, h0, 0.0, 2.0, 0.0])
+    te = np.ascontiguousarray(t_eval, dtype=float)
+    out = np.empty((n, te.size))
+    k = 0
+    status, message = None, ""
+    while status is None:
+        i1 = min(k + _CHUNK, te.size)
+        # at most 100,000 steps per chunk, so that the wall-clock guard is looked at
+        cap = min(int(max_steps), int(state[2]) + 100_000)
+        code, k = closed_loop_chunk(prm, state, y, f, te, k, i1, float(t_end), float(rtol), float(atol), ms,
+                            cap, 0, math.pi, TABLEAU, out)
+        t_now = state[0]
+        if code == 1:
+            status, message = 0, "reached t_end"
+        elif code == -1:
+            status, message = -1, (f"DOP853 failed at t = {t_now:.6g} s: the step size fell below the resolution of t "
+                                   "(the closed loop is too stiff here for an explicit method: use LSODA or Radau)")
+        elif code == -2:
+            status, message = -2, (f"the state diverged at t = {t_now:.6g} s (alpha beyond 180 deg or not finite); "
+                                   "the closed loop is unstable from this start")
+        elif code == -3 and int(state[2]) >= max_steps:
+            status, message = -2, (f"step guard: stopped after {int(state[2])} steps at t = {t_now:.6g} s of "
+                                   f"{t_end:g} s (raise max_steps, loosen rtol/atol or shorten t_end)")
+        elif time.perf_counter() - t0 > max_wall_s:
+            status, message = -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t_now:.6g} s of "
+                                   f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
+    T = te[:k].copy()
+    X = out[:, :k].copy()
+    stats = {"nfev": int(state[3]), "njev": 0, "nlu": 0, "steps": int(state[2])}
+    return T, X, int(status), message, stats
 
 
 @functools.lru_cache(maxsize=1)

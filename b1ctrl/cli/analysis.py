@@ -101,7 +101,7 @@ def cmd_simulate(args):
     tail = df["t"] >= 0.7 * df["t"].iloc[-1]
     lco = lco_from_history(df["t"][tail], df["alpha_deg"][tail])
     summary = {"t_end": float(df["t"].iloc[-1]), "samples": len(df), "nfev": df.attrs["nfev"],
-               "steps": df.attrs["steps"], "wall_s": df.attrs["wall_s"], "method": args.method,
+               "steps": df.attrs["steps"], "wall_s": df.attrs["wall_s"], "method": df.attrs["method"],
                "final_alpha_deg": float(df["alpha_deg"].iloc[-1]),
                "last30pct_alpha_max_deg": lco["max"], "last30pct_alpha_min_deg": lco["min"],
                "last30pct_period_s": lco["period"], "csv": str(args.csv) if args.csv else None}
@@ -109,7 +109,7 @@ def cmd_simulate(args):
         print(json_dumps(summary))
     else:
         per = f"{lco['period']:.4g} s" if lco["period"] == lco["period"] else "none (no oscillation)"
-        print(f"{ac.config}+{args.law.upper()}: {summary['t_end']:.6g} s simulated ({args.method}, "
+        print(f"{ac.config}+{args.law.upper()}: {summary['t_end']:.6g} s simulated ({summary['method']}, "
               f"{summary['nfev']} f-evals, {summary['wall_s']:.2f} s wall); final alpha {summary['final_alpha_deg']:.4f} deg; "
               f"last 30%: alpha in [{lco['min']:.4f}, {lco['max']:.4f}] deg, period {per}"
               + (f"\nwrote {args.csv}" if args.csv else ""))
@@ -133,7 +133,8 @@ def register(sub, add_model_args, finite_float, positive_float):
                    help="initial perturbation of a state (deg / deg/s for angles and rates); repeatable")
     s.add_argument("--x0", default=None, help="initial state, comma-separated SI values (overrides the trim start; "
                                                "angles and rates within 90 deg, other states within 1e3)")
-    s.add_argument("--method", default="LSODA", choices=["LSODA", "Radau", "BDF", "DOP853", "RK45"])
+    s.add_argument("--method", default="auto", choices=["auto", "LSODA", "Radau", "BDF", "DOP853", "RK45"],
+                   help="integrator (default auto: DOP853 compiled with the closed loop where numba is on, else LSODA)")
     s.add_argument("--rtol", type=bounded_float("rtol"), default=1e-8, help="relative tolerance, 1e-13..1e-2")
     s.add_argument("--atol", type=bounded_float("atol"), default=1e-10, help="absolute tolerance, 1e-16..1e-2")
     s.add_argument("--max-steps", type=bounded_int("max_steps"), default=5_000_000,

@@ -42,8 +42,9 @@ C2_LCO_PROBES = ((14.0, 8.0),)
 #: the Hopf branch of C2 snakes towards a homoclinic orbit above 16.7 deg, with a fold per extra cycle).
 PERIOD_MAX_S = 30.0
 
-#: Integrator tolerance of the Fig. 19 ramp (see ramp_job).
-RAMP_RTOL = 1e-6
+#: Integrator tolerance of the Fig. 19 ramp (see ramp_job): compiled DOP853, and LSODA where numba is off.
+RAMP_RTOL = 1e-8
+RAMP_RTOL_LSODA = 1e-6
 
 #: The paper's Fig. 19 ramp window relative to its Hopf point (14.8 -> 15.5 deg around 15.05), deg.
 RAMP_BEFORE_DEG, RAMP_AFTER_DEG = 0.25, 0.45
@@ -189,9 +190,12 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     The paper ramps 14.8 -> 15.5 deg across its Hopf at 15.05 deg, at 15e-6 deg/s. By default the
     window is placed the same way around the workbench's Hopf point (``RAMP_BEFORE_DEG`` before,
     ``RAMP_AFTER_DEG`` after), located here by the linear closed-loop scan (the worker starts before
-    the continuation has run): the real 46,700 s of flight. LSODA (Adams/BDF switching) with the
-    analytic Jacobian: on an LCO Radau needs ~4x more f-evaluations; on a steady equilibrium Radau's
-    long steps win, so the method is chosen by the stability at the two ends (see ``method`` in attrs).
+    the continuation has run): the real 46,700 s of flight. DOP853 compiled with the closed loop
+    (:mod:`b1ctrl.dop853`) at rtol 1e-8: 6.2 million f-evaluations in 3.7 s on this machine, against
+    54 s for LSODA through Python at rtol 1e-6. Without numba: LSODA (Adams/BDF switching, analytic
+    Jacobian) at rtol 1e-6 where an LCO is present (on an LCO Radau needs ~4x more f-evaluations), Radau
+    on a steady equilibrium (its long steps win), chosen by the stability at the two ends (``method`` in
+    attrs).
     """
     fleet = as_fleet(data)
     cl = closed_loop(fleet["C2"], "scas-c0",
@@ -218,10 +222,17 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     if unstable or np.max(np.linalg.eigvals(np.asarray(lin_end.A)).real) > 0:
         method = "LSODA"
         hb_inside = True
-    # rtol 1e-6: on the shipped data the ramp at 1e-6 and at 1e-8 jump in the same 0.05-deg window
-    # (15.78-15.83 deg) and their largest alpha per 0.05 deg agree to 0.02 deg, at 55 % of the cost
-    # (46,700 s of flight, 2800 cycles of the large LCO after the jump)
-    df = simulate(cl, ramp=ramp, method=method, rtol=RAMP_RTOL, atol=RAMP_RTOL * 1e-2).to_pandas()
+    # compiled DOP853 at rtol 1e-6, 1e-8 and 1e-10 and LSODA at 1e-6 and 1e-8 all jump in the same
+    # 0.05-deg window (15.78-15.83 deg on the shipped data); the largest alpha per 0.05 deg agrees to
+    # 0.1 deg in the jump's window and to 0.02 deg elsewhere (46,700 s of flight, 2800 cycles of the
+    # large LCO after the jump)
+    from b1ctrl.analysis.simulation import _compiled_params
+
+    if _compiled_params(cl, ramp, ramp.start_deg) is not None:
+        method, rtol = "DOP853", RAMP_RTOL
+    else:
+        rtol = RAMP_RTOL_LSODA
+    df = simulate(cl, ramp=ramp, method=method, rtol=rtol, atol=rtol * 1e-2).to_pandas()
     df.attrs["hb_inside"] = bool(hb_inside)
     df.attrs["hopf_linear_deg"] = hopf_lin
     df.attrs["cpu_s"] = time.process_time() - c0
@@ -411,8 +422,9 @@ def time_history_study(report=None, data=None, c2=None, quick=False, ramp_result
     if report is not None:
         report.section("Time histories of C2+SCAS-C0 (Figs. 17-20)")
         report.text(
-            "scipy solve_ivp, LSODA (Adams/BDF switching) with the analytic closed-loop Jacobian at rtol 1e-8, "
-            f"atol 1e-10 (the ramp at rtol {RAMP_RTOL:g}, atol {RAMP_RTOL * 1e-2:g}). The slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
+            "Integrator: " + ", ".join(sorted({str(d.attrs.get("method")) for d in runs.values()}))
+            + " (DOP853 compiled with the closed loop's right-hand side, b1ctrl.dop853; LSODA where numba is off) at rtol 1e-8, "
+            f"atol 1e-10 (the ramp at rtol {rdf.attrs['rtol']:g}, atol {rdf.attrs['atol']:g}). The slow ramp (alpha_com {ramp.start_deg} -> {ramp.end_deg} deg at {ramp.rate_degps:g} deg/s, "
             f"{ramp.duration_s:.0f} s of flight, no speed-up) used {rdf.attrs['method']} ({rdf.attrs['nfev']} "
             f"f-evaluations, {t_ramp:.1f} s wall in a worker process). Over the last 10 % of the ramp alpha - alpha_com "
             f"stays in [{ramp_lco['min']:.4f}, {ramp_lco['max']:.4f}] deg"

@@ -1,0 +1,133 @@
+"""The aircraft right-hand side (Eqs. 1-6) as a numba function, for compiled integrators.
+
+:meth:`Aircraft.rhs_point` in a form a compiled loop can call: the model's constants and its
+spline table are packed into arrays by :func:`point_params` (built per run: stiffness studies
+change the modal frequencies in place), and :func:`aircraft_rhs` evaluates the same regrouped
+equations. tests/test_simulation_compiled.py checks both agree to rounding.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["point_params", "aircraft_rhs", "table_params", "table_values"]
+
+_jit = njit(cache=True, nogil=True)
+
+
+def table_params(pp, lo=None, hi=None, v_lo=None, v_hi=None, s_lo=None, s_hi=None):
+    """A :class:`b1ctrl.interp.PiecewisePolynomial` as arrays for :func:`table_values`.
+
+    Parameters
+    ----------
+    pp : PiecewisePolynomial
+        The pieces (power basis, highest power first).
+    lo, hi : float, optional
+        Outside ``[lo, hi]`` the value is continued: by the tangent line ``v + (a - end) s``
+        when ``v_lo, s_lo`` (``v_hi, s_hi``) are given, else held at the end value (clipping).
+
+    Returns
+    -------
+    tuple
+        ``(xi, x, cT, ends)``: interior breakpoints, breakpoints, coefficients (m, T, k + 1), and
+        ``ends`` (5, T) rows ``[lo, hi] broadcast, v_lo, s_lo, v_hi, s_hi`` (slopes zero: clipping).
+    """
+    T = pp._cT.shape[1]
+    x = np.ascontiguousarray(pp.x, dtype=float)
+    lo = float(x[0]) if lo is None else float(lo)
+    hi = float(x[-1]) if hi is None else float(hi)
+    ends = np.zeros((5, T))
+    ends[0, 0], ends[0, 1] = lo, hi
+    ends[1] = pp(lo) if v_lo is None else np.asarray(v_lo, dtype=float).ravel()
+    ends[3] = pp(hi) if v_hi is None else np.asarray(v_hi, dtype=float).ravel()
+    if s_lo is not None:
+        ends[2] = np.asarray(s_lo, dtype=float).ravel()
+    if s_hi is not None:
+        ends[4] = np.asarray(s_hi, dtype=float).ravel()
+    return (np.ascontiguousarray(pp._xi, dtype=float), x, np.ascontiguousarray(pp._cT, dtype=float), ends)
+
+
+@_jit
+def table_values(a, tab, out):
+    """Values of a packed piecewise polynomial at ``a`` into ``out`` (T,) (continued outside its ends)."""
+    xi, x, cT, ends = tab
+    lo = ends[0, 0]
+    hi = ends[0, 1]
+    T = out.size
+    if a < lo:
+        for j in range(T):
+            out[j] = ends[1, j] + (a - lo) * ends[2, j]
+        return
+    if a > hi:
+        for j in range(T):
+            out[j] = ends[3, j] + (a - hi) * ends[4, j]
+        return
+    i = np.searchsorted(xi, a, side="right")
+    dx = a - x[i]
+    nc = cT.shape[2]
+    for j in range(T):
+        v = cT[i, j, 0]
+        for p in range(1, nc):
+            v = v * dx + cT[i, j, p]
+        out[j] = v
+
+
+def point_params(ac):
+    """Pack an :class:`b1ctrl.aircraft.Aircraft` for :func:`aircraft_rhs`.
+
+    Returns
+    -------
+    tuple or None
+        ``(table, M, scalars, modal)``; None for a model with extrapolation off (its range check
+        raises, which the compiled loop cannot).
+    """
+    if not ac.extrapolate:
+        return None
+    tbl = ac.table
+    table = table_params(tbl._pp, tbl.a0, tbl.a1, v_lo=tbl.v_lo, v_hi=tbl.v_hi, s_lo=tbl.s_lo, s_hi=tbl.s_hi)
+    if ac.flexible:
+        M = np.array(ac._M_point, dtype=float)
+        modal = np.vstack([ac.omega, ac.zeta, ac.s_eta, ac._g_adot]).astype(float)
+    else:
+        M = np.zeros((2, 5))
+        modal = np.zeros((4, 0))
+    scalars = np.array([ac.chat, ac.kz, ac.km, ac.M_T / ac.Iyy])
+    return (table, np.ascontiguousarray(M), scalars, np.ascontiguousarray(modal))
+
+
+@_jit
+def aircraft_rhs(x, u0, u1, prm, v, out):
+    """Eqs. (1)-(6) at one point: ``out[:n_plant]`` from state ``x`` and surfaces ``u0, u1`` (rad).
+
+    ``v`` is a work array of the table's width (10).
+    """
+    table, M0, sc, modal = prm
+    chat, kz, km, mt = sc[0], sc[1], sc[2], sc[3]
+    a = x[0]
+    table_values(a, table, v)
+    nm = modal.shape[1]
+    basis0 = 1.0
+    basis4 = chat * x[1]
+    y0 = 0.0
+    y1 = 0.0
+    for r in range(2):
+        acc = (v[5 * r] * basis0 + v[5 * r + 1] * a + v[5 * r + 2] * u0 + v[5 * r + 3] * u1
+               + v[5 * r + 4] * basis4)
+        for j in range(2 * nm):
+            acc += M0[r, 5 + j] * x[2 + j]
+        if r == 0:
+            y0 = acc
+        else:
+            y1 = acc
+    adot = x[1] + kz * y0
+    out[0] = adot
+    out[1] = km * y1 + mt
+    for i in range(nm):
+        r = 2 + i
+        acc = M0[r, 0] * basis0 + M0[r, 1] * a + M0[r, 2] * u0 + M0[r, 3] * u1 + M0[r, 4] * basis4
+        for j in range(2 * nm):
+            acc += M0[r, 5 + j] * x[2 + j]
+        w = modal[0, i]
+        out[2 + i] = x[2 + nm + i]
+        out[2 + nm + i] = (modal[2, i] * (acc + modal[3, i] * adot) - 2.0 * modal[1, i] * w * x[2 + nm + i]
+                           - w * w * x[2 + i])
