@@ -82,6 +82,7 @@ def warm_up():
     k.floquet_groups(P, 1e6)
     k.floquet_groups(P, 1.0)
     k.cluster_roots(np.ones(2 * n, complex), 2, n)
+    k.floquet_pencil(P)
     k.orbit_extrema(np.linspace(0.0, 1.0, N + 1), Xn, Lz, m, 8 * N)
     Xpm, h = k.fd_points(Xc, 6e-6)
     k.fd_jacobian(Xpm, h)

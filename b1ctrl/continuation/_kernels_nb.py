@@ -2,6 +2,8 @@
 costs most of a second)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -834,3 +836,64 @@ def fd_jacobian(F2, h):
                 col = d * k + i
                 J[i, c, d] = (F2[c, col] - F2[c, n * k + col]) / (2.0 * h[d, i])
     return J
+
+
+@_jit
+def floquet_pencil(P):
+    """floquet._pencil: the chain ``x_{j+1} = P_j x_j`` reduced to ``A x_0 + B x_N = 0`` by
+    Householder reflections (one block row at a time) -> (A, B), rows scaled to max 1."""
+    N, n, _ = P.shape
+    W = np.zeros((2 * n, 3 * n))
+    A = np.empty((n, n))
+    B = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            A[i, j] = P[0, i, j]
+            B[i, j] = 0.0
+        B[i, i] = -1.0
+    v = np.empty(2 * n)
+    for k in range(1, N):
+        # rows [A, B, 0] and [0, P_k, -I] in (x_0, x_k, x_{k+1})
+        for i in range(n):
+            for j in range(n):
+                W[i, j] = A[i, j]
+                W[i, n + j] = B[i, j]
+                W[i, 2 * n + j] = 0.0
+                W[n + i, j] = 0.0
+                W[n + i, n + j] = P[k, i, j]
+                W[n + i, 2 * n + j] = 0.0
+            W[n + i, 2 * n + i] = -1.0
+        # triangularise the x_k columns: the last n rows are then free of x_k
+        for c in range(n):
+            col = n + c
+            norm = 0.0
+            for r in range(c, 2 * n):
+                norm += W[r, col] * W[r, col]
+            norm = math.sqrt(norm)
+            if norm == 0.0:
+                continue
+            alpha = -norm if W[c, col] >= 0.0 else norm
+            vnorm2 = 0.0
+            for r in range(c, 2 * n):
+                v[r] = W[r, col]
+            v[c] -= alpha
+            for r in range(c, 2 * n):
+                vnorm2 += v[r] * v[r]
+            if vnorm2 == 0.0:
+                continue
+            for j in range(3 * n):
+                s = 0.0
+                for r in range(c, 2 * n):
+                    s += v[r] * W[r, j]
+                s *= 2.0 / vnorm2
+                for r in range(c, 2 * n):
+                    W[r, j] -= s * v[r]
+        for i in range(n):
+            big = 0.0
+            for j in range(n):
+                big = max(big, abs(W[n + i, j]), abs(W[n + i, 2 * n + j]))
+            sc = 1.0 / big if big > 0.0 else 1.0
+            for j in range(n):
+                A[i, j] = W[n + i, j] * sc
+                B[i, j] = W[n + i, 2 * n + j] * sc
+    return A, B
