@@ -23,7 +23,7 @@ from b1ctrl.report.interactive import migration_plotly, schedule_plotly, study_p
 from b1ctrl.report.formatting import fmt_number, fmt_range
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
-           "flexibility_margin_study", "TABLE5"]
+           "flexibility_margin_study", "TABLE5", "scas_c0_schedule", "scas_c1_schedule"]
 
 
 
@@ -50,6 +50,16 @@ RAMP_RTOL_LSODA = 1e-6
 RAMP_BEFORE_DEG, RAMP_AFTER_DEG = 0.25, 0.45
 
 
+def scas_c0_schedule(fleet, quick=False):
+    """The SCAS-C0 gain schedule of the studies: designed on C0, breakpoints every 0.25 deg (quick 0.5)."""
+    return design_schedule("scas-c0", fleet["C0"], alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25))
+
+
+def scas_c1_schedule(fleet, quick=False):
+    """The SCAS-C1 gain schedule of the studies: designed on C1, breakpoints every 0.25 deg (quick 1.0)."""
+    return design_schedule("scas-c1", fleet["C1"], alpha_com_deg=fleet.alpha_grid_deg(1.0 if quick else 0.25))
+
+
 def _closed_loop_window(fleet):
     lo, hi = fleet.alpha_valid_deg
     return (lo, hi + BEYOND_ENVELOPE_DEG)
@@ -70,8 +80,7 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
     fleet = as_fleet(data)
     cp_range = _closed_loop_window(fleet) if cp_range is None else tuple(cp_range)
     t0 = time.perf_counter()
-    sched = design_schedule("scas-c0", fleet["C0"],
-                            alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25))
+    sched = scas_c0_schedule(fleet, quick)
     t_sched = time.perf_counter() - t0
     studies = {}
     for cfg in ("C0", "C1", "C2"):
@@ -198,9 +207,7 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     attrs).
     """
     fleet = as_fleet(data)
-    cl = closed_loop(fleet["C2"], "scas-c0",
-                     schedule=design_schedule("scas-c0", fleet["C0"],
-                                              alpha_com_deg=fleet.alpha_grid_deg(0.5 if quick else 0.25)))
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=scas_c0_schedule(fleet, quick))
     hopf_lin = None
     if start_deg is None or end_deg is None:
         lo, hi = fleet.alpha_valid_deg
@@ -485,8 +492,7 @@ def scas_c1_study(report=None, data=None, quick=False):
     import matplotlib.pyplot as plt
 
     t0 = time.perf_counter()
-    sched = design_schedule("scas-c1", fleet["C1"],
-                            alpha_com_deg=fleet.alpha_grid_deg(1.0 if quick else 0.25))
+    sched = scas_c1_schedule(fleet, quick)
     t_sched = time.perf_counter() - t0
     studies, hq = {}, []
     for cfg in ("C1", "C2"):

@@ -31,7 +31,8 @@ from b1ctrl.linear.margins import MIL_F_9490D_GAIN_DB, MIL_F_9490D_PHASE_DEG, lo
 from b1ctrl.report.control_figures import margins_figure
 from b1ctrl.report.figures import plot_branch, styled
 
-__all__ = ["LAW_NAMES", "ComparisonResult", "law_schedules", "flexibility_margin", "control_laws_comparison"]
+__all__ = ["LAW_NAMES", "ComparisonResult", "law_schedules", "flexibility_margin", "control_laws_comparison",
+           "control_laws_job", "merge_known", "report_comparison"]
 
 LAW_NAMES = ("scas-c0", "scas-c1", "scas-c2", "scas-rb")
 
@@ -263,8 +264,56 @@ def _margins_rows(law, cfg, cl, alphas):
 
 
 @styled
+def control_laws_job(data=None, quick=False, pending=("scas-c0",)):
+    """:func:`control_laws_comparison` without a report as a self-contained job (picklable: the main
+    job runs it in its worker process, while the main process runs the other studies).
+
+    The SCAS-C0 and SCAS-C1 schedules are designed here exactly as the SCAS studies design theirs;
+    the flexibility margins of ``pending`` are left to :func:`merge_known` (the main process has
+    SCAS-C0's from the flexibility-margin study). Render with :func:`report_comparison`.
+    """
+    from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_schedule
+    from b1ctrl.runtime import limit_blas_threads
+
+    limit_blas_threads(1)
+    fleet = as_fleet(data)
+    schedules = {"scas-c0": scas_c0_schedule(fleet, quick), "scas-c1": scas_c1_schedule(fleet, quick)}
+    return control_laws_comparison(None, data=fleet, quick=quick, schedules=schedules, pending=pending)
+
+
+def merge_known(res, known):
+    """Put flexibility margins computed elsewhere (law -> dict as ``known`` of
+    :func:`control_laws_comparison`) into a comparison result, in place; returns it."""
+    rows = res.flexibility
+    for law, kn in known.items():
+        fm = _known_row(law, kn)
+        res.hopf_curves[law] = fm.pop("curve")
+        i = rows.index[rows["law"] == law]
+        if len(i):
+            for k, v in fm.items():
+                rows.at[i[0], k] = v
+        else:
+            rows.loc[len(rows)] = fm
+    return res
+
+
+def report_comparison(report, res):
+    """The "Control laws compared" section of a comparison result."""
+    import matplotlib.pyplot as plt
+
+    _report(report, res, plt)
+
+
+def _known_row(law, kn):
+    kn = dict(kn)
+    return {"law": law, "k_margin": kn.get("k_margin", math.nan), "k_start": kn.get("k_start", math.nan),
+            "alpha_start_deg": kn.get("alpha_start_deg", math.nan), "curve": kn.get("curve"),
+            "status": kn.get("status", "reused"), "note": "from the flexibility-margin study",
+            "continuation_check": "", "seconds": kn.get("seconds", 0.0)}
+
+
 def control_laws_comparison(report=None, data=None, quick=False, schedules=None, laws=LAW_NAMES, known=None,
-                            c2_studies=None):
+                            c2_studies=None, pending=()):
     """Compare the SCAS laws on C0/C1/C2 (margins, HQ, flexibility margin, C2 bifurcation diagrams).
 
     Parameters
@@ -287,6 +336,9 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
     c2_studies : dict, optional
         Law -> :class:`~b1ctrl.analysis.bifurcation.BifurcationStudy` of the law on C2 already run
         (same schedule), reused for the diagrams.
+    pending : sequence of str
+        Laws whose flexibility margin is not computed here but supplied later by
+        :func:`merge_known` (their row has status "pending" until then).
 
     Returns
     -------
@@ -341,11 +393,9 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
     frows, curves = [], {}
     for law in laws:
         if known and law in known:
-            kn = dict(known[law])
-            fm = {"law": law, "k_margin": kn.get("k_margin", math.nan), "k_start": kn.get("k_start", math.nan),
-                  "alpha_start_deg": kn.get("alpha_start_deg", math.nan), "curve": kn.get("curve"),
-                  "status": kn.get("status", "reused"), "note": "from the flexibility-margin study",
-                  "continuation_check": "", "seconds": kn.get("seconds", 0.0)}
+            fm = _known_row(law, known[law])
+        elif law in pending:
+            fm = {**_known_row(law, {"status": "pending"}), "note": "supplied by the flexibility-margin study"}
         else:
             fm = flexibility_margin(law, sch[law], data,
                                     k_scan=np.round(np.arange(1.0, 0.1999, -0.1 if quick else -0.05), 4),

@@ -53,14 +53,17 @@ def _findings(rep, r):
 SIM_PERTURB_DEG = 0.2
 
 
-def efficiency_job(data, schedule, quick):
+def efficiency_job(data, schedule=None, quick=False):
     """The simulation side of the efficiency benchmark as a self-contained job (picklable: it runs in
-    the worker process once the Fig. 19 ramp is done, while the main process writes the rest)."""
+    the worker process, while the main process runs the studies). Without ``schedule`` the SCAS-C0
+    schedule is designed here as the SCAS-C0 study designs it."""
     from b1ctrl.aircraft import as_fleet
+    from b1ctrl.paper.augmented import scas_c0_schedule
     from b1ctrl.runtime import limit_blas_threads
 
     limit_blas_threads(1)
-    return _simulation_benchmark(as_fleet(data), schedule, quick)
+    fleet = as_fleet(data)
+    return _simulation_benchmark(fleet, scas_c0_schedule(fleet, quick) if schedule is None else schedule, quick)
 
 
 def _simulation_benchmark(fleet, schedule, quick):
@@ -76,6 +79,12 @@ def _simulation_benchmark(fleet, schedule, quick):
     # the user does not know where the onset is: scan the whole envelope
     return simulation_onset_study(cl, scan_deg=np.arange(lo, hi + 1e-9, 2.5), tol_deg=0.02, t_end_s=60.0,
                                   settle_s=200.0, perturb_deg=SIM_PERTURB_DEG)
+
+
+def _timed(fn, *args):
+    """``(fn(*args), wall seconds)`` (for the worker's jobs)."""
+    t0 = time.perf_counter()
+    return fn(*args), time.perf_counter() - t0
 
 
 def run_paper(out_dir="reports", quick=False, data=None):
@@ -119,9 +128,18 @@ def run_paper(out_dir="reports", quick=False, data=None):
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     from b1ctrl.runtime import limit_blas_threads
 
+    from b1ctrl.paper.control_laws_comparison import control_laws_job, merge_known, report_comparison
+
+    # the worker process takes, in order, the Fig. 19 ramp (46,700 s of flight), the control-law
+    # comparison without SCAS-C0's flexibility margin (the main process computes that one in the
+    # margin study), and the simulation side of the efficiency benchmark; each designs its own
+    # schedules exactly as the studies do, so nothing waits for the main process
     pool = ProcessPoolExecutor(max_workers=1, initializer=limit_blas_threads)
     ramp_future = pool.submit(ramp_job, data, quick)
-    prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp started in a worker process")
+    laws_future = pool.submit(_timed, control_laws_job, data, quick)
+    eff_future = pool.submit(efficiency_job, data, None, quick)
+    prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp, control-law comparison and efficiency "
+              "simulations started in a worker process")
     r.rigid = rigid_study(rep, data=fleet)
     prog.step("unaugmented C1/C2 (Figs. 8-11)")
     r.flex = flexible_study(rep, data=fleet)
@@ -138,17 +156,13 @@ def run_paper(out_dir="reports", quick=False, data=None):
     r.uncertainty = uncertainty_study(rep, data=data, quick=quick)
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
-    prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin")
-    from b1ctrl.paper.control_laws_comparison import control_laws_comparison
-
+    prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
+              "(computed in the worker process)")
     m0 = r.margin
-    r.laws = control_laws_comparison(
-        rep, data=data, quick=quick, schedules={"scas-c0": r.scas_c0.schedule, "scas-c1": r.scas_c1.schedule},
-        known={"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status, "seconds": m0.seconds}},
-        c2_studies={"scas-c0": r.scas_c0.studies["C2"], "scas-c1": r.scas_c1.studies["C2"]})
-    # the simulation side of the efficiency benchmark queues behind the ramp on the worker (the
-    # worker finishes the ramp before the main process reaches this point: both cores stay busy)
-    eff_future = pool.submit(efficiency_job, data, r.scas_c0.schedule, quick)
+    r.laws, laws_s = laws_future.result()
+    merge_known(r.laws, {"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status,
+                                     "seconds": m0.seconds}})
+    report_comparison(rep, r.laws)
     prog.step("time histories; waiting for the Fig. 19 ramp")
     ramp_result = ramp_future.result()
     r.th = time_history_study(rep, data=fleet, c2=r.scas_c0, quick=quick, ramp_result=ramp_result)
@@ -209,15 +223,17 @@ def run_paper(out_dir="reports", quick=False, data=None):
     run_time = pd.concat([run_time, pd.DataFrame([
         {"step": 0, "study": "Fig. 19 ramp (worker process, in parallel with steps 1-9)",
          "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")},
+        {"step": 0, "study": "control laws compared, without SCAS-C0's flexibility margin (worker process, "
+                             "after the ramp)", "wall_s": float(laws_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by "
-                             "simulation (worker process, after the ramp)",
+                             "simulation (worker process, after the comparison)",
          "wall_s": float(r.efficiency.seconds), "main_cpu_s": float("nan")}])], ignore_index=True)
-    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 2)
-                                + [float(ramp_df.attrs.get("cpu_s", float("nan"))), float("nan")])
+    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 3)
+                                + [float(ramp_df.attrs.get("cpu_s", float("nan"))), float("nan"), float("nan")])
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
-             "the report's subtitle gives the total). The Fig. 19 ramp, then the simulations of the efficiency benchmark, "
-             "run in a worker process on the second core while the main process works through the studies; the "
+             "the report's subtitle gives the total). The Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
+             "margin) and the simulations of the efficiency benchmark run in a worker process on the second core while the main process works through the studies; the "
              "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
