@@ -87,6 +87,23 @@ def test_bautin_point_on_hopf_curve():
     assert gh["type"].tolist() == ["GH"] and abs(gh["p2"].iloc[0]) < 1e-6
 
 
+def test_no_gh_where_l1_vanishes_identically():
+    """The Bautin normal form with the cubic coefficient min(b2, 0): l1 = 2 min(b2, 0) is negative,
+    reaches zero at b2 = 0 and stays zero (as beyond an aerodynamic table, where the model is affine
+    in x). Its rounding noise there changes sign; that is no generalised Hopf point."""
+    def f(x, b1, b2):
+        r2 = x[0] ** 2 + x[1] ** 2
+        g = min(b2, 0.0) * r2 - r2 * r2
+        return np.array([b1 * x[0] - x[1] + g * x[0], x[0] + b1 * x[1] + g * x[1]])
+
+    eq = cn.equilibria(lambda x, b1: f(x, b1, -0.5), [0.0, 0.0], -0.5, p_min=-0.5, p_max=0.5)
+    hc = cn.hopf_curve(f, eq.special.iloc[0], -0.5, p1_range=(-1, 1), p2_range=(-1, 1))
+    P = hc.points
+    assert P["p2"].min() < -0.99 and P["p2"].max() > 0.99
+    assert np.allclose(P["l1"], 2 * np.minimum(P["p2"], 0.0), atol=1e-5)
+    assert len(hc.special) == 0
+
+
 def test_twopar_errors():
     with pytest.raises(ContinuationError, match="outside"):
         cn.fold_curve(cusp, ([1.0], -2.0), 3.0, p2_range=(4.0, 5.0))

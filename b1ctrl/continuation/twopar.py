@@ -193,15 +193,32 @@ def _orient_forward(t0, k):
     return -t0 if ref < 0 else t0
 
 
-def _scan(drv, pts, psis, name, residual_fn, n):
+def _scan(drv, pts, psis, name, residual_fn, n, vals=None, rel_floor=0.0):
     """Locate every sign change of the sampled test function ``psis(z, J, i)`` with the driver.
 
     Each location starts from ``pts[i]``, whose auxiliary data (borders, normalising vector) the
     problem restores, so the defining system used while locating is the one used while stepping.
+    ``vals`` are the samples if already computed. Samples below ``rel_floor`` times the largest
+    |sample| are "tiny": rounding noise where the test function may vanish identically (a Hopf
+    point of a system affine in x has l1 = 0 all along). A sign change counts only where the
+    samples on both sides of the tiny ones agree: between two tiny samples it never does.
     """
     out = []
-    vals = np.array([psis(P.z, P.J, i) for i, P in enumerate(pts)])
-    for i in range(len(pts) - 1):
+    if vals is None:
+        vals = np.array([psis(P.z, P.J, i) for i, P in enumerate(pts)])
+    vals = np.asarray(vals, dtype=float)
+    fin = np.isfinite(vals)
+    floor = rel_floor * float(np.max(np.abs(vals[fin]))) if rel_floor > 0 and fin.any() else 0.0
+    tiny = ~(np.abs(vals) > floor) if floor > 0 else np.zeros(vals.size, bool)
+    last = len(pts) - 1
+    for i in range(last):
+        if tiny[i] and tiny[i + 1]:
+            continue
+        # one tiny sample: the next sample beyond it must confirm the change of sign
+        if tiny[i + 1] and not (i + 2 <= last and not tiny[i + 2] and vals[i] * vals[i + 2] < 0):
+            continue
+        if tiny[i] and not (i >= 1 and not tiny[i - 1] and vals[i - 1] * vals[i + 1] < 0):
+            continue
         if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
             c = Crossing(name, lambda Z, i=i: psis(Z.z, Z.J, i), vals[i], vals[i + 1], tol=1e-9)
             loc = drv.locate(pts[i], pts[i + 1], c)
@@ -354,6 +371,11 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
 
 
 # ------------------------------------------------------------------------------ Hopf curves
+#: A sign change of l1 is a GH point only where |l1| exceeds this fraction of its largest value
+#: along the curve (below it l1 is rounding noise about an identically vanishing coefficient).
+GH_NOISE_FLOOR = 1e-7
+
+
 def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, np.inf),
                jac=None, state_names=None, *, vectorized=False, ds=0.01, ds_min=1e-8,
                ds_max=0.5, max_points=2000, newton_tol=1e-10, max_newton=12,
@@ -466,6 +488,9 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     if lyapunov:
         points["l1"] = [l1_at(z) for z in Z]
         if "GH" in tuple(d.upper() for d in detect):
-            rows = _scan(drv, pts, l1_at, "GH", residual_fn, n)
+            # beyond the data's tables the aircraft is affine in x (tangent continuation, gains held):
+            # l1 vanishes identically there and its rounding noise changes sign at every other point
+            rows = _scan(drv, pts, l1_at, "GH", residual_fn, n, vals=points["l1"].to_numpy(dtype=float),
+                         rel_floor=GH_NOISE_FLOOR)
     return _result("HB", rows + events_found, points, statuses, message, order, Z, n, names,
                    omega=om.copy())
