@@ -119,14 +119,81 @@ OPTS = {
 
 _DEFAULT_OPTS = dict(OPTS)
 
+#: Alpha-dependent factors on rigid derivative columns (docs/elastic_coupling.md Sec. 13), stored in a
+#: parameter file as ``"column_factors": {"CM_q": [factor, from_deg, to_deg], ...}``: the column is
+#: multiplied by ``1 + (factor - 1) S(alpha)``, ``S`` a quintic smoothstep from 0 at ``from_deg`` to 1 at
+#: ``to_deg`` (C2, constant outside). CZ0 / CM0 are recomputed so that the trim curve of the design
+#: (delta_sht and q along alpha, hence Table 3) is unchanged; only the linearization changes. With no
+#: factors (the default, and every parameter file before Sec. 13) the table is bit-identical.
+COLUMN_FACTORS: dict = {}
+FACTOR_COLUMNS = ("CM_q", "CM_delta_sht", "CZ_alpha")
+#: plausibility of the factored CM_q (/rad): negative and within 40 % of the strip model's -19.7 /rad
+CMQ_STRIP = -19.7
+CMQ_BAND = (1.4 * CMQ_STRIP, 0.6 * CMQ_STRIP)
+
+
+def smoothstep(a, a0, a1):
+    """Quintic smoothstep of ``a`` (deg): 0 below ``a0``, 1 above ``a1``, C2 in between."""
+    t = np.clip((np.asarray(a, dtype=float) - a0) / (a1 - a0), 0.0, 1.0)
+    return t * t * t * (t * (6.0 * t - 15.0) + 10.0)
+
+
+def apply_column_factors(cols, factors=None):
+    """Table columns with the alpha-dependent factors of ``factors`` (default COLUMN_FACTORS), trim kept.
+
+    The design's trim (delta_sht, q) at each breakpoint is recovered from its own trim equations
+    (calibrate_rigid.design: ``CZ0 + CZ_alpha a = -q/k_z - CZ_d d - CZ_q c^ q`` and
+    ``CM0 + CM_alpha a = -CM_d d - CM_q c^ q``), the columns are scaled, and CZ0 / CM0 are recomputed from the
+    same equations so the trim totals are unchanged. A factor on CZ_alpha therefore only moves the split
+    between CZ0 and CZ_alpha a (the model uses their sum): it is a no-op up to the table interpolation."""
+    factors = COLUMN_FACTORS if factors is None else factors
+    if not factors:
+        return cols
+    unknown = set(factors) - set(FACTOR_COLUMNS)
+    if unknown:
+        raise ValueError(f"column_factors: unsupported columns {sorted(unknown)} (supported: {FACTOR_COLUMNS})")
+    kz, chat = cr._constants()
+    a = np.radians(cols["alpha"])
+    cz_tot = cols["CZ0"] + cols["CZ_alpha"] * a
+    cm_tot = cols["CM0"] + cols["CM_alpha"] * a
+    # [CZ_d, 1/kz + CZ_q c^; CM_d, CM_q c^] [d; q] = -[CZ_tot; CM_tot]
+    a11, a12 = cols["CZ_delta_sht"], 1.0 / kz + cols["CZ_q"] * chat
+    a21, a22 = cols["CM_delta_sht"], cols["CM_q"] * chat
+    det = a11 * a22 - a12 * a21
+    d = (-cz_tot * a22 + cm_tot * a12) / det
+    q = (-cm_tot * a11 + cz_tot * a21) / det
+    out = {k: np.array(v, dtype=float, copy=True) for k, v in cols.items()}
+    for name, (fac, a0, a1) in factors.items():
+        out[name] = out[name] * (1.0 + (float(fac) - 1.0) * smoothstep(cols["alpha"], float(a0), float(a1)))
+    out["CZ0"] = -q / kz - out["CZ_delta_sht"] * d - out["CZ_q"] * chat * q - out["CZ_alpha"] * a
+    out["CM0"] = -out["CM_delta_sht"] * d - out["CM_q"] * chat * q - out["CM_alpha"] * a
+    return out
+
+
+def check_column_factors(params):
+    """Plausibility of the stored column factors: CM_q stays in CMQ_BAND, the ramp starts above 10 deg."""
+    for name, (fac, a0, a1) in COLUMN_FACTORS.items():
+        if not (10.0 <= a0 < a1 <= 20.0) or not (0.5 <= fac <= 1.5):
+            raise SystemExit(f"column factor {name}: {fac} over {a0}-{a1} deg outside 0.5-1.5 over 10-20 deg")
+        if name == "CM_q":
+            cmq = float(params[H_KNOTS.size + 3]) * fac
+            if not (CMQ_BAND[0] <= cmq <= CMQ_BAND[1]):
+                raise SystemExit(f"CM_q x {fac} = {cmq:.2f} /rad outside {CMQ_BAND} (strip model {CMQ_STRIP} +- 40 %)")
+
+
+def design_columns(rigid):
+    """Table columns of the rigid design parameters on the current knot set, with COLUMN_FACTORS."""
+    return apply_column_factors(cr.design(rigid, H_KNOTS))
+
 
 def configure(meta=None, **opts):
     """Knot set, table spacing and mode values of a parameter file (``meta``), plus fit options.
 
     A file without ``h_knots_deg`` / ``table_step_deg`` / ``modes`` keeps the module defaults, so the
     Sec. 9 / Sec. 10 parameter files give the tables they gave before."""
-    global H_KNOTS, LB, UB, TABLE_STEP
+    global H_KNOTS, LB, UB, TABLE_STEP, COLUMN_FACTORS
     meta = {} if meta is None else meta
+    COLUMN_FACTORS = {k: [float(v) for v in val] for k, val in meta.get("column_factors", {}).items()}
     H_KNOTS = np.asarray(meta.get("h_knots_deg", H_KNOTS), dtype=float)
     TABLE_STEP = float(meta.get("table_step_deg", TABLE_STEP))
     cr.GRID = np.round(np.arange(-10.0, 20.0 + 1e-9, TABLE_STEP), 9)
@@ -169,7 +236,7 @@ def build(params, tmp: Path, desc=None):
     dd = default_data_dir()
     shutil.copy(dd / "aircraft.json", tmp / "aircraft.json")
     rigid, modes = split_params(params)
-    cols = cr.design(rigid, H_KNOTS)
+    cols = design_columns(rigid)
     cr.write_table(cols, tmp / "aero_rigid.csv")
     desc = _description(modes) if desc is None else desc
     c0 = b1ctrl.aircraft("C0", data=tmp)
@@ -593,6 +660,16 @@ def _start(args):
     if args.re_sp_term is not None:
         opts["re_sp_term"] = args.re_sp_term == "on"
     configure(meta, **opts)
+    for item in getattr(args, "column_factor", None) or []:  # Sec. 13 column factors, "COLUMN=FACTOR,FROM,TO"
+        name, spec = item.split("=")
+        vals = [float(t) for t in spec.split(",")]
+        if name not in FACTOR_COLUMNS or len(vals) != 3:
+            raise SystemExit(f"--column-factor: expected COLUMN=FACTOR,FROM,TO with COLUMN in {FACTOR_COLUMNS}")
+        if vals[0] == 1.0:
+            COLUMN_FACTORS.pop(name, None)
+        else:
+            COLUMN_FACTORS[name] = vals
+    check_column_factors(p0)
     for item in args.set or []:  # hand edits of knot values, "KNOT=VALUE" (deg = log-scale value)
         k, v = (float(t) for t in item.split("="))
         i = int(np.argmin(np.abs(H_KNOTS - k)))
@@ -649,6 +726,9 @@ def main(argv=None):
                     help="force the Re_sp(15.05) -> 0 residual on/off (default: on unless --hopf-scale)")
     ap.add_argument("--set", action="append", metavar="KNOT=VALUE", help="set the h value at a knot (repeatable)")
     ap.add_argument("--no-fit", action="store_true", help="store the (edited) start parameters in --out without fitting")
+    ap.add_argument("--column-factor", action="append", metavar="COLUMN=FACTOR,FROM,TO",
+                    help=f"alpha-dependent factor on a rigid column ({', '.join(FACTOR_COLUMNS)}): smoothstep from 1 at "
+                         "FROM deg to FACTOR at TO deg, trim kept (Sec. 13; stored; FACTOR 1 removes it)")
     args = ap.parse_args(argv)
     if args.params is None:
         args.params = SHIPPED if args.write_only else PARAMS
@@ -692,6 +772,8 @@ def main(argv=None):
         out["table_step_deg"] = TABLE_STEP
     if modes is not None:
         out["modes"] = list(map(float, modes))
+    if COLUMN_FACTORS:
+        out["column_factors"] = COLUMN_FACTORS
     opts = {k: (bool(v) if k == "fit_modes" else v) for k, v in OPTS.items() if k != "modes"}
     if any(opts[k] != v for k, v in _DEFAULT_OPTS.items() if k != "modes"):
         out["options"] = opts
@@ -720,7 +802,7 @@ def write_shipped(params):
     ]
     out = default_data_dir() / "aero_rigid.csv"
     rigid, modes = split_params(params)
-    cr.write_table(cr.design(rigid, H_KNOTS), out, comments)
+    cr.write_table(design_columns(rigid), out, comments)
     print(f"wrote {out}")
     if modes is not None:  # the fitted mode shapes go into the description the elastic table is generated from
         from b1ctrl.aircraft.datafiles import write_atomic
