@@ -126,7 +126,7 @@ _DEFAULT_OPTS = dict(OPTS)
 #: (delta_sht and q along alpha, hence Table 3) is unchanged; only the linearization changes. With no
 #: factors (the default, and every parameter file before Sec. 13) the table is bit-identical.
 COLUMN_FACTORS: dict = {}
-FACTOR_COLUMNS = ("CM_q", "CM_delta_sht", "CZ_alpha")
+FACTOR_COLUMNS = ("CM_q", "CM_delta_sht", "CZ_delta_sht", "CZ_alpha")
 #: plausibility of the factored CM_q (/rad): negative and within 40 % of the strip model's -19.7 /rad
 CMQ_STRIP = -19.7
 CMQ_BAND = (1.4 * CMQ_STRIP, 0.6 * CMQ_STRIP)
