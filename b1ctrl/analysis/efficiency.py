@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from b1ctrl.analysis.simulation import simulate
+from b1ctrl.analysis.simulation import LIMITS, simulate
 from b1ctrl.errors import InputError
 
 __all__ = ["SimulationOnsetResult", "envelope_trend", "simulation_onset_study"]
@@ -280,8 +280,24 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
     tail = last.t >= 0.8 * last.t[-1]
     k = int(np.flatnonzero(tail)[np.argmax(last.x[ia][tail])])
     dx_cycle = last.x[:, k] - cl.trim(float(a_last)).x
-    # a start 50 % further out than the small cycle: a large cycle, if one coexists, would capture it
-    tr_in, _ = run("criticality (inside)", onset - d0, settle_s, rtol, dx=1.5 * dx_cycle, steady_tol=0.05)
+    # a start 50 % further out than the small cycle: a large cycle, if one coexists, would capture it. When even
+    # the nearest outside start jumped (the small cycle exists over less than d0, as in the paper, whose periodic
+    # fold is 0.03 deg past its Hopf), ``last`` is already on the large cycle: start on it (factor 1), and keep
+    # every start inside the simulator's bounds on angles, rates and actuator states
+    factor = 1.0 if jumped else 1.5
+
+    def bounded(a, f):
+        xe = cl.trim(float(a)).x
+        lim = 0.95 * math.radians(LIMITS["angle_deg"][1])
+        ang = np.array([n in ("alpha", "q") or n.startswith("delta") for n in cl.states])
+        for _ in range(60):
+            if np.all(np.abs((xe + f * dx_cycle)[ang]) <= lim):
+                break
+            f *= 0.9
+        return f
+
+    f_in = bounded(onset - d0, factor)
+    tr_in, _ = run("criticality (inside)", onset - d0, settle_s, rtol, dx=f_in * dx_cycle, steady_tol=0.05)
     if all(np.isfinite(amps)) and amps[0] > 0:
         growth = amps[1] / amps[0]
         soft = 1.05 < growth < 2.5 and amps[0] < 5.0
@@ -295,7 +311,7 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
         evidence = (f"settled amplitude {amps[0]:.3g} deg at +{d0:g} deg and {amps[1]:.3g} deg at "
                     f"+{2 * d0:g} deg (ratio {growth:.2f}; sqrt(2) = 1.41 for a soft onset"
                     + (f"; distances halved from {delta_deg:g} deg after a jump" if d0 < delta_deg else "")
-                    + f"); a start 1.5 times the cycle {d0:g} deg inside "
+                    + f"); a start {f_in:.3g} times the cycle {d0:g} deg inside "
                     + ("decays to the trim" if inside_decays else f"is {tr_in['verdict']}"))
     else:
         crit = "subcritical" if tr_in["verdict"] in ("steady", "growing") else "undetermined"
@@ -304,7 +320,7 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
     tested, persists = [], []
     for d in bistable_offsets_deg:
         a = onset - d
-        tr, _ = run("bistability", a, settle_s, rtol, dx=1.5 * dx_cycle, steady_tol=0.05)
+        tr, _ = run("bistability", a, settle_s, rtol, dx=bounded(a, factor) * dx_cycle, steady_tol=0.05)
         tested.append(a)
         persists.append(tr["verdict"] in ("steady", "growing"))
     return SimulationOnsetResult(pd.DataFrame(runs), onset, (lo, hi), tol_deg, rtol, converged, crit, evidence,
