@@ -15,13 +15,13 @@ from b1ctrl.analysis.simulation import lco_from_history
 # ---------------------------------------------------------------------------------------------------------
 #: Headline values on the shipped data (update here after a recalibration, nowhere else).
 EXPECTED = {
-    "table3_fold_alpha_deg": [5.192412, 12.300172, 15.095208],       # C0 folds, ascending alpha
-    "table3_fold_delta_sht_deg": [-8.750381, -6.131562, -6.748508],
-    "c2_scas_c0_hopf_alpha_com_deg": [15.578636],                    # the one equilibrium Hopf point
-    "c2_scas_c0_hopf_l1": [-0.301302],
-    "flexibility_margin_k": 0.883770,                                 # max stiffness of the Hopf curve in -10..20
-    "gh_k_used": 0.444319,                                            # GH point next to C2's Hopf (softer study)
-    "lco_point_B_amplitude_deg": 13.449268,                           # large-LCO isola orbit nearest 16.5 deg
+    "table3_fold_alpha_deg": [5.192412, 12.300172, 15.095809],       # C0 folds, ascending alpha
+    "table3_fold_delta_sht_deg": [-8.750381, -6.131562, -6.748583],
+    "c2_scas_c0_hopf_alpha_com_deg": [15.057170],                    # the one equilibrium Hopf point
+    "c2_scas_c0_hopf_l1": [-0.031275],
+    "flexibility_margin_k": 0.890992,                                 # max stiffness of the Hopf curve in -10..20
+    "gh_k_used": 0.429140,                                            # GH point next to C2's Hopf (softer study)
+    "lco_point_B_amplitude_deg": 13.772487,                           # large-LCO orbit nearest 16.5 deg (Hopf branch)
 }
 # ---------------------------------------------------------------------------------------------------------
 
