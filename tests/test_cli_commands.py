@@ -143,8 +143,10 @@ def test_crosscheck_error_path(capsys):
 
 def test_lco_probe_continues_the_cycle_a_simulation_settles_on():
     """A probe at alpha_com = 14 deg with an 8-deg kick (inside the shipped C2+SCAS-C0 bistable window) simulates,
-    extracts one period and continues it: the large-LCO isola, which no Hopf point leads to (closed, with a
-    periodic fold at each end, both below and above the Hopf point)."""
+    extracts one period and continues it. On the shipped (docs/elastic_coupling.md Sec. 13) tables the large LCO
+    lies on the Hopf point's own branch, as in the paper: continued from the probe, the branch folds back below
+    13 deg and reaches the Hopf point (zero amplitude) after the periodic fold just above it. (On the Sec. 11
+    tables it was a closed isola.) The outside start needs more than 300 s to settle, hence the 600-s probe."""
     import math
 
     import numpy as np
@@ -156,23 +158,27 @@ def test_lco_probe_continues_the_cycle_a_simulation_settles_on():
     c0, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C2")
     cl = closed_loop(c2, "scas-c0", schedule=design_schedule("scas-c0", c0, alpha_com_deg=np.arange(-10, 20.1, 0.5)))
     prob = closed_loop_problem(cl, cp_range_deg=(10.0, 15.0))
-    (t, X), p0, verdict = lco_probe(prob, 14.0, 8.0)
+    (t, X), p0, verdict = lco_probe(prob, 14.0, 8.0, t_s=600.0)
     assert "cycle of period" in verdict and abs(p0 - math.radians(14.0)) < 1e-12
     # one period: the last sample is back at the first (to the sampling, per state)
     assert t[0] == 0.0 and X.shape == (t.size, cl.n)
     assert np.all(np.abs(X[-1] - X[0]) <= 0.05 * np.ptp(X, axis=0) + 1e-9)
     assert np.degrees(np.ptp(X[:, 0])) > 20.0                       # the large LCO
-    st = run_bifurcation(prob, periodic=True, pd_depth=0, lco_probes=[(14.0, 8.0)], po_p_window_deg=(10.0, 20.0))
+    st = run_bifurcation(prob, periodic=True, pd_depth=0, lco_probes=[(14.0, 8.0)], po_p_window_deg=(10.0, 20.0),
+                         probe_t_s=600.0)
     br = dict((lab, po) for lab, po, _ in st.periodic)
     assert list(br) == ["LCO from probe at 14 deg"]                  # no Hopf point in 10..15 deg
-    iso = br["LCO from probe at 14 deg"]
-    assert "closed" in str(iso.status)
-    lpc = np.degrees(iso.special[iso.special["type"] == "LPC"]["p"].to_numpy())
+    po = br["LCO from probe at 14 deg"]
+    lpc = np.degrees(po.special[po.special["type"] == "LPC"]["p"].to_numpy())
     hopf = [s["cp"] for s in run_bifurcation(closed_loop_problem(cl, cp_range_deg=(10.0, 20.0))).special_points()
             if s["type"] == "HB"]
-    assert lpc.min() < 13.0 and lpc.max() > min(hopf)                # folds on both sides of the Hopf point
-    cp = np.degrees(iso.points["p"].to_numpy())
-    assert np.all((cp > lpc.min() - 1e-6) & (cp < lpc.max() + 1e-6))  # between its two folds
+    assert len(hopf) == 1
+    assert lpc.min() < 13.0 < hopf[0]                               # the fold-back, below the Hopf point
+    assert np.any((lpc > hopf[0]) & (lpc < hopf[0] + 0.1))           # the periodic fold right after it
+    cp = np.degrees(po.points["p"].to_numpy())
+    amp = np.degrees(po.points["max_alpha"].to_numpy() - po.points["min_alpha"].to_numpy())
+    k = int(np.argmin(amp))
+    assert amp[k] < 0.5 and abs(cp[k] - hopf[0]) < 0.01              # the branch reaches the Hopf point
 
 
 def test_lco_probe_options_are_checked():
