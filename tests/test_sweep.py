@@ -27,7 +27,7 @@ def _spec(n_stiff=4, samples=5, window=(12.0, 19.0)):
     """A stiffness x uncertainty sweep whose tasks cost ~0.1-0.2 s each (equilibria on a short window)."""
     return sweep.SweepSpec(
         config="C2", law="scas-c0", cp_range_deg=window, samples=samples, seed=7,
-        vary=[sweep.GridAxis("stiffness", 0.55, 0.95, n_stiff, "stiffness")],   # across the margin (0.884)
+        vary=[sweep.GridAxis("stiffness", 0.55, 0.95, n_stiff, "stiffness")],   # across the margin (0.891)
         uncertain=[
             {"name": "CM_alpha", "target": "rigid:CM_alpha", "kind": "scale",
              "dist": {"type": "normal", "mean": 1.0, "std": 0.05}},
@@ -132,7 +132,7 @@ def test_stiffness_axis_matches_the_aircraft_factory_and_finds_the_c2_hopf():
                                    vary=[sweep.parse_vary("stiffness=0.5:0.9:2")]), workers=0)
     assert df["status"].tolist() == ["ok", "ok"]
     # k = 0.5 is C2 to 0.2 %: its first Hopf point lies in the window (linear scan on a 0.05-deg grid: its
-    # interpolated crossing is good to ~0.01 deg), k = 0.9 is above the flexibility margin (0.884) and has none
+    # interpolated crossing is good to ~0.01 deg), k = 0.9 is above the flexibility margin (0.891) and has none
     assert df["hopf_onset_deg"].iloc[0] == pytest.approx(_c2_hopf_deg(), abs=0.01)
     assert df["hopf_onset_l1"].iloc[0] < 0
     assert not df["hopf_in_envelope"].iloc[1] and df["n_hopf"].iloc[1] == 0
@@ -274,16 +274,16 @@ def test_uncertainty_study_section_and_the_shipped_example_agree():
 
 @pytest.mark.slow
 def test_margin_and_periodic_fold_agree_with_the_paper_studies():
-    # flexibility margin: README / paper.augmented.flexibility_margin_study give k <= 0.884 on the C1 frequencies;
+    # flexibility margin: README / paper.augmented.flexibility_margin_study give k <= 0.891 on the C1 frequencies;
     # the sweep's margin is relative to the sample's own (C2) frequencies
     df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(10.0, 20.0), margin=True), workers=0)
     c = b1ctrl.aircraft("C2").omega[0] / b1ctrl.aircraft("C1").omega[0]
-    assert df["margin_stiffness"].iloc[0] * c == pytest.approx(0.884, abs=0.005)
-    # just on the supercritical side of the GH point (k = 0.454) the periodic branch folds back to 11.47 deg
+    assert df["margin_stiffness"].iloc[0] * c == pytest.approx(0.891, abs=0.005)
+    # just on the supercritical side of the GH point (k = 0.439) the periodic branch folds back to 11.20 deg
     # (the report's softer-aircraft study)
     df = sweep.run(sweep.SweepSpec(config="C2", law="scas-c0", cp_range_deg=(-10.0, 25.0), periodic=True,
-                                   vary=[sweep.parse_vary("stiffness=0.454:0.454:1")]), workers=0)
-    assert df["periodic_fold_deg"].iloc[0] == pytest.approx(11.47, abs=0.05)
+                                   vary=[sweep.parse_vary("stiffness=0.439:0.439:1")]), workers=0)
+    assert df["periodic_fold_deg"].iloc[0] == pytest.approx(11.20, abs=0.05)
 
 
 def test_a_task_whose_worker_dies_is_reported_lost_and_recomputed_by_a_rerun(tmp_path):
