@@ -34,8 +34,10 @@ BEYOND_ENVELOPE_DEG = 5.0
 
 #: Large-LCO probe of the C2 + SCAS-C0 study, ``(alpha_com_deg, kick_deg)``: the Fig. 20 experiment as a
 #: search. A kick well past the unstable LCO around the stable trim reaches the large stable LCO, which
-#: no Hopf point leads to on the shipped data (an isola, docs/elastic_coupling.md Sec. 11). 14 deg lies
-#: inside the bistable window and away from the isola's period doublings (11.8, 12.7 deg).
+#: no Hopf point led to on the Sec. 11 data (an isola, docs/elastic_coupling.md Sec. 11). 14 deg lies
+#: inside the bistable window and away from that isola's period doublings (11.8, 12.7 deg). On the shipped
+#: Sec. 13 tables the large LCO is on the Hopf point's own branch, so the probe adds no family there (its
+#: 300-s run from the 8-deg kick has not settled yet: the outside start needs about 600 s).
 C2_LCO_PROBES = ((14.0, 8.0),)
 
 #: Periodic branches of the Table 5 study stop beyond this period, s (five times the natural 6-s period:
