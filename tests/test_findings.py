@@ -184,11 +184,17 @@ def test_efficiency_states_both_procedures_and_times(paper, fs):
     assert len(runs) >= 6 and r.efficiency.seconds >= runs["wall_s"].sum()
     lo, hi = r.efficiency.bracket_deg
     assert hi - lo <= r.efficiency.tol_deg + 1e-12
-    # the simulation procedure finds what the continuation finds: the Hopf inside its bracket, the same criticality
+    # the simulation procedure finds the Hopf inside its bracket and the bistability; its criticality is the
+    # continuation's, or the sentence gives the measured reason: the stable small cycle ends closer to the
+    # Hopf than the nearest distance the procedure tried (on the shipped data: 0.025 deg against 0.15 deg)
     hb = [s for s in r.scas_c0.studies["C2"].special_points() if s["type"] == "HB" and s["branch"] == "equilibrium"]
     first = min(hb, key=lambda s: s["cp"])
-    assert lo <= first["cp"] <= hi and r.efficiency.converged
-    assert r.efficiency.criticality == criticality_word(first["l1"])
+    assert lo <= first["cp"] <= hi and r.efficiency.converged and r.efficiency.bistable
+    if r.efficiency.criticality != criticality_word(first["l1"]):
+        assert f.values["criticality_explained"] and "less than the simulation procedure's nearest distance" in f.sentence
+        assert not f.holds
+    # the verdict of cost is the measured ratio (with the compiled integrator the simulations are cheaper)
+    assert ("does NOT hold" in f.sentence) == (r.efficiency.seconds / t_cont <= 1.0)
     html = (out / "b1ctrl_report.html").read_text()
     assert "Every simulation of the benchmark" in html
 

@@ -125,6 +125,10 @@ class SimulationOnsetResult:
         Commands where the settled cycle was tried below the onset, deg.
     seconds : float
         Wall-clock time of the whole procedure, s.
+    criticality_distance_deg : float
+        The nearest distance past the onset at which the settled cycle was measured, deg (the
+        resolution of the criticality verdict: a soft onset whose small cycle exists over a
+        shorter range looks hard).
     """
 
     runs: pd.DataFrame
@@ -138,6 +142,7 @@ class SimulationOnsetResult:
     bistable: bool | None
     bistable_tested_deg: list = field(default_factory=list)
     seconds: float = 0.0
+    criticality_distance_deg: float = float("nan")
 
 
 def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_deg=0.2, delta_deg=0.15,
@@ -325,4 +330,4 @@ def simulation_onset_study(cl, *, scan_deg, tol_deg=0.02, t_end_s=80.0, perturb_
         persists.append(tr["verdict"] in ("steady", "growing"))
     return SimulationOnsetResult(pd.DataFrame(runs), onset, (lo, hi), tol_deg, rtol, converged, crit, evidence,
                                  bool(any(persists) or tr_in["verdict"] in ("steady", "growing")),
-                                 [onset - d0] + tested, time.perf_counter() - t0)
+                                 [onset - d0] + tested, time.perf_counter() - t0, d0)

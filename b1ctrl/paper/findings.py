@@ -461,17 +461,45 @@ def efficiency_comparison(r):
     ratio = sim.seconds / t_cont if t_cont > 0 else float("nan")
     agree = (hb is not None and np.isfinite(sim.onset_deg) and abs(sim.onset_deg - hb["cp"]) <= sim.tol_deg
              and sim.criticality == criticality_word(hb["l1"]) and bool(sim.bistable) == bist_cont)
+    # why the criticality verdicts differ, measured: a supercritical Hopf whose stable small cycle ends
+    # (periodic fold, PD) closer to the Hopf than the simulation's nearest distance looks hard to it
+    why = ""
+    first, loss = _small_cycle(st)
+    d_sim = float(getattr(sim, "criticality_distance_deg", float("nan")))
+    if (hb is not None and sim.criticality != criticality_word(hb["l1"]) and hb["l1"] < 0 and loss is not None
+            and first is not None):
+        span = float(loss["cp"] - first["cp"])
+        why = (f" The criticality differs because the continuation's stable small cycle exists only over "
+               f"{fmt_number(span, 3)} deg (Hopf {fmt_number(first['cp'], 3)} to the {TYPE_NAMES.get(loss['type'], loss['type']).lower()} "
+               f"at {fmt_number(loss['cp'], 3)} deg)"
+               + (f", less than the simulation procedure's nearest distance past the onset, {fmt_number(d_sim, 3)} deg: "
+                  "every settled cycle it sees is the large one, so the soft onset looks hard"
+                  if np.isfinite(d_sim) and span < d_sim else
+                  f"; the simulation procedure measured its nearest cycle {fmt_number(d_sim, 3)} deg past the onset")
+               + ".")
     sent = (f"Efficiency (C2+SCAS-C0, wall clock measured in this run): the simulation procedure took "
             f"{fmt_number(sim.seconds, 1)} s ({n_sim} runs) to locate the Hopf onset to {fmt_number(sim.tol_deg, 3)} deg, "
             f"decide its criticality and test for bistability; the continuation took {fmt_number(t_cont, 1)} s, "
             f"a ratio of {fmt_number(ratio, 1)}: the paper's claim that continuation is the cheaper way "
             + ("holds" if ratio > 1.0 else "does NOT hold") + " in this run. The two procedures "
             + ("agree on all three facts" if agree else "do NOT agree on every fact (see the efficiency table)")
-            + "; only the continuation also gives the unstable solutions.")
+            + "; only the continuation also gives the unstable solutions." + why)
     f = Finding("efficiency", sent, bool(agree and ratio > 1.0),
                 "efficiency.runs (wall_s), scas_c0.studies['C2'].seconds, efficiency vs continuation facts",
-                {"ratio": ratio, "t_simulation_s": sim.seconds, "t_continuation_s": t_cont, "agree": agree})
+                {"ratio": ratio, "t_simulation_s": sim.seconds, "t_continuation_s": t_cont, "agree": agree,
+                 "criticality_explained": bool(why) and "less than" in why})
     return pd.DataFrame(rows), f
+
+
+def _small_cycle(st):
+    """``(first Hopf point, the point where its own LCO loses stability)`` of a study (special-point
+    dicts; None where absent): the first LPC, PD or NS on 'LCO from HB1' nearest the Hopf."""
+    sp = st.special_points()
+    hb = sorted((s for s in sp if s["type"] == "HB" and s["branch"] == "equilibrium"), key=lambda s: s["cp"])
+    first = hb[0] if hb else None
+    loss = next((s for s in sorted((s for s in sp if s["branch"] == "LCO from HB1" and s["type"] in ("LPC", "PD", "NS")),
+                                   key=lambda s: abs(s["cp"] - first["cp"]) if first else 0)), None)
+    return first, loss
 
 
 def _c2_structure(st, large_deg=3.0):
@@ -482,11 +510,7 @@ def _c2_structure(st, large_deg=3.0):
     bistable window (stable large LCO and stable trim at the same alpha_com, below the first Hopf point).
     """
     sp = st.special_points()
-    hb = sorted((s for s in sp if s["type"] == "HB" and s["branch"] == "equilibrium"), key=lambda s: s["cp"])
-    first = hb[0] if hb else None
-    lab0 = "LCO from HB1"
-    loss = next((s for s in sorted((s for s in sp if s["branch"] == lab0 and s["type"] in ("LPC", "PD", "NS")),
-                                   key=lambda s: abs(s["cp"] - first["cp"]) if first else 0)), None)
+    first, loss = _small_cycle(st)
     fams, stable_big = [], []
     for lab, po, parent in st.periodic:
         if "/ PD" in lab:

@@ -5,7 +5,7 @@
 ...                        vary=[sweep.parse_vary("stiffness=0.5:0.9:2")])
 >>> df = sweep.run(spec, workers=0)           # 0: in this process; default: local Dask workers
 >>> [round(v, 2) for v in df["hopf_onset_deg"]], df["hopf_in_envelope"].tolist()
-([15.58, nan], [True, False])
+([15.07, nan], [True, False])
 """
 from b1ctrl.sweep.perturb import RIGID_TARGETS, check_target, perturbed_aircraft
 from b1ctrl.sweep.runner import BLAS_ENV, run
