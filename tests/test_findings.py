@@ -214,7 +214,10 @@ def test_paper_vs_workbench_has_a_reason_everywhere(paper):
     for a in hb["alpha_com_deg"]:
         assert fmt_number(a, 2) in hopf["workbench"]
     if hopf["agrees"] == "no":
-        assert "calibration target not met" in hopf["reason"] and fmt_number(hb["alpha_com_deg"].iloc[0], 2) in hopf["reason"]
+        h0 = float(hb["alpha_com_deg"].iloc[0])
+        # inside the fitted 0.2-deg window, or a stated miss, with the measured distance either way
+        assert ("inside the 0.2-deg window" in hopf["reason"]) == (abs(h0 - 15.05) <= 0.2)
+        assert f"{h0 - 15.05:+.3f} deg" in hopf["reason"] or f"{h0 - 15.05:+.2f} deg" in hopf["reason"]
     # the csv written by the job is the same table (its headers carry units: 'name [unit]')
     pd.testing.assert_frame_equal(_plain_headers(pd.read_csv(out / "paper_vs_workbench.csv", keep_default_na=False)),
                                   pvw.astype(str), check_dtype=False)

@@ -38,7 +38,8 @@ CALIBRATION_TARGETS = {
     "Table 3 folds": "studies/calibrate_joint.py (rigid tables fitted to Table 3 and Fig. 7)",
     "C2 unstable above alpha": "studies/calibrate_joint.py (C2 fold 1 pulled towards 4.5 deg, folds 2-3 removed)",
     "Table 4 elastic": "studies/calibrate_elastic.py (C1 elastic eigenvalues at 1.15 deg towards Table 4)",
-    "Table 5 #1 Hopf": "studies/calibrate_joint.py (Re of the C2+SCAS-C0 short period at 15.05 deg towards 0)",
+    "Table 5 #1 Hopf": "studies/calibrate_joint.py (the tail-effectiveness factor above 14 deg places the C2+SCAS-C0 "
+                       "Hopf; docs/elastic_coupling.md Sec. 13)",
 }
 
 
@@ -658,11 +659,16 @@ def paper_vs_workbench(r):
             got = "; ".join(fmt_number(v, 2) for v in vals) if vals else "not found"
             ok = any(abs(v - acom) <= 0.005 for v in vals)
             target = lab == 1
-            if vals and typ == "Hopf":
+            h0 = float(hb["alpha_com_deg"].iloc[0]) if typ == "Hopf" and len(hb) else float("nan")
+            if vals and typ == "Hopf" and abs(h0 - acom) <= 0.2:
+                why = (f"calibration target ({CALIBRATION_TARGETS['Table 5 #1 Hopf']}): the Hopf is at "
+                       f"{fmt_number(h0, 3)} deg ({h0 - acom:+.3f} deg), inside the 0.2-deg window the data "
+                       "were fitted to but not to the paper's printed digits (the factor moves it 0.18 deg per 1 %)")
+            elif vals and typ == "Hopf":
                 why = (f"calibration target not met: the joint calibration ({CALIBRATION_TARGETS['Table 5 #1 Hopf']}) "
-                       f"leaves the Hopf at {fmt_number(vals[0], 2)} deg ({vals[0] - acom:+.2f} deg); the knots that "
-                       "move it lower also move Table 3's fold 3 and the Fig. 7 split by more than 0.01 deg or bring "
-                       "back C2's folds 2-3 (docs/elastic_coupling.md Sec. 10, trade-off 10)")
+                       f"leaves the Hopf at {fmt_number(vals[0], 2)} deg ({vals[0] - acom:+.2f} deg), outside the "
+                       "0.2-deg window it was fitted to (docs/elastic_coupling.md Secs. 10-13: the trade-offs)")
+            if vals and typ == "Hopf":
                 if len(vals) > 1:
                     why += ("; the further Hopf point(s) at " + ", ".join(fmt_number(v, 2) for v in vals[1:])
                             + " deg have no counterpart in the paper")
