@@ -63,3 +63,52 @@ def test_pd_curve_half_twist():
     assert np.max(np.abs(np.array(list(P.multiplier)) + 1)) < 1e-7
     with pytest.raises(ContinuationError):
         cn.pd_curve(half_twist, po, po.special_points[0], 5.0, p2_range=(0.0, 1.0))
+
+
+def bautin_ring(X, p1, p2):
+    """The Bautin cycles with mu = p1^2 + p2^2 - 5/4 and the quartic coefficient 1: the cycles fold
+    where mu = -1/4, i.e. on the unit circle p1^2 + p2^2 = 1 (r^2 = 1/2, T = 2 pi), a curve that turns
+    in both parameters."""
+    return bautin(X, p1 * p1 + p2 * p2 - 1.25, 1.0)
+
+
+def test_lpc_curve_follows_a_closed_curve_through_its_turning_points():
+    # the stable outer cycle at p2 = 0, p1 = 1.1 (mu = -0.04), continued down to its fold at p1 = 1
+    r = np.sqrt(0.5 * (1.0 + np.sqrt(1.0 - 0.16)))
+    t = np.linspace(0.0, 2 * np.pi * 1.05, 200)
+    po = cn.periodic(lambda x, p: bautin_ring(x, p, 0.0), orbit=(t, r * np.c_[np.cos(t), np.sin(t)]), p0=1.1,
+                     p_min=0.5, p_max=1.2, ntst=20, ds=0.02, ds_max=0.05)
+    lpc = next(s for s in po.special_points if s.type == "LPC")
+    assert abs(lpc.p - 1.0) < 1e-8
+    c = cn.lpc_curve(bautin_ring, po, lpc, 0.0, p1_range=(-1.5, 1.5), p2_range=(-0.6, 1.5),
+                     direction="forward", dp2=0.05, dp2_max=0.2, max_points=400)
+    P = c.points
+    # round the top (a turn in p2 at p1 = 0), round the left (a turn in p1) and down to the p2 bound
+    assert np.max(np.abs(P.p1 ** 2 + P.p2 ** 2 - 1.0)) < 1e-8
+    assert np.max(np.abs(P.period - 2 * np.pi)) < 1e-8
+    assert P.p2.max() > 0.98 and P.p1.min() < -0.98 and np.all(np.diff(np.arctan2(P.p2, P.p1) % (2 * np.pi)) > 0)
+    assert P.p2.iloc[-1] == pytest.approx(-0.6) and P.p1.iloc[-1] == pytest.approx(-0.8, abs=1e-8)
+    assert c.statuses == {"forward": Status.RANGE_LEFT}
+    # consecutive points stay close (steps of at most dp2_max in the stepped parameter, which switches once
+    # the other changes twice as fast): no jump across the circle
+    assert np.max(np.hypot(np.diff(P.p1), np.diff(P.p2))) < 2.5 * 0.2
+
+
+def test_pd_curve_through_a_turn_in_p2():
+    """half_twist with its l1 = p2 + p1^2 - 1: the PD locus is the parabola p2 = 1 - p1^2, which
+    turns in p2 at p1 = 0."""
+    def twist(X, p1, p2):
+        return half_twist(X, p2 + p1 * p1 - 1.0, 0.0)
+
+    t = np.linspace(0.0, 2 * np.pi * 1.1, 300)
+    X = np.c_[np.cos(t), np.sin(t), 0 * t, 0 * t]
+    po = cn.periodic(lambda x, p: twist(x, p, 0.75), orbit=(t, X), p0=0.2, p_min=0.0, p_max=1.0, ntst=16)
+    pd_pt = next(s for s in po.special_points if s.type == "PD")
+    assert abs(pd_pt.p - 0.5) < 1e-8
+    c = cn.pd_curve(twist, po, pd_pt, 0.75, p1_range=(-1.0, 1.0), p2_range=(0.5, 1.5), direction="forward",
+                    dp2=0.02, max_points=300)
+    P = c.points
+    assert np.max(np.abs(P.p2 - (1.0 - P.p1 ** 2))) < 1e-8
+    assert P.p2.max() > 0.99 and np.all(np.diff(P.p1) < 0) and c.statuses == {"forward": Status.RANGE_LEFT}
+    assert P.p2.iloc[-1] == pytest.approx(0.5) and P.p1.iloc[-1] == pytest.approx(-np.sqrt(0.5), abs=1e-8)
+    assert np.max(np.abs(np.array(list(P.multiplier)) + 1)) < 1e-7

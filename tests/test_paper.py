@@ -247,6 +247,23 @@ def test_control_laws_comparison_in_main_job(paper):
     assert len(c.margins_summary) == len(c.hq_summary) == 9
 
 
+def test_fold_back_curve_against_stiffness(paper):
+    """The fold-back LPC of C2's LCO continued in (alpha_com, k) (cn.lpc_curve, in the worker): it passes
+    through C2's own fold (k = 0.5) and its section is in the report."""
+    out, r = paper
+    fb = r.margin.fold_back
+    assert fb is not None and len(fb) >= 5, r.margin.fold_back_status
+    st = r.scas_c0.studies["C2"]
+    h0 = min(s["cp"] for s in st.special_points() if s["type"] == "HB" and s["branch"] == "equilibrium")
+    c2_lpc = [s["cp"] for s in st.special_points() if s["type"] == "LPC" and s["branch"] == "LCO from HB1"
+              and s["cp"] < h0 - 0.5]
+    k = fb["stiffness"].to_numpy()
+    i = int(np.argmin(np.abs(k - 0.5)))     # the start: C2 itself (k = mean(w_C2 / w_C1) = 0.5 to 0.2 %)
+    assert min(abs(fb["alpha_com_deg"].iloc[i] - a) for a in c2_lpc) < 0.05
+    assert fb["stiffness"].min() < 0.5 < fb["stiffness"].max()
+    assert "Bistable region against stiffness" in (out / "b1ctrl_report.html").read_text()
+
+
 def test_run_time_appendix_lists_every_step(paper):
     import pandas as pd
 

@@ -1,14 +1,16 @@
 """Two-parameter curves of periodic-orbit bifurcations: folds of cycles (LPC) and period
 doublings (PD) of ``dx/dt = f(x, p1, p2)``.
 
-The curve is followed in ``p2`` with a step-size control of its own; at every ``p2`` the point
-is found on the one-parameter branch in ``p1`` by the engine's own machinery: the previous
-point is corrected onto the new branch on the hyperplane orthogonal to the previous branch
-tangent (well posed at a fold, where ``p1`` cannot be fixed), and short runs of the shared
-driver (:mod:`.driver`) in both directions locate and refine the LPC (or PD) there, the
-nearest one being taken. This is continuation in ``p2`` with an arclength corrector in
-``(x, T, p1)``: it follows the curve as long as ``p2`` is monotone along it and reports a
-step collapse where the curve turns in ``p2`` (a cusp of cycles) or the point is lost.
+The curve is followed by natural continuation in one of the two parameters, with a step-size
+control of its own: at every step the parameter that changes faster along the curve is stepped
+and held fixed, and the point is found on the one-parameter branch in the other one by the
+engine's own machinery: the previous point is corrected onto the new branch on the hyperplane
+orthogonal to the previous branch tangent (well posed at a fold, where the branch parameter
+cannot be fixed), and short runs of the shared driver (:mod:`.driver`) in both directions locate
+and refine the LPC (or PD) there, the nearest one being taken. The LPC and PD conditions do not
+depend on which parameter the branch is taken in, so the roles switch where the curve turns in
+the stepped parameter (a curve closing on itself is followed round); the step collapses only
+where the point is lost in both.
 
 References
 ----------
@@ -84,8 +86,10 @@ def lpc_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf
     **options
         ``dp2`` (first step in ``p2``, default 1 % of ``max(1, |p2_0|)``), ``dp2_min``,
         ``dp2_max``, ``max_points`` (per direction, default 200), ``direction`` ('both',
-        'forward' = increasing p2, 'backward'), ``ds``, ``ds_max`` (steps of the local runs in
-        ``p1``), ``newton_tol``, ``mesh_tol``, ``jac``.
+        'forward' = increasing p2 at the start, 'backward'), ``ds``, ``ds_max`` (steps of the
+        local runs), ``newton_tol``, ``mesh_tol``, ``jac``, ``p_scale`` (typical sizes of
+        ``(p1, p2)``, default (1, 1): the parameter changing faster in these units is the one
+        stepped; the step limits apply to it in its own units).
 
     Returns
     -------
@@ -125,7 +129,12 @@ def pd_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf,
 
 
 _DEFAULTS = dict(dp2=None, dp2_min=None, dp2_max=None, max_points=200, direction="both",
-                 ds=0.02, ds_max=0.2, newton_tol=1e-9, mesh_tol=0.1, jac=None)
+                 ds=0.02, ds_max=0.2, newton_tol=1e-9, mesh_tol=0.1, jac=None, p_scale=(1.0, 1.0))
+
+#: The stepped parameter switches when the other one changes this many times faster (scaled).
+_SWITCH_RATIO = 2.0
+#: A corrected point whose test function is below this is the LPC / PD point itself.
+_AT_POINT = 1e-9
 
 
 def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
@@ -150,7 +159,7 @@ def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
     h_min = o["dp2_min"] or 1e-6 * h0
     h_max = o["dp2_max"] or 50.0 * h0
     n = sol.Xn.shape[1]
-    tracer = _Tracer(kind, f2, n, ncol, p1_range, o)
+    tracer = _Tracer(kind, f2, n, ncol, p1_range, o, p2_range)
     # the branch direction at the start: the chord to the neighbouring orbit of po
     nb = po._sols[idx - 1 if idx > 0 else idx + 1]
     chord = np.concatenate([(X0 - _onto(nb, po.ncol, mesh, ncol)).ravel(),
@@ -162,7 +171,8 @@ def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
     rows, statuses, messages = {}, {}, []
     names = {1: "forward", -1: "backward"}
     for d in resolve_direction(o["direction"]):
-        pts, status, msg = _follow(tracer, start, d, p2_range, h0, h_min, h_max, o["max_points"])
+        pts, status, msg = _follow(tracer, start, d, p1_range, p2_range, h0, h_min, h_max, o["max_points"],
+                                   o["p_scale"])
         rows[d], statuses[names[d]] = pts, status
         messages.append(f"{names[d]}: {status.value} ({msg})")
     seq = rows[-1][::-1] if -1 in rows else []
@@ -178,65 +188,99 @@ def _onto(sol, ncol_old, mesh, ncol):
     return col.evaluate(sol.mesh, sol.Xn, col.node_times(mesh, ncol), ncol_old)
 
 
-def _follow(tracer, start, d, p2_range, h, h_min, h_max, max_points):
-    """Follow the curve from ``start`` with ``p2`` moving in direction ``d``."""
+def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p_scale):
+    """Follow the curve from ``start``, first with ``p2`` stepped in direction ``d``.
+
+    ``k`` is the stepped parameter (0: p1, 1: p2) and ``d`` its direction; after every point the
+    chord to the previous one decides whether the other parameter now changes faster (scaled by
+    ``p_scale``), in which case the roles switch (the step converted by the chord's slope).
+    """
     pts = [start]
+    rng = (tuple(p1_range), tuple(p2_range))
+    sc = np.asarray(p_scale, dtype=float)
+    k = 1
     while len(pts) < max_points:
-        last = pts[-1]
-        p2 = last[0]["p2"]
-        bound = p2_range[1] if d > 0 else p2_range[0]
-        if (bound - p2) * d <= 1e-12 * max(1.0, abs(p2)):
-            return pts, Status.RANGE_LEFT, f"p2 reached {bound:g}"
-        p2n = p2 + d * h
-        hit = (bound - p2n) * d < 0
-        if hit:
-            p2n = bound
-        # secant predictor for p1 (the orbit itself is corrected from the last one)
-        z = last[2].copy()
+        last = pts[-1][0]
+        pv = np.array([last["p1"], last["p2"]])
         if len(pts) > 1:
             prev = pts[-2][0]
-            slope = (last[0]["p1"] - prev["p1"]) / (last[0]["p2"] - prev["p2"])
-            z[-1] = last[0]["p1"] + slope * (p2n - p2)
-        new = tracer.locate(last[1][0], z, last[3], p2n)
-        if new is None or abs(new[0]["p1"] - last[0]["p1"]) > 20 * max(h, 1e-12) * (
-                1 + abs(_slope(pts))):
+            dp = (pv - np.array([prev["p1"], prev["p2"]])) / sc
+            o = 1 - k
+            if abs(dp[o]) > _SWITCH_RATIO * abs(dp[k]) and dp[o] != 0.0:
+                # the curve turns in the stepped parameter: step the other one
+                h = min(max(h * abs(dp[o]) / max(abs(dp[k]), 1e-300) * sc[o] / sc[k], h_min), h_max)
+                k, d = o, (1 if dp[o] > 0 else -1)
+            elif dp[k] != 0.0:
+                d = 1 if dp[k] > 0 else -1
+        bound = rng[k][1] if d > 0 else rng[k][0]
+        if (bound - pv[k]) * d <= 1e-12 * max(1.0, abs(pv[k])):
+            return pts, Status.RANGE_LEFT, f"p{k + 1} reached {bound:g}"
+        new_k = pv[k] + d * h
+        if (bound - new_k) * d < 0:
+            new_k = bound
+        # secant predictor for the branch parameter (the orbit itself is corrected from the last one)
+        z = pts[-1][2].copy()
+        o = 1 - k
+        slope = 0.0
+        if len(pts) > 1:
+            prev = pts[-2][0]
+            dk = pv[k] - (prev["p1"], prev["p2"])[k]
+            slope = (pv[o] - (prev["p1"], prev["p2"])[o]) / dk if dk != 0.0 else 0.0
+        z[-1] = pv[o] + slope * (new_k - pv[k])
+        lo_o, hi_o = rng[o]
+        if not (lo_o <= z[-1] <= hi_o) and slope != 0.0:
+            # the branch parameter would leave its range first: step it onto its bound instead
+            b_o = hi_o if z[-1] > hi_o else lo_o
+            z[-1] = pv[k] + (b_o - pv[o]) / slope
+            new_k, z[-1] = b_o, z[-1]
+            k, o = o, k
+            d = 1 if b_o > pv[k] else -1
+        new = tracer.locate(pts[-1][1][0], z, pts[-1][3], new_k, fixed=k)
+        got = None if new is None else (new[0]["p1"], new[0]["p2"])[o]
+        # a point on another orbit family (a fold reported where a branch collapses onto its Hopf
+        # point, say) is not the curve's next point: the amplitude along the curve changes smoothly
+        amp0 = float(pts[-1][0]["amplitude"])
+        jump = new is not None and abs(float(new[0]["amplitude"]) - amp0) > 0.5 * abs(amp0)
+        if new is None or jump or abs(got - pv[o]) > 20 * max(h, 1e-12) * (1 + abs(slope)):
             h *= 0.5
             if h < h_min:
                 return pts, Status.STEP_COLLAPSED, (
-                    f"the {tracer.kind} point was lost after p2={p2:.8g} (the curve may turn in "
-                    "p2 there)")
+                    f"the {tracer.kind} point was lost after (p1, p2) = ({pv[0]:.8g}, {pv[1]:.8g})")
             continue
-        if not (tracer.p1_range[0] <= new[0]["p1"] <= tracer.p1_range[1]):
-            return pts, Status.RANGE_LEFT, f"p1 left {tuple(tracer.p1_range)} at p2={p2n:.8g}"
+        if not (rng[o][0] <= got <= rng[o][1]):
+            return pts, Status.RANGE_LEFT, f"p{o + 1} left {rng[o]} at p{k + 1}={new_k:.8g}"
         pts.append(new)
         h = min(1.5 * h, h_max)
     return pts, Status.POINT_LIMIT, f"max_points={max_points} reached"
 
 
-def _slope(pts):
-    if len(pts) < 2:
-        return 0.0
-    a, b = pts[-2][0], pts[-1][0]
-    return (b["p1"] - a["p1"]) / (b["p2"] - a["p2"])
-
-
 class _Tracer:
     """Finds the LPC/PD point on the one-parameter branch in ``p1`` at a given ``p2``."""
 
-    def __init__(self, kind, f2, n, ncol, p1_range, o):
+    def __init__(self, kind, f2, n, ncol, p1_range, o, p2_range=(-np.inf, np.inf)):
         self.kind, self.f2, self.n, self.ncol = kind, f2, n, ncol
         self.p1_range = tuple(p1_range)
+        self.ranges = (tuple(p1_range), tuple(p2_range))
         self.o = o
 
-    def locate(self, mesh, z, direction, p2, search=True):
-        """The point near ``z`` (on ``mesh``) at ``p2``: ``(row, (mesh, nodes), z, tangent)``.
+    def locate(self, mesh, z, direction, value, search=True, fixed=1):
+        """The point near ``z`` (on ``mesh``) with parameter ``fixed`` (0: p1, 1: p2) held at
+        ``value``, on the branch in the other one (``z[-1]``): ``(row, (mesh, nodes), z, tangent)``.
 
         ``search=False``: ``z`` is the point already (the start); only its tangent and data
         are computed (a run from exactly the point could not see its test function change
         sign on the first step)."""
         f2 = self.f2
-        fun = col.ODEFunction(lambda x, p: f2(x, p, p2), self.n, False, None)
-        o = dict(p_min=self.p1_range[0], p_max=self.p1_range[1], adapt_mesh=False,
+        if fixed == 1:
+            fun = col.ODEFunction(lambda x, p: f2(x, p, value), self.n, False, None)
+        else:
+            fun = col.ODEFunction(lambda x, p: f2(x, value, p), self.n, False, None)
+        lo, hi = self.ranges[1 - fixed]
+
+        def pair(p):
+            return (float(p), float(value)) if fixed == 1 else (float(value), float(p))
+
+        o = dict(p_min=lo, p_max=hi, adapt_mesh=False,
                  adapt_every=3, detect=True, mesh_tol=self.o["mesh_tol"], floquet_tol=1e-3,
                  fold_tol=1e-9, stop_at_hopf=False, period_max=np.inf,
                  ntst_max=mesh.size - 1, period_weight=1.0)
@@ -257,12 +301,17 @@ class _Tracer:
             P0 = drv.start(P.z, P.t, P.J)
         except ContinuationError:
             return None
-        if not search:
+        mu0 = pb.mu(P0)
+        psi0 = P0.t[-1] if self.kind == "LPC" else _psi_pd(mu0)
+        # the corrected point is the point itself when the hyperplane met the curve there (symmetric
+        # curves): a run from it could not see its test function change sign, so take it
+        if not search or abs(psi0) < _AT_POINT:
             Xs = P0.z[:pb.nx].reshape(pb.Nn, self.n)
-            mu = pb.mu(P0)
+            mu = mu0
             crit = complex(_critical_multiplier(self.kind, mu))
-            psi = P0.t[-1] if self.kind == "LPC" else _psi_pd(mu)
-            row = dict(p1=float(P0.z[-1]), p2=float(p2), period=float(P0.z[pb.nx]),
+            psi = psi0
+            q1, q2 = pair(P0.z[-1])
+            row = dict(p1=q1, p2=q2, period=float(P0.z[pb.nx]),
                        amplitude=float(P0.data["row"][4]), multiplier=crit,
                        residual=float(np.max(np.abs(pb.residual(P0.z)))), test_value=psi)
             return row, (pb.mesh.copy(), Xs.copy()), P0.z.copy(), P0.t.copy()
@@ -277,12 +326,13 @@ class _Tracer:
                 if best is None or dist < best[0]:
                     best = (dist, sp, Z)
                 break
-            if best is not None:
-                break  # found going one way: the other way would only find a farther one
+            if best is not None and best[0] <= 10.0 * self.o["ds_max"]:
+                break  # found close by going one way: the other way would only find a farther one
         if best is None:
             return None
         _, sp, Z = best
-        row = dict(p1=sp.p, p2=float(p2), period=sp.period,
+        q1, q2 = pair(sp.p)
+        row = dict(p1=q1, p2=q2, period=sp.period,
                    amplitude=float(Z.data["row"][4]), multiplier=sp.multiplier,
                    residual=sp.residual, test_value=sp.test_value)
         return row, (pb.mesh.copy(), sp.x.copy()), Z.z.copy(), Z.t.copy()

@@ -23,7 +23,8 @@ from b1ctrl.report.interactive import migration_plotly, schedule_plotly, study_p
 from b1ctrl.report.formatting import fmt_number, fmt_range
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
-           "flexibility_margin_study", "TABLE5", "scas_c0_schedule", "scas_c1_schedule"]
+           "flexibility_margin_study", "TABLE5", "scas_c0_schedule", "scas_c1_schedule", "fold_back_job",
+           "fold_back_section"]
 
 
 
@@ -547,13 +548,16 @@ def scas_c1_study(report=None, data=None, quick=False):
 
 
 @styled
-def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)):
+def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5), fold_back=True):
     """Two-parameter continuation of the SCAS-C0 Hopf point in (alpha_com, stiffness factor).
 
     The flown model is C1 with its modal frequencies scaled by k (k = 1: C1; k ~ 0.5: C2). The curve
     of Hopf points tells, for each stiffness, where the rigid-body law loses stability, and its
     maximum k is the flexibility margin: above it SCAS-C0 has no Hopf point in the range. Generalised
     Hopf (GH) points mark where the Hopf changes from supercritical to subcritical (l1 = 0).
+    With ``fold_back`` (and ``c2``) the fold-back periodic fold of C2's LCO branch is continued in
+    stiffness too (:func:`fold_back_job`; the main job runs it in its worker process instead and
+    renders it with :func:`fold_back_section`).
     """
     fleet = as_fleet(data)
     from b1ctrl import continuation as cn
@@ -592,6 +596,10 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
     inside = pts[(pts["alpha_com_deg"] >= v_lo) & (pts["alpha_com_deg"] <= v_hi)]
     margin = float(inside["stiffness"].max()) if len(inside) else np.nan
     out = FlexibilityMarginResult(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status))
+    if c2 is not None and fold_back:
+        st2 = c2.studies["C2"]
+        out.fold_back, out.fold_back_status = _fold_back_curve(st2.problem.system, st2.periodic, _first_hopf(st2),
+                                                               w1, k_range)
     if report is not None:
         import matplotlib.pyplot as plt
 
@@ -607,13 +615,15 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
                "more flexible structures the Hopf turns subcritical, which is when LCOs fold back and coexist with "
                "stable trims (the structure of the paper's Table 5 appears near such a point)."
                if len(gh) else "No generalised-Hopf point on the curve: the Hopf stays supercritical.")
-            + f" Computed in {out.seconds:.1f} s.")
+            + f" Computed in {out.seconds:.1f} s."
+            + (_fold_back_words(out) if fold_back else ""))
         fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
         sup = pts["l1"] < 0
         ax.plot(pts["alpha_com_deg"][sup], pts["stiffness"][sup], "b.", ms=3, label="Hopf, supercritical (l1 < 0)")
         ax.plot(pts["alpha_com_deg"][~sup], pts["stiffness"][~sup], "r.", ms=3, label="Hopf, subcritical (l1 > 0)")
         if len(gh):
             ax.plot(gh["alpha_com_deg"], gh["stiffness"], "ks", label="GH (l1 = 0)")
+        _plot_fold_back(ax, out.fold_back)
         ax.axhline(0.5, color="gray", ls=":", lw=0.8)
         ax.text(ax.get_xlim()[0], 0.505, " C2", fontsize=8)
         ax.axhline(margin, color="g", ls="--", lw=0.8, label=f"margin k = {margin:.3f}")
@@ -625,6 +635,113 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         if len(gh):
             report.table(gh[["type", "alpha_com_deg", "stiffness"]], "Generalised Hopf points on the curve")
     return out
+
+
+def _first_hopf(st):
+    """alpha_com of the first equilibrium Hopf point of a study, deg (None if there is none)."""
+    hb = [s["cp"] for s in st.special_points() if s["type"] == "HB" and s["branch"] == "equilibrium"]
+    return min(hb) if hb else None
+
+
+def _fold_back_curve(cl, periodic, hopf_deg, w1, k_range, ref_deg=11.71):
+    """The LCO branch's fold-back LPC (the one below the Hopf nearest the paper's 11.71 deg)
+    continued in (alpha_com, stiffness) by ``cn.lpc_curve``; returns (DataFrame or None, status).
+
+    ``periodic`` are the study's ``(label, branch, parent)`` triples, the first one the Hopf's LCO.
+    The second parameter scales the flown aircraft's own modal frequencies (the orbits come from
+    its study); it is reported as k on the C1 frequencies, k = factor x mean(w / w_C1) (C2 = C1 / 2
+    to 0.2 %).
+    """
+    from b1ctrl import continuation as cn
+
+    if hopf_deg is None or not periodic:
+        return None, "no Hopf point or no LCO branch"
+    lab, po, _ = periodic[0]
+    cand = [s for s in po.special_points if s.type == "LPC" and math.degrees(s.p) < hopf_deg - 0.5]
+    if not cand:
+        return None, f"no periodic fold below the Hopf on '{lab}'"
+    lpc = min(cand, key=lambda s: abs(math.degrees(s.p) - ref_deg))
+    ac = cl.aircraft
+    w2 = np.array(ac.omega, dtype=float).copy()
+    ratio = float(np.mean(w2 / w1))
+
+    def f2(x, p1, p2):
+        ac.omega = p2 * w2
+        return cl.rhs(x, p1)
+
+    t0 = time.perf_counter()
+    try:
+        c = cn.lpc_curve(f2, po, lpc, 1.0, p1_range=(math.radians(-10.0), math.radians(25.0)),
+                         p2_range=(k_range[0] / ratio, k_range[1] / ratio), dp2=0.02, dp2_max=0.1, max_points=25)
+    except cn.ContinuationError as exc:
+        return None, f"not continued: {exc}"
+    finally:
+        ac.omega = w2
+    P = c.points
+    df = pd.DataFrame({"alpha_com_deg": np.degrees(P["p1"].to_numpy(dtype=float)),
+                       "stiffness": ratio * P["p2"].to_numpy(dtype=float),
+                       "period_s": P["period"].to_numpy(dtype=float)})
+    return df, f"{c.message}; {time.perf_counter() - t0:.1f} s"
+
+
+def fold_back_job(data, quick, periodic, hopf_deg, k_range=(0.2, 1.5)):
+    """:func:`_fold_back_curve` on C2+SCAS-C0 as a self-contained job (picklable: the main job runs it
+    in its worker process). ``periodic`` and ``hopf_deg`` come from the SCAS-C0 study's C2 run; the
+    closed loop is rebuilt here with the same schedule (:func:`scas_c0_schedule`)."""
+    from b1ctrl.runtime import limit_blas_threads
+
+    limit_blas_threads(1)
+    fleet = as_fleet(data)
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=scas_c0_schedule(fleet, quick))
+    w1 = np.asarray(fleet.data.meta["modes"]["frequency_radps"]["C1"], dtype=float)
+    return _fold_back_curve(cl, periodic, hopf_deg, w1, k_range)
+
+
+def _plot_fold_back(ax, fb):
+    if fb is not None and len(fb):
+        ax.plot(fb["alpha_com_deg"], fb["stiffness"], "m-", lw=1.5,
+                label="fold-back periodic fold (lower end of the bistable region)")
+
+
+def fold_back_section(report, margin, fleet):
+    """Report section of the fold-back LPC curve next to the flexibility-margin Hopf curve."""
+    import matplotlib.pyplot as plt
+
+    report.section("Bistable region against stiffness: the fold-back periodic fold in (alpha_com, stiffness)")
+    report.text("Two-parameter continuation of a fold of cycles (b1ctrl.continuation.lpc_curve): the periodic fold "
+                "where C2+SCAS-C0's LCO branch folds back below the Hopf, continued as the modal frequencies change "
+                "(the same stiffness factor k as the Hopf curve; the curve turns in k where the two parameters "
+                "exchange roles)." + _fold_back_words(margin))
+    fb, pts = margin.fold_back, margin.curve
+    if fb is None or not len(fb):
+        return
+    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
+    if pts is not None and len(pts):
+        ax.plot(pts["alpha_com_deg"], pts["stiffness"], "b.", ms=2, label="Hopf curve (flexibility margin)")
+    _plot_fold_back(ax, fb)
+    ax.axhline(0.5, color="gray", ls=":", lw=0.8)
+    shade_validity(ax, fleet.alpha_valid_deg, y=False, x=True)
+    ax.set_xlabel("alpha_com [deg]")
+    ax.set_ylabel("stiffness factor k on C1 frequencies [1]")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    report.figure(fig, "The fold-back periodic fold of C2+SCAS-C0's LCO (where the bistable region begins) and the "
+                       "Hopf curve, against the stiffness factor")
+
+
+def _fold_back_words(out):
+    """One sentence on the fold-back LPC curve of the margin study."""
+    fb = out.fold_back
+    if fb is None or not len(fb):
+        return (" The fold-back periodic fold was not continued in stiffness (" + out.fold_back_status + ")."
+                if out.fold_back_status else "")
+    lo, hi = fb.iloc[int(fb["stiffness"].idxmin())], fb.iloc[int(fb["stiffness"].idxmax())]
+    return (f" The periodic fold where C2's LCO folds back below the Hopf (where the large-LCO family begins; "
+            f"bistability needs its orbits stable as well) continued in stiffness with lpc_curve: alpha_com "
+            f"{fmt_number(lo['alpha_com_deg'], 2)} deg at k = {fmt_number(lo['stiffness'], 3)} to "
+            f"{fmt_number(hi['alpha_com_deg'], 2)} deg at k = {fmt_number(hi['stiffness'], 3)} "
+            f"({len(fb)} points; {out.fold_back_status})"
+            + (": a softer structure moves it to lower alpha_com." if lo["alpha_com_deg"] < hi["alpha_com_deg"]
+               else ": a softer structure moves it to higher alpha_com."))
 
 
 def _structure_words(tab, ref_deg=None):

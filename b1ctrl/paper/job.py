@@ -145,8 +145,14 @@ def run_paper(out_dir="reports", quick=False, data=None):
     r.flex = flexible_study(rep, data=fleet)
     prog.step("SCAS-C0 on C0/C1/C2, periodic orbits, PD switching (Figs. 13-16, Table 5)")
     r.scas_c0 = scas_c0_study(rep, data=fleet, quick=quick)
+    # the fold-back LPC curve in (alpha_com, stiffness) starts from the C2 study's LCO branch: the
+    # worker runs it once its queue (ramp, comparison, efficiency) is done
+    from b1ctrl.paper.augmented import _first_hopf, fold_back_job, fold_back_section
+
+    st2 = r.scas_c0.studies["C2"]
+    fb_future = pool.submit(fold_back_job, data, quick, st2.periodic[:1], _first_hopf(st2))
     prog.step("flexibility margin: two-parameter Hopf curve in (alpha_com, stiffness)")
-    r.margin = flexibility_margin_study(rep, data=fleet, c2=r.scas_c0)
+    r.margin = flexibility_margin_study(rep, data=fleet, c2=r.scas_c0, fold_back=False)
     prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
     r.softer = softer_c2_study(rep, data=fleet, c2=r.scas_c0, margin=r.margin,
                                   t_end=150.0 if quick else 300.0)
@@ -163,6 +169,8 @@ def run_paper(out_dir="reports", quick=False, data=None):
     merge_known(r.laws, {"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status,
                                      "seconds": m0.seconds}})
     report_comparison(rep, r.laws)
+    r.margin.fold_back, r.margin.fold_back_status = fb_future.result()
+    fold_back_section(rep, r.margin, fleet)
     prog.step("time histories; waiting for the Fig. 19 ramp")
     ramp_result = ramp_future.result()
     r.th = time_history_study(rep, data=fleet, c2=r.scas_c0, quick=quick, ramp_result=ramp_result)

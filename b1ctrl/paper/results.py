@@ -189,6 +189,13 @@ class FlexibilityMarginResult:
         Wall-clock time, s.
     status : str
         How the curve ended.
+    fold_back : DataFrame or None
+        The periodic fold where C2's LCO branch folds back below the Hopf (the lower end of the
+        bistable region) continued in (alpha_com, stiffness) with ``cn.lpc_curve``: columns
+        ``alpha_com_deg``, ``stiffness`` (k on the C1 frequencies), ``period_s``; None when C2
+        has no such fold.
+    fold_back_status : str
+        How that curve ended, and its time.
     """
 
     curve: object = None
@@ -196,6 +203,8 @@ class FlexibilityMarginResult:
     gh: pd.DataFrame = field(default_factory=pd.DataFrame)
     seconds: float = 0.0
     status: str = ""
+    fold_back: object = None
+    fold_back_status: str = ""
 
 
 @dataclass
