@@ -274,8 +274,8 @@ def test_run_time_appendix_lists_every_step(paper):
     # the steps cover the job up to the report writing (which follows the table)
     assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
     worker = rt[rt["step [1]"] == 0]
-    # the ramp, the control-law comparison and the efficiency simulations
-    assert len(worker) == 3 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()
+    # the ramp, the control-law comparison, the efficiency simulations and the fold-back LPC curve
+    assert len(worker) == 4 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()
 
 
 def test_fig20_start_inside_the_unstable_lco_returns_to_trim_and_outside_reaches_the_large_lco(paper):

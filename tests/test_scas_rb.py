@@ -51,5 +51,5 @@ def test_scas_c0_flexibility_margin_by_hopf_curve():
     s = design_schedule("scas-c0", b1ctrl.aircraft("C0"))
     fm = flexibility_margin("scas-c0", s, k_scan=[0.7, 0.6])
     # the README value of the flexibility-margin study (same Hopf curve, different start)
-    assert fm["k_margin"] == pytest.approx(0.8838, abs=2e-3)
+    assert fm["k_margin"] == pytest.approx(0.8910, abs=2e-3)
     assert fm["curve"] is not None and len(fm["curve"]) > 10

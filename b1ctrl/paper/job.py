@@ -150,7 +150,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     from b1ctrl.paper.augmented import _first_hopf, fold_back_job, fold_back_section
 
     st2 = r.scas_c0.studies["C2"]
-    fb_future = pool.submit(fold_back_job, data, quick, st2.periodic[:1], _first_hopf(st2))
+    fb_future = pool.submit(_timed, fold_back_job, data, quick, st2.periodic[:1], _first_hopf(st2))
     prog.step("flexibility margin: two-parameter Hopf curve in (alpha_com, stiffness)")
     r.margin = flexibility_margin_study(rep, data=fleet, c2=r.scas_c0, fold_back=False)
     prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
@@ -169,7 +169,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     merge_known(r.laws, {"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status,
                                      "seconds": m0.seconds}})
     report_comparison(rep, r.laws)
-    r.margin.fold_back, r.margin.fold_back_status = fb_future.result()
+    (r.margin.fold_back, r.margin.fold_back_status), fb_s = fb_future.result()
     fold_back_section(rep, r.margin, fleet)
     prog.step("time histories; waiting for the Fig. 19 ramp")
     ramp_result = ramp_future.result()
@@ -235,13 +235,17 @@ def run_paper(out_dir="reports", quick=False, data=None):
                              "after the ramp)", "wall_s": float(laws_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by "
                              "simulation (worker process, after the comparison)",
-         "wall_s": float(r.efficiency.seconds), "main_cpu_s": float("nan")}])], ignore_index=True)
-    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 3)
-                                + [float(ramp_df.attrs.get("cpu_s", float("nan"))), float("nan"), float("nan")])
+         "wall_s": float(r.efficiency.seconds), "main_cpu_s": float("nan")},
+        {"step": 0, "study": "fold-back periodic fold of C2+SCAS-C0 in (alpha_com, stiffness) (worker process, "
+                             "from the end of step 3)", "wall_s": float(fb_s), "main_cpu_s": float("nan")}])],
+        ignore_index=True)
+    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 4)
+                                + [float(ramp_df.attrs.get("cpu_s", float("nan"))), float("nan"), float("nan"),
+                                   float("nan")])
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
              "the report's subtitle gives the total). The Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
-             "margin) and the simulations of the efficiency benchmark run in a worker process on the second core while the main process works through the studies; the "
+             "margin), the simulations of the efficiency benchmark and the fold-back LPC curve run in a worker process on the second core while the main process works through the studies; the "
              "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
