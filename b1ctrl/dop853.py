@@ -77,6 +77,21 @@ def initial_step(rhs, prm, t0, y0, f0, t_end, rtol, atol, max_step):
     return min(100.0 * h0, h1, length, max_step)
 
 
+@_jit_inline
+def _stages(rhs, prm, t, y, h, A, C, K, ys, work, s0, s1):
+    """Stages ``s0..s1-1`` of the step from ``(t, y)`` with size ``h`` into the rows of ``K``."""
+    n = y.size
+    for s in range(s0, s1):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += A[s, j] * K[j, i]
+            ys[i] = y[i] + h * acc
+        rhs(t + C[s] * h, ys, prm, work)
+        for i in range(n):
+            K[s, i] = work[i]
+
+
 @_jit
 def _dense(K, y_old, y_new, f_old, f_new, h, D, F):
     """The seven coefficient rows of the dense output of the last step (K holds all 16 stages)."""
@@ -191,15 +206,7 @@ def run_chunk(rhs, prm, state, y, f, t_eval, i0, i1, t_end, rtol, atol, max_step
             h_abs = abs(h)
             for i in range(n):
                 K[0, i] = f[i]
-            for s in range(1, _N_STAGES):
-                for i in range(n):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += A[s, j] * K[j, i]
-                    ys[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ys, prm, f_new)
-                for i in range(n):
-                    K[s, i] = f_new[i]
+            _stages(rhs, prm, t, y, h, A, C, K, ys, f_new, 1, _N_STAGES)
             for i in range(n):
                 acc = 0.0
                 for j in range(_N_STAGES):
@@ -241,15 +248,7 @@ def run_chunk(rhs, prm, state, y, f, t_eval, i0, i1, t_end, rtol, atol, max_step
         # samples inside the step: the extra three stages of the dense output, once per step; every
         # sample of the step is written, also past i1 (a chunk ends only at a step's end)
         if k < ne and t_eval[k] <= t_new:
-            for s in range(_N_STAGES + 1, 16):
-                for i in range(n):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += A[s, j] * K[j, i]
-                    ys[i] = y[i] + h * acc
-                rhs(t + C[s] * h, ys, prm, f_new)
-                for i in range(n):
-                    K[s, i] = f_new[i]
+            _stages(rhs, prm, t, y, h, A, C, K, ys, f_new, _N_STAGES + 1, 16)
             nfev += 3
             for i in range(n):
                 f_new[i] = K[_N_STAGES, i]
