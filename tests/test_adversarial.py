@@ -185,6 +185,8 @@ CONFLICTS = [
     (["bifurcate", "--law", "scas-c0", "--cp", "alpha_com", "--cp-min", "10", "--cp-max", "5"], "must be below"),
     (["bifurcate", "--ntst", "40"], "applies only to periodic branches"),
     (["bifurcate", "--pd-depth", "2"], "applies only to periodic branches"),
+    (["bifurcate", "--period-max", "30"], "applies only to periodic branches"),
+    (["bifurcate", "--periodic", "--period-max", "0"], "outside the accepted range"),
     (["rlocus", "--alpha", "1", "--k-min", "3", "--k-max", "1"], "must be below"),
     (["migration", "--alpha-min", "10", "--alpha-max", "-5"], "must be below"),
     (["schedule", "--law", "scas-c0", "--alpha-min", "5", "--alpha-max", "5"], "must be below"),

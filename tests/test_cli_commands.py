@@ -191,3 +191,22 @@ def test_lco_probe_options_are_checked():
                         "--lco-probe", "40"], "outside the window")):
         r = subprocess.run([sys.executable, "-m", "b1ctrl", *argv], capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and msg in r.stderr and r.stderr.count("\n") == 1, (argv, r.stderr)
+
+
+def test_bifurcate_period_max_reaches_the_continuation(monkeypatch, capsys):
+    """--period-max is passed to the periodic continuation (default 200 s when not given)."""
+    import b1ctrl.analysis.bifurcation as bif
+
+    seen = []
+    real = bif.run_bifurcation
+
+    def spy(prob, **kw):
+        seen.append(kw.get("period_max"))
+        return real(prob, **{**kw, "periodic": False})   # the option's route, without the periodic cost
+
+    monkeypatch.setattr(bif, "run_bifurcation", spy)   # imported by the command at call time
+    base = ["bifurcate", "--config", "C2", "--law", "scas-c0", "--cp", "alpha_com", "--periodic", "--json"]
+    assert main(base + ["--period-max", "12.5"]) == 0
+    assert main(base) == 0
+    assert seen == [12.5, 200.0]
+    capsys.readouterr()

@@ -40,6 +40,7 @@ def cmd_bifurcate(args):
         prob = closed_loop_problem(cl, cp_range_deg=(args.cp_min, cp_max), label=f"{ac.config}+{args.law.upper()}")
     win = None if args.law is None else (args.cp_min, cp_max + 5.0)
     study = run_bifurcation(prob, periodic=args.periodic, pd_depth=args.pd_depth, ntst=args.ntst,
+                            period_max=args.period_max,
                             progress=None if args.json else _say, po_p_window_deg=win,
                             lco_probes=args.lco_probe or ())
     d = study.to_json()
@@ -159,6 +160,9 @@ def register(sub, add_model_args, finite_float, positive_float):
                    help="levels of period-doubling switching, 0..4 (with --periodic; default 1)")
     s.add_argument("--ntst", type=bounded_int("ntst"), default=None,
                    help="collocation mesh intervals, 4..400 (with --periodic; default 40)")
+    s.add_argument("--period-max", type=bounded_float("period_max"), default=None, metavar="S",
+                   help="periodic branches stop beyond this period, s (with --periodic; default 200: branches "
+                        "snaking towards a homoclinic orbit fold again with every extra cycle; the paper job uses 30)")
     s.add_argument("--lco-probe", type=probe_spec, action="append", default=None, metavar="ALPHA[:KICK]",
                    help="simulate the closed loop at alpha_com ALPHA from the trim plus an alpha kick (deg, default "
                         "8) for 300 s and continue the cycle it settles on (families no Hopf point leads to, "

@@ -25,6 +25,7 @@ RANGES = {
     "gain": (-1e6, 1e6, False, "feedback gain (SI)"),
     "ntst": (4, 400, False, "collocation intervals"),
     "pd_depth": (0, 4, False, "levels"),
+    "period_max": (0.0, 1e4, True, "s"),
     "t_end": (0.0, 1e6, True, "s"),
     "rtol": (1e-13, 1e-2, False, ""),
     "atol": (1e-16, 1e-2, False, ""),
@@ -150,6 +151,7 @@ def resolve_defaults(args):
     if getattr(args, "command", None) == "bifurcate":
         args.pd_depth = 1 if args.pd_depth is None else args.pd_depth
         args.ntst = 40 if args.ntst is None else args.ntst
+        args.period_max = 200.0 if args.period_max is None else args.period_max
         args.cp_min = -10.0 if args.cp_min is None else args.cp_min
     return args
 
@@ -213,7 +215,7 @@ def check(args):
         if getattr(args, "lco_probe", None) and not _given(args, "law"):
             _refuse("--lco-probe simulates a closed loop: add --law (and --cp alpha_com)")
         if not args.periodic:
-            for opt in ("pd_depth", "ntst", "lco_probe"):
+            for opt in ("pd_depth", "ntst", "lco_probe", "period_max"):
                 if _given(args, opt):
                     _refuse(f"--{opt.replace('_', '-')} applies only to periodic branches (add --periodic)")
     if cmd == "rlocus" and not args.k_min < args.k_max:
