@@ -143,8 +143,8 @@ def run_chunk(rhs, prm, state, y, f, t_eval, i0, i1, t_end, rtol, atol, max_step
         Right-hand side, writing ``dydt`` in place.
     prm : tuple
         Its parameters.
-    state : ndarray (5,)
-        ``t, h_abs, steps, nfev, last_accepted_error`` carried between chunks (updated in place).
+    state : ndarray (4,)
+        ``t, h_abs, steps, nfev`` carried between chunks (updated in place).
     y, f : ndarray (n,)
         State and its derivative at ``state[0]`` (updated in place).
     t_eval : ndarray

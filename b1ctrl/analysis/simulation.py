@@ -204,6 +204,22 @@ def _check_range(name, v, lo, hi, lo_open=False):
     return v
 
 
+def _diverged(t):
+    """``(status, message)`` of a run stopped by the divergence check at t (and the two guards below)."""
+    return -2, (f"the state diverged at t = {t:.6g} s (alpha beyond 180 deg or not finite); "
+                "the closed loop is unstable from this start")
+
+
+def _step_guard(steps, t, t_end):
+    return -2, (f"step guard: stopped after {steps} steps at t = {t:.6g} s of {t_end:g} s "
+                "(raise max_steps, loosen rtol/atol or shorten t_end)")
+
+
+def _wall_guard(max_wall_s, t, t_end):
+    return -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t:.6g} s of "
+                f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
+
+
 def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0=None, perturb=None,
              method="auto", rtol=1e-8, atol=1e-10, max_step=np.inf, n_out=None, dt_out=None,
              max_steps=MAX_STEPS, max_wall_s=MAX_WALL_S):
@@ -303,19 +319,18 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         x0[cl.states.index(k)] += v
     _check_x0(x0, cl.states)
 
+    # the command alpha_com(t) = r0 + rate t held at r1, in plain floats (Ramp.__call__ in rad): the
+    # Python right-hand side evaluates it on every call, the compiled one takes the three numbers
     if ramp is not None:
-        # the same command as Ramp.__call__, in plain floats: it is evaluated on every call of f
         r0, r1 = math.radians(ramp.start_deg), math.radians(ramp.end_deg)
         rate = math.copysign(math.radians(abs(ramp.rate_degps)), r1 - r0)
-
-        def cmd_rad(t):
-            a = r0 + rate * t
-            return min(a, r1) if rate > 0 else max(a, r1)
     else:
-        a0_rad = math.radians(a0)
+        r0 = r1 = math.radians(a0)
+        rate = 0.0
 
-        def cmd_rad(t):
-            return a0_rad
+    def cmd_rad(t):
+        a = r0 + rate * t
+        return min(a, r1) if rate > 0 else (max(a, r1) if rate < 0 else r0)
 
     # closed loops have a one-point path without argument checks (x comes from the integrator)
     point = getattr(cl, "rhs_point", None)
@@ -335,7 +350,7 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         # the analytic closed-loop Jacobian: implicit steps without finite-difference columns
         kw["jac"] = lambda t, x: cl.jacobian(x, cmd_rad(t))
     t0 = time.perf_counter()
-    prm = _compiled_params(cl, ramp, a0) if method in ("auto", "DOP853") else None
+    prm = _compiled_params(cl, r0, r1, rate) if method in ("auto", "DOP853") else None
     if method == "auto" and prm is None:
         method = "LSODA"
     if prm is not None:
@@ -379,14 +394,11 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
         if solver.status == "finished":
             status, message = 0, "reached t_end"
         elif not np.all(np.isfinite(solver.y)) or abs(solver.y[0]) > math.pi:
-            status, message = -2, (f"the state diverged at t = {t_new:.6g} s (alpha beyond 180 deg or not finite); "
-                                   "the closed loop is unstable from this start")
+            status, message = _diverged(t_new)
         elif steps >= max_steps:
-            status, message = -2, (f"step guard: stopped after {steps} steps at t = {t_new:.6g} s of {t_end:g} s "
-                                   "(raise max_steps, loosen rtol/atol or shorten t_end)")
+            status, message = _step_guard(steps, t_new, t_end)
         elif time.perf_counter() - t0 > max_wall_s:
-            status, message = -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t_new:.6g} s of "
-                                   f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
+            status, message = _wall_guard(max_wall_s, t_new, t_end)
     wall = time.perf_counter() - t0
     T = np.concatenate(ts) if ts else np.zeros(0)
     X = np.concatenate(ys, axis=1) if ys else np.zeros((n, 0))
@@ -397,20 +409,16 @@ def simulate(cl, *, alpha_com_deg=None, ramp: Ramp | None = None, t_end=None, x0
                             wall_s=wall, method=method, rtol=rtol, atol=atol, steps=steps)
 
 
-def _compiled_params(cl, ramp, a0_deg):
-    """Parameters of the compiled closed-loop right-hand side, or None (no numba, or no compiled form)."""
+def _compiled_params(cl, r0, r1, rate):
+    """Parameters of the compiled closed-loop right-hand side for the command ``r0 + rate t`` held at
+    ``r1`` (rad, rad/s), or None (numba off, or the loop has no compiled form)."""
     from b1ctrl.continuation._kernels import AVAILABLE
 
     if not AVAILABLE or type(cl).__name__ != "ClosedLoop":
         return None
     from b1ctrl.laws.compiled import closed_loop_params
 
-    if ramp is not None:
-        r0, r1 = math.radians(ramp.start_deg), math.radians(ramp.end_deg)
-        rate = math.copysign(math.radians(abs(ramp.rate_degps)), r1 - r0)
-        return closed_loop_params(cl, r0, r1, rate)
-    a = math.radians(a0_deg)
-    return closed_loop_params(cl, a, a, 0.0)
+    return closed_loop_params(cl, r0, r1, rate)
 
 
 #: Output samples per compiled chunk: Python (and the wall-clock guard) is entered between chunks.
@@ -434,7 +442,7 @@ def _dop853_compiled(prm, x0, t_eval, t_end, rtol, atol, max_step, max_steps, ma
     closed_loop_rhs(0.0, y, prm, f)
     ms = float(max_step) if math.isfinite(max_step) else np.inf
     h0 = closed_loop_initial_step(prm, 0.0, y, f, float(t_end), float(rtol), float(atol), ms)
-    state = np.array([0.0, h0, 0.0, 2.0, 0.0])
+    state = np.array([0.0, h0, 0.0, 2.0])   # t, |h|, steps, nfev (two calls so far)
     te = np.ascontiguousarray(t_eval, dtype=float)
     out = np.empty((n, te.size))
     k = 0
@@ -452,14 +460,11 @@ def _dop853_compiled(prm, x0, t_eval, t_end, rtol, atol, max_step, max_steps, ma
             status, message = -1, (f"DOP853 failed at t = {t_now:.6g} s: the step size fell below the resolution of t "
                                    "(the closed loop is too stiff here for an explicit method: use LSODA or Radau)")
         elif code == -2:
-            status, message = -2, (f"the state diverged at t = {t_now:.6g} s (alpha beyond 180 deg or not finite); "
-                                   "the closed loop is unstable from this start")
+            status, message = _diverged(t_now)
         elif code == -3 and int(state[2]) >= max_steps:
-            status, message = -2, (f"step guard: stopped after {int(state[2])} steps at t = {t_now:.6g} s of "
-                                   f"{t_end:g} s (raise max_steps, loosen rtol/atol or shorten t_end)")
+            status, message = _step_guard(int(state[2]), t_now, t_end)
         elif time.perf_counter() - t0 > max_wall_s:
-            status, message = -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t_now:.6g} s of "
-                                   f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
+            status, message = _wall_guard(max_wall_s, t_now, t_end)
     T = te[:k].copy()
     X = out[:, :k].copy()
     stats = {"nfev": int(state[3]), "njev": 0, "nlu": 0, "steps": int(state[2])}
@@ -530,8 +535,7 @@ def _lsoda_outputs(rhs, jac, x0, t_eval, t_end, rtol, atol, max_step, max_steps,
             y = solver.integrate(t_out)
         steps = int(it.iwork[10])
         if not solver.successful() and steps >= max_steps:
-            status, message = -2, (f"step guard: stopped after {steps} steps at t = {solver.t:.6g} s of {t_end:g} s "
-                                   "(raise max_steps, loosen rtol/atol or shorten t_end)")
+            status, message = _step_guard(steps, solver.t, t_end)
             break
         if not solver.successful():
             why = {-1: "too many steps in one output interval", -2: "tolerances too tight for machine precision",
@@ -541,8 +545,7 @@ def _lsoda_outputs(rhs, jac, x0, t_eval, t_end, rtol, atol, max_step, max_steps,
             status, message = -1, f"LSODA failed at t = {solver.t:.6g} s: {why} (istate {it.istate})"
             break
         if not np.all(np.isfinite(y)) or abs(y[0]) > math.pi:
-            status, message = -2, (f"the state diverged at t = {t_out:.6g} s (alpha beyond 180 deg or not finite); "
-                                   "the closed loop is unstable from this start")
+            status, message = _diverged(t_out)
             break
         if k < n_rec:
             ts.append(t_out)
@@ -551,12 +554,10 @@ def _lsoda_outputs(rhs, jac, x0, t_eval, t_end, rtol, atol, max_step, max_steps,
             status, message = 0, "reached t_end"
             break
         if steps >= max_steps:
-            status, message = -2, (f"step guard: stopped after {steps} steps at t = {t_out:.6g} s of {t_end:g} s "
-                                   "(raise max_steps, loosen rtol/atol or shorten t_end)")
+            status, message = _step_guard(steps, t_out, t_end)
             break
         if time.perf_counter() - t0 > max_wall_s:
-            status, message = -2, (f"wall-clock guard: stopped after {max_wall_s:g} s at t = {t_out:.6g} s of "
-                                   f"{t_end:g} s (raise max_wall_s, loosen rtol/atol or shorten t_end)")
+            status, message = _wall_guard(max_wall_s, t_out, t_end)
             break
     if status is None:
         status, message = 0, "reached t_end"

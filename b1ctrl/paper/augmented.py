@@ -238,7 +238,7 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     # large LCO after the jump)
     from b1ctrl.analysis.simulation import _compiled_params
 
-    if _compiled_params(cl, ramp, ramp.start_deg) is not None:
+    if _compiled_params(cl, 0.0, 0.0, 0.0) is not None:
         method, rtol = "DOP853", RAMP_RTOL
     else:
         rtol = RAMP_RTOL_LSODA
