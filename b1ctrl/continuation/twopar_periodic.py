@@ -231,8 +231,8 @@ def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p
         if not (lo_o <= z[-1] <= hi_o) and slope != 0.0:
             # the branch parameter would leave its range first: step it onto its bound instead
             b_o = hi_o if z[-1] > hi_o else lo_o
-            z[-1] = pv[k] + (b_o - pv[o]) / slope
-            new_k, z[-1] = b_o, z[-1]
+            z[-1] = pv[k] + (b_o - pv[o]) / slope   # the stepped one where the other meets its bound
+            new_k = b_o
             k, o = o, k
             d = 1 if b_o > pv[k] else -1
         new = tracer.locate(pts[-1][1][0], z, pts[-1][3], new_k, fixed=k)
@@ -307,13 +307,11 @@ class _Tracer:
         # curves): a run from it could not see its test function change sign, so take it
         if not search or abs(psi0) < _AT_POINT:
             Xs = P0.z[:pb.nx].reshape(pb.Nn, self.n)
-            mu = mu0
-            crit = complex(_critical_multiplier(self.kind, mu))
-            psi = psi0
             q1, q2 = pair(P0.z[-1])
             row = dict(p1=q1, p2=q2, period=float(P0.z[pb.nx]),
-                       amplitude=float(P0.data["row"][4]), multiplier=crit,
-                       residual=float(np.max(np.abs(pb.residual(P0.z)))), test_value=psi)
+                       amplitude=float(P0.data["row"][4]),
+                       multiplier=complex(_critical_multiplier(self.kind, mu0)),
+                       residual=float(np.max(np.abs(pb.residual(P0.z)))), test_value=psi0)
             return row, (pb.mesh.copy(), Xs.copy()), P0.z.copy(), P0.t.copy()
         best = None
         for d in (1, -1):

@@ -203,8 +203,8 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     window is placed the same way around the workbench's Hopf point (``RAMP_BEFORE_DEG`` before,
     ``RAMP_AFTER_DEG`` after), located here by the linear closed-loop scan (the worker starts before
     the continuation has run): the real 46,700 s of flight. DOP853 compiled with the closed loop
-    (:mod:`b1ctrl.dop853`) at rtol 1e-8: 6.2 million f-evaluations in 3.7 s on this machine, against
-    54 s for LSODA through Python at rtol 1e-6. Without numba: LSODA (Adams/BDF switching, analytic
+    (:mod:`b1ctrl.dop853`) at rtol 1e-8: 7.9 million f-evaluations in 4.9 s on this machine (the
+    Sec. 11 data's window: 3.7 s, against 54 s for LSODA through Python at rtol 1e-6). Without numba: LSODA (Adams/BDF switching, analytic
     Jacobian) at rtol 1e-6 where an LCO is present (on an LCO Radau needs ~4x more f-evaluations), Radau
     on a steady equilibrium (its long steps win), chosen by the stability at the two ends (``method`` in
     attrs).
@@ -232,10 +232,10 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     if unstable or np.max(np.linalg.eigvals(np.asarray(lin_end.A)).real) > 0:
         method = "LSODA"
         hb_inside = True
-    # compiled DOP853 at rtol 1e-6, 1e-8 and 1e-10 and LSODA at 1e-6 and 1e-8 all jump in the same
-    # 0.05-deg window (15.78-15.83 deg on the shipped data); the largest alpha per 0.05 deg agrees to
-    # 0.1 deg in the jump's window and to 0.02 deg elsewhere (46,700 s of flight, 2800 cycles of the
-    # large LCO after the jump)
+    # compiled DOP853 at rtol 1e-6, 1e-8 and 1e-10 jump in the same 0.05-deg window (15.11-15.16 deg on
+    # the shipped data; 15.78-15.83 on the Sec. 11 data, where LSODA at 1e-6 and 1e-8 did too); the
+    # largest alpha per 0.05 deg agrees to 0.05 deg outside the jump's window (within it, where the jump
+    # falls decides: 33.6 / 35.1 / 34.2 deg)
     from b1ctrl.analysis.simulation import _compiled_params
 
     if _compiled_params(cl, 0.0, 0.0, 0.0) is not None:
