@@ -5,7 +5,8 @@ lightly damped elastic modes up to ~22 rad/s), and the long runs (the Fig. 19 ra
 flight) are dominated by the cost of a right-hand-side call. The default (``method="auto"``) runs
 DOP853 (explicit Runge-Kutta 8(5,3)) and the closed loop's right-hand side in one numba loop
 (:mod:`b1ctrl.dop853`, :mod:`b1ctrl.laws.compiled`): about 0.2 microseconds a call against 20 through
-Python, so the ramp takes 3.7 s at rtol 1e-8 where LSODA through Python took 54 s at 1e-6. Where there
+Python, so the ramp takes 4.9 s at rtol 1e-8 (on the earlier data's window 3.7 s, where LSODA through
+Python took 54 s at 1e-6). Where there
 is no compiled form (numba off, gains designed on the fly) it falls back to ``LSODA`` (ODEPACK:
 Adams/BDF switching, one or two f-evaluations per step); ``Radau`` and the other scipy solvers are
 available for checks. Default tolerances ``rtol = 1e-8``, ``atol = 1e-10`` (rad, rad/s): the LCO
