@@ -19,11 +19,21 @@ def loops():
     return {"C0": closed_loop(c0, "scas-c0", schedule=sched), "C2": closed_loop(c2, "scas-c0", schedule=sched)}
 
 
-@pytest.mark.parametrize("config", ["C0", "C2"])
-def test_compiled_rhs_equals_python_point_path(loops, config):
+@pytest.fixture(scope="module")
+def scas_c1_loop():
+    """SCAS-C1 on C2: two actuators, the vane washout, elastic feedback and a trim feed-forward."""
+    c1 = b1ctrl.aircraft("C1")
+    sched = design_schedule("scas-c1", c1, alpha_com_deg=np.arange(-10, 20.1, 2.0))
+    return closed_loop(b1ctrl.aircraft("C2"), "scas-c1", schedule=sched)
+
+
+@pytest.mark.parametrize("config", ["C0", "C2", "C2+SCAS-C1"])
+def test_compiled_rhs_equals_python_point_path(loops, scas_c1_loop, config):
     from b1ctrl.laws.compiled import closed_loop_params, closed_loop_rhs
 
-    cl = loops[config]
+    cl = scas_c1_loop if config == "C2+SCAS-C1" else loops[config]
+    if config == "C2+SCAS-C1":
+        assert cl.wo_idx.size == 1 and cl.act_idx.size == 2
     x, _ = cl.trim(12.0)
     rng = np.random.default_rng(7)
     # a ramp from below the schedule's first breakpoint to beyond its last (gains held) and alpha
