@@ -12,6 +12,9 @@ from b1ctrl import continuation as cn
 from b1ctrl.continuation import ContinuationError, ContinuationOptions, Event, SpecialPoint, Status
 from b1ctrl.errors import B1ctrlError
 
+# the product system with an NS at p = 1/2 and a BP at p = 0.7 on its orbit (exact by construction)
+from test_continuation_periodic import ns_bp
+
 
 def fold(x, p):
     return np.array([p - x[0] ** 2])
@@ -162,17 +165,6 @@ def test_lorenz_orbit_start_reaches_period_doubling():
 
 
 # ------------------------------------------------------------------------------ location
-def ns_bp(X, p):
-    """Hopf normal form times a focus (u, v) and a pitchfork in w: on the orbit the Floquet
-    multipliers are exp(2 pi (p - 1/2 +- i sqrt 2)) (NS at p = 1/2) and exp(2 pi (p - 0.7))
-    (BP at p = 0.7); exact by construction."""
-    x, y, u, v, w = X
-    r2 = x * x + y * y
-    s, w2 = p - 0.5, np.sqrt(2.0)
-    return np.array([p * x - y - x * r2, x + p * y - y * r2,
-                     s * u - w2 * v, w2 * u + s * v, (p - 0.7) * w - w ** 3])
-
-
 @pytest.mark.parametrize("ds_max", [0.05, 0.5])
 def test_periodic_points_located_independently_of_steps(ds_max):
     """NS and BP on a periodic branch are located on their test functions, not at a step end:

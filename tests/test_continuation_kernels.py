@@ -11,6 +11,9 @@ import pytest
 
 from b1ctrl import continuation as cn
 
+# the systems with known NS / BP / PD points of the periodic-branch tests
+from test_continuation_periodic import ns_bp as _ns_bp, rossler as _rossler
+
 krn = importlib.import_module("b1ctrl.continuation._kernels")
 col = importlib.import_module("b1ctrl.continuation.collocation")
 cnd = importlib.import_module("b1ctrl.continuation.condensation")
@@ -170,18 +173,6 @@ def test_condense_declines_singular_blocks_on_both_paths():
     assert _both(lambda: cnd.condense(blocks, dT, dp, cphase, row)) == (None, None)
     blocks[2, :, :, 1:, :] = 1e-12 * np.random.default_rng(1).standard_normal((4, 2, 4, 2))
     assert _both(lambda: cnd.condense(blocks, dT, dp, cphase, row)) == (None, None)
-
-
-def _ns_bp(X, p):
-    x, y, u, v, w = X
-    r2 = x * x + y * y
-    s, w2 = p - 0.5, np.sqrt(2.0)
-    return np.array([p * x - y - x * r2, x + p * y - y * r2,
-                     s * u - w2 * v, w2 * u + s * v, (p - 0.7) * w - w ** 3])
-
-
-def _rossler(X, c, a=0.2, b=0.2):
-    return np.array([-X[1] - X[2], X[0] + a * X[1], b + X[2] * (X[0] - c)])
 
 
 @needs_numba
