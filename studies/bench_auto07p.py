@@ -12,10 +12,15 @@ same invocation, and the script prints
   e.g. a branch point at p = 0, are thus compared absolutely, times 1e3), and the end
   point of every branch (type ``end``) with b1ctrl's reason for stopping;
 * the compute time of both and the ratio b1ctrl / AUTO;
-* with ``--auto-tight``, an untimed reference pass of AUTO at tight tolerances (EPSL = EPSU =
-  1e-9, EPSS = 1e-7) and b1ctrl's relative difference to it: the demos' own tolerances locate
-  AUTO's points to about 1e-5 (abc's LPC period: AUTO 6.5255103, b1ctrl 6.5253105, tight AUTO
-  6.5253106, b1ctrl at NTST 100 6.52531055).
+* with ``--auto-tight``, a second pass of AUTO at tight tolerances (EPSL = EPSU = 1e-9,
+  EPSS = 1e-7), timed like the first, with b1ctrl's relative difference to it and the ratio of
+  the times at (about) equal accuracy: the demos' own tolerances locate AUTO's points to about
+  1e-5 (abc's LPC period: AUTO 6.5255103, b1ctrl 6.5253105, tight AUTO 6.5253106, b1ctrl at
+  NTST 100 6.52531055);
+* for every periodic special point that b1ctrl reports and AUTO does not, an independent check
+  (untimed): the monodromy matrix integrated over one period from b1ctrl's orbit (scipy DOP853,
+  rtol 1e-12; :func:`ivp_check`), its closure error and the distance of the multiplier the
+  type asserts (PD: -1) from its critical value.
 
 Demos: ``ab``, ``abc``, ``lrz``, ``pp2``, ``tor`` (Hopf, folds, branch points, the
 periodic branch of ``tor`` with its branch point), ``lor`` (period doublings, started
@@ -222,11 +227,16 @@ def _mesh(ntst):
 
 
 _NPOINTS = [0]      # points computed by b1ctrl in the current pass (all branches)
+#: (kind, group, type, p, T) -> (f, jac, x0) of b1ctrl's located periodic special points: the
+#: ones AUTO does not report are checked afterwards by an integrated monodromy (untimed)
+_ORBITS = {}
+_RECORD = [False]   # keep the orbits (the untimed warm-up pass only)
 
 
-def _specials(kind, group, br, both_ends=False):
+def _specials(kind, group, br, both_ends=False, f=None, jac=None):
     """Rows of the comparison from a b1ctrl branch: its .special, then its end point(s)
-    (type 'end', carrying the branch's status message)."""
+    (type 'end', carrying the branch's status message). With ``f`` (periodic branches) the
+    start state of each located orbit is kept for :func:`ivp_check`."""
     rows = []
     try:
         _NPOINTS[0] += len(br.points)
@@ -235,6 +245,9 @@ def _specials(kind, group, br, both_ends=False):
     for _, r in br.special.iterrows():
         q = float(np.asarray(r["x"])[0]) if kind == "eq" else float(r["period"])
         rows.append((kind, group, str(r["type"]), float(r["p"]), q, ""))
+        if f is not None and _RECORD[0] and kind == "po" and rows[-1][2] in ("PD", "NS", "LPC", "BP"):
+            _, X = br.orbit(int(r["index"]))
+            _ORBITS[rows[-1][:5]] = (f, jac, np.array(X[0], dtype=float))
     msg = str(getattr(br, "message", "") or br.status)
     try:
         if kind == "eq":
@@ -246,6 +259,49 @@ def _specials(kind, group, br, both_ends=False):
     except Exception:  # noqa: BLE001
         rows.append((kind, group, "end", float("nan"), float("nan"), msg))
     return rows
+
+
+def ivp_check(kind, p, T, f, jac, x0):
+    """Independent check of a located periodic special point: the monodromy matrix from the
+    variational equations integrated over one period from b1ctrl's start state (scipy DOP853,
+    rtol 1e-12), not from the collocation system.
+
+    Returns ``(closure, distance)``: ``|x(T) - x0| / max(1, |x0|)`` and the distance of the
+    multiplier the type asserts from its critical value (PD: ``min |mu + 1|``; NS:
+    ``min ||mu| - 1|`` over non-real mu; LPC/BP: ``|mu - 1|`` of the multiplier next closest
+    to 1 after the trivial one). The distance means something only where the closure is small:
+    a large closure says the collocation orbit (NTST) is not an orbit to integration accuracy,
+    which strongly unstable orbits amplify."""
+    from scipy.integrate import solve_ivp
+    n = x0.size
+
+    def J(x):
+        if jac is not None:
+            return np.asarray(jac(x, p), dtype=float).reshape(n, n)
+        out = np.empty((n, n))
+        for j in range(n):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            e = np.zeros(n)
+            e[j] = h
+            out[:, j] = (np.asarray(f(x + e, p)) - np.asarray(f(x - e, p))) / (2 * h)
+        return out
+
+    def rhs(t, z):
+        x = z[:n]
+        return np.concatenate([np.asarray(f(x, p), dtype=float), (J(x) @ z[n:].reshape(n, n)).ravel()])
+
+    sol = solve_ivp(rhs, (0.0, T), np.concatenate([x0, np.eye(n).ravel()]), method="DOP853",
+                    rtol=1e-12, atol=1e-13)
+    closure = float(np.linalg.norm(sol.y[:n, -1] - x0) / max(1.0, np.linalg.norm(x0)))
+    mu = np.linalg.eigvals(sol.y[n:, -1].reshape(n, n))
+    rest = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))   # drop the trivial multiplier
+    if kind == "PD":
+        dist = np.abs(rest + 1.0)
+    elif kind == "NS":
+        dist = np.abs(np.abs(rest[np.abs(rest.imag) > 1e-8]) - 1.0)
+    else:
+        dist = np.abs(rest - 1.0)
+    return closure, (float(dist.min()) if dist.size else INF)
 
 
 def _window(p_start, stop):
@@ -317,7 +373,7 @@ def b1_ab(cn):
             po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, period_max=1000.0,
                              **_mesh(70), ncol=4, ds=0.01, ds_max=0.5, max_points=_mp(500),
                              vectorized=True)
-            out += _specials("po", g, po)
+            out += _specials("po", g, po, f=f)
     return out
 
 
@@ -336,7 +392,7 @@ def b1_abc(cn):
         lo, hi = _window(hb["p"], 0.25)
         po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, **_mesh(25), ncol=4, ds=0.02, ds_max=0.1,
                          max_points=_mp(200), vectorized=True)
-        out += _specials("po", "", po)
+        out += _specials("po", "", po, f=f)
     return out
 
 
@@ -357,7 +413,7 @@ def b1_lrz(cn):
         for hb in _hb_rows(br):
             po = cn.periodic(f, br, hb, p_max=30.0, **_mesh(35), ncol=4, ds=0.5, ds_max=5.0,
                              max_points=_mp(35), vectorized=True)
-            out += _specials("po", "", po)
+            out += _specials("po", "", po, f=f)
     return out
 
 
@@ -378,7 +434,7 @@ def b1_pp2(cn):
         br, hb = hbs[0]
         po = cn.periodic(f, br, hb, p_min=0.0, p_max=1.0, period_max=36.0, **_mesh(90),
                          ncol=4, ds=0.02, ds_max=0.06, max_points=_mp(100), vectorized=True)
-        out += _specials("po", "", po)
+        out += _specials("po", "", po, f=f)
     return out
 
 
@@ -399,7 +455,7 @@ def b1_tor(cn):
     if hbs:
         po = cn.periodic(f, eq, hbs[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
                          ds=0.001, ds_max=0.01, max_points=_mp(125), vectorized=True, jac=jac)
-        out += _specials("po", "", po)
+        out += _specials("po", "", po, f=f, jac=jac)
         bps = [s for s in po.special_points if s.type == "BP"]
         if bps:
             # AUTO: ISW=-1 at BP1, one direction (the two directions of this symmetry-breaking
@@ -407,7 +463,7 @@ def b1_tor(cn):
             sw = cn.periodic(f, po, bps[0], p_min=-0.9, p_max=-0.4, **_mesh(25), ncol=4,
                              ds=0.001, ds_max=0.01, max_points=_mp(90), vectorized=True, jac=jac,
                              direction="forward")
-            out += _specials("po", "BP switch", sw)
+            out += _specials("po", "BP switch", sw, f=f, jac=jac)
     return out
 
 
@@ -425,19 +481,19 @@ def b1_lor(cn, demos_dir):
     t, X = data[:, 0] - data[0, 0], data[:, 1:]
     po1 = cn.periodic(f, orbit=(t, X), p0=280.0, p_min=200.0, direction=-1, **_mesh(20), ncol=4,
                       ds=0.5, ds_max=25.0, max_points=_mp(50), vectorized=True)
-    out = _specials("po", "period 1", po1)
+    out = _specials("po", "period 1", po1, f=f)
     pd1 = [r for _, r in po1.special.iterrows() if r["type"] == "PD"]
     if not pd1:
         return out
     po2 = cn.periodic(f, po1, pd1[0], p_min=200.0, **_mesh(40), ncol=4, ds=0.1, ds_max=25.0,
                       max_points=_mp(50), vectorized=True)
-    out += _specials("po", "period 2", po2)
+    out += _specials("po", "period 2", po2, f=f)
     pds = [(po1, r) for r in pd1] + [(po2, r) for _, r in po2.special.iterrows()
                                      if r["type"] == "PD"]
     if len(pds) > 1:
         po4 = cn.periodic(f, pds[1][0], pds[1][1], p_min=200.0, **_mesh(60), ncol=4, ds=0.1,
                           ds_max=25.0, max_points=_mp(50), vectorized=True)
-        out += _specials("po", "period 4", po4)
+        out += _specials("po", "period 4", po4, f=f)
     return out
 
 
@@ -456,7 +512,7 @@ def b1_chu(cn):
     if hbs:
         po = cn.periodic(f, hbs[0][0], hbs[0][1], **_mesh(25), ncol=4, ds=0.01, ds_max=0.1,
                          max_points=_mp(100), vectorized=True)
-        out += _specials("po", "", po)
+        out += _specials("po", "", po, f=f)
     return out
 
 
@@ -605,7 +661,11 @@ def run_b1ctrl(name, demos_dir, repeat):
     call = (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
     try:
         _NPOINTS[0] = 0
-        rows = call()                 # warm-up, untimed; its rows are reported
+        _RECORD[0] = True
+        try:
+            rows = call()             # warm-up, untimed; its rows are reported
+        finally:
+            _RECORD[0] = False
         npts = _NPOINTS[0]
         off = DEMOS[name]["off"]
         rows = [r for r in rows if (r[0], r[2]) not in off]
@@ -668,7 +728,7 @@ def main(argv=None):
                     help="b1ctrl's max_points on periodic branches = factor * AUTO's NMX "
                          "(default 1: the same step count)")
     ap.add_argument("--auto-tight", action="store_true",
-                    help="also run AUTO untimed at EPSL=EPSU=1e-9, EPSS=1e-7 and compare b1ctrl's points with it")
+                    help="also run AUTO (timed) at EPSL=EPSU=1e-9, EPSS=1e-7 and compare b1ctrl's points and time with it")
     ap.add_argument("--period-weight", type=float, default=0.0,
                     help="weight of the period in b1ctrl's arclength (default 0, as AUTO's THL in every demo)")
     ap.add_argument("--refine-mesh", action="store_true",
@@ -707,19 +767,24 @@ def main(argv=None):
         n_au = au["points"] if au else None
         auto_rows = au["rows"] if au else []
         pairs = match(auto_rows, b1_rows)
-        tight = {}
+        tight, t_tight = {}, None
         if with_auto and a.auto_tight:
-            # untimed reference pass of AUTO at tight tolerances: b1ctrl's rel. difference to it
-            au_t, _ = run_auto(name, auto_dir, demos_dir, 0, a.python, extra=AUTO_TIGHT)
+            # AUTO at tight tolerances, timed as the demo pass: b1ctrl's rel. difference to it,
+            # and the ratio at (about) equal accuracy
+            au_t, _ = run_auto(name, auto_dir, demos_dir, a.repeat, a.python, extra=AUTO_TIGHT)
+            t_tight = au_t["fortran"] if au_t else None
             for xt, yt in match(au_t["rows"] if au_t else [], b1_rows):
                 if xt is not None and yt is not None:
                     tight[id(yt)] = (xt[3], xt[4])
         t_auto = au["fortran"] if au else None
         t_wall = au["wall"] if au else None
         ratio = t_b1 / t_auto if (t_b1 is not None and t_auto) else None
+        ratio_t = t_b1 / t_tight if (t_b1 is not None and t_tight) else None
         head = (f"== {name}: AUTO {fmt(t_auto, 8).strip()} s (wall {fmt(t_wall, 8).strip()} s), "
                 f"b1ctrl {fmt(t_b1, 8).strip()} s, ratio b1ctrl/AUTO "
                 f"{'-' if ratio is None else f'{ratio:.1f}'}; points AUTO {n_au}, b1ctrl {n_b1}")
+        if t_tight:
+            head += f"; tight AUTO {t_tight:.3g} s, ratio {ratio_t:.1f}"
         lines = [head]
         if au_msg:
             lines.append(f"   AUTO: {au_msg}")
@@ -738,21 +803,31 @@ def main(argv=None):
             lines.append(f"   {lbl[:24]:24s} {ty:4s} {fmt(pa)} {fmt(pb)} {fmtr(rp)} "
                          f"{fmt(qa)} {fmt(qb)} {fmtr(rq)}")
             pt, qt = tight.get(id(y), (None, None)) if y is not None else (None, None)
+            check = None
+            if x is None and y is not None and tuple(y[:5]) in _ORBITS:
+                # a point AUTO does not report: the integrated monodromy decides
+                closure, dist = ivp_check(ty, pb, qb, *_ORBITS[tuple(y[:5])])
+                check = {"closure": closure, "distance": dist}
+                lines.append(f"   {'':24s} {'':4s} IVP check: closure {closure:.1e}, "
+                             f"multiplier {dist:.1e} from its critical value")
             rows_out.append({"branch": lbl, "type": ty, "p_auto": pa, "p_b1ctrl": pb, "rel_p": rp,
                                  "q_auto": qa, "q_b1ctrl": qb, "rel_q": rq,
                                  "q": "U(1)" if kind == "eq" else "period",
                                  "p_auto_tight": pt, "q_auto_tight": qt,
-                                 "rel_p_tight": rel(pt, pb), "rel_q_tight": rel(qt, qb)})
+                                 "rel_p_tight": rel(pt, pb), "rel_q_tight": rel(qt, qb),
+                                 "ivp_check": check})
         ends = [f"{r[0]} {r[1]}".strip() + ": " + r[5] for r in b1_rows if r[2] == "end"]
         if ends:
             lines.append("   b1ctrl branch ends: " + "; ".join(ends))
         print("\n".join(lines), flush=True)
         results.append({"demo": name, "auto_seconds": t_auto, "auto_wall_seconds": t_wall,
+                            "auto_tight_seconds": t_tight, "ratio_tight": ratio_t,
                             "auto_runs": au["runs"] if au else None, "b1ctrl_seconds": t_b1,
                             "auto_points": n_au, "b1ctrl_points": n_b1,
                             "ratio": ratio, "auto_message": au_msg, "b1ctrl_message": b1_msg,
                             "points": rows_out, "b1ctrl_branch_ends": ends})
-        md.append((name, t_auto, t_wall, t_b1, ratio, rows_out, ends, au_msg, b1_msg, n_au, n_b1))
+        md.append((name, t_auto, t_wall, t_b1, ratio, rows_out, ends, au_msg, b1_msg, n_au, n_b1,
+                   t_tight, ratio_t))
 
     if a.json:
         with open(a.json, "w") as fh:
@@ -768,10 +843,12 @@ def main(argv=None):
 def markdown(md):
     g = lambda v, w=8: "-" if v is None or not np.isfinite(v) else f"{v:.{w}g}"
     e = lambda v: "-" if v is None else f"{v:.1e}"
-    out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | points AUTO / b1ctrl "
-           "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO |"),
-           "|---|---|---|---|---|---|---|---|---|"]
-    for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1 in md:
+    out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | tight AUTO (s) "
+            "| b1ctrl/tight AUTO | points AUTO / b1ctrl "
+           "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO "
+            "| b1ctrl only: IVP check |"),
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt in md:
         sp = [r for r in rows if r["type"] != "end"]
         both = [r for r in sp if r["p_auto"] is not None and r["p_b1ctrl"] is not None]
         na = sum(r["p_auto"] is not None for r in sp)
@@ -779,10 +856,15 @@ def markdown(md):
         mx = max([max(r["rel_p"] or 0, r["rel_q"] or 0) for r in both], default=None)
         bt = [r for r in both if r.get("p_auto_tight") is not None]
         mt = max([max(r["rel_p_tight"] or 0, r["rel_q_tight"] or 0) for r in bt], default=None)
+        chk = [r["ivp_check"]["distance"] for r in sp if r.get("ivp_check")]
+        only = sum(r["p_auto"] is None for r in sp)
         out.append(f"| {name} | {g(ta, 3)} | {g(tw, 3)} | {g(tb, 3)} | "
-                   f"{'-' if ratio is None else f'{ratio:.1f}'} | {n_au} / {n_b1} | "
+                   f"{'-' if ratio is None else f'{ratio:.1f}'} | {g(tt, 3)} | "
+                   f"{'-' if rt is None else f'{rt:.1f}'} | {n_au} / {n_b1} | "
                    f"{len(both)} of {na} AUTO "
-                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) |")
+                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | "
+                   + (f"{len(chk)} of {only}, multiplier within {e(max(chk))} |" if chk
+                      else f"- ({only}) |"))
     out.append("")
     for name, ta, tw, tb, ratio, rows, ends, am, bm, *_ in md:
         out += [f"### {name}", ""]
@@ -790,15 +872,18 @@ def markdown(md):
             out.append(f"AUTO: {am}  ")
         if bm:
             out.append(f"b1ctrl failed: {bm}  ")
-        out += ["| branch | type | p AUTO | p b1ctrl | rel | U(1) or T, AUTO | b1ctrl | rel | p, U(1) or T, tight AUTO | rel |",
-                "|---|---|---|---|---|---|---|---|---|---|"]
+        out += ["| branch | type | p AUTO | p b1ctrl | rel | U(1) or T, AUTO | b1ctrl | rel "
+                "| p, U(1) or T, tight AUTO | rel | IVP check (b1ctrl only) |",
+                "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             tq = r.get("q_auto_tight")
             tr = max(r.get("rel_p_tight") or 0, r.get("rel_q_tight") or 0) if tq is not None else None
             out.append(f"| {r['branch']} | {r['type']} | {g(r['p_auto'])} | "
                        f"{g(r['p_b1ctrl'])} | {e(r['rel_p'])} | {g(r['q_auto'])} | "
                        f"{g(r['q_b1ctrl'])} | {e(r['rel_q'])} | "
-                       f"{g(r.get('p_auto_tight'))}, {g(tq)} | {e(tr)} |")
+                       f"{g(r.get('p_auto_tight'))}, {g(tq)} | {e(tr)} | "
+                       + (f"closure {e(r['ivp_check']['closure'])}, multiplier "
+                          f"{e(r['ivp_check']['distance'])} |" if r.get("ivp_check") else "- |"))
         if ends:
             out += ["", "b1ctrl branch ends: " + "; ".join(ends)]
         out.append("")

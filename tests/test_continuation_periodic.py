@@ -194,6 +194,24 @@ def test_lpc_quintic_exact():
     assert po.points.type.iloc[i] == "LPC"
 
 
+def test_point_limit_counts_steps_not_inserted_special_points():
+    """max_points counts continuation steps, as AUTO's NMX: a located LPC is an extra row
+    of the branch and does not shorten it (the same steps with and past the fold)."""
+    eq = cn.equilibria(quintic, [0.0, 0.0], -0.5, p_min=-1, p_max=1, state_names=["x", "y"])
+    hb = eq.special.iloc[0]
+    opts = dict(p_min=-1, p_max=0.5, ntst=30, vectorized=True, ds=0.05, ds_max=0.2)
+    full = cn.periodic(quintic, eq, hb, **opts)
+    i = int(full.special["index"].iloc[0])
+    n = i + 2  # steps: two past the fold, short of the range end
+    assert n + 2 < len(full.points)
+    po = cn.periodic(quintic, eq, hb, max_points=n, **opts)
+    assert po.status == Status.POINT_LIMIT
+    assert list(po.special.type) == ["LPC"]
+    assert len(po.points) == n + 2  # the start, n steps, the inserted LPC
+    assert (po.points.type == "LPC").sum() == 1
+    np.testing.assert_allclose(po.points.p.values, full.points.p.values[:n + 2], rtol=0, atol=1e-12)
+
+
 def test_ns_and_bp_exact():
     """NS at p = 1/2 (multipliers exp(+-2 pi i sqrt 2)) and BP at p = 0.7 (mu = +1, no fold).
 

@@ -48,7 +48,8 @@ class ContinuationOptions:
     newton_tol : float
         Newton converges when ``max|dz| <= newton_tol * (1 + max|z|)``.
     max_points : int
-        Points per direction, the start included.
+        Points per direction, the start included; located special points inserted as rows
+        (periodic branches) are not counted, so that the limit counts steps as AUTO's NMX.
     direction : {'both', 'forward', 'backward', 1, -1}
         'forward' (or 1) starts towards increasing parameter, 'backward' (-1) towards
         decreasing; 'both' runs both and joins them into one branch (start point once).
@@ -706,7 +707,9 @@ class Driver:
         status, message, closed = Status.POINT_LIMIT, "", False
 
         while True:
-            if len(pts) >= o.max_points:
+            # the limit counts steps (AUTO's NMX): located special points inserted as rows of
+            # the branch (periodic orbits) do not use up the budget
+            if len(pts) - sum(1 for s in special if s.inserted) >= o.max_points:
                 status = Status.POINT_LIMIT
                 message = f"point limit max_points={o.max_points} reached at {pb.label(P.z)}"
                 break
