@@ -212,6 +212,33 @@ def test_point_limit_counts_steps_not_inserted_special_points():
     np.testing.assert_allclose(po.points.p.values, full.points.p.values[:n + 2], rtol=0, atol=1e-12)
 
 
+def quintic_w(X, p, rc2=0.51):
+    """:func:`quintic` times a pitchfork in w whose coefficient r^2 - rc2 vanishes on the
+    orbit r^2 = rc2, just past the fold r^2 = 1/2: a periodic branch point at
+    p = -rc2 + rc2^2 (= -0.2499), 1e-4 in p and 0.007 in amplitude from the LPC at -1/4."""
+    x, y, w = X[0], X[1], X[2]
+    r2 = x * x + y * y
+    g = p + r2 - r2 * r2
+    return np.array([g * x - y, x + g * y, (r2 - rc2) * w - w ** 3])
+
+
+@pytest.mark.parametrize("ds_max", [0.05, 0.2])
+def test_branch_point_in_the_same_step_as_a_fold(ds_max):
+    """A BP next to an LPC is located too, not hidden by the fold in the same step."""
+    eq = cn.equilibria(quintic_w, [0.0, 0.0, 0.0], -0.5, p_min=-1, p_max=1)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    po = cn.periodic(quintic_w, eq, hb, p_min=-1, p_max=0.5, ntst=30, vectorized=True, ds=0.05,
+                     ds_max=ds_max)
+    sp = po.special
+    assert list(sp.type) == ["LPC", "BP"]
+    lpc, bp = sp.iloc[0], sp.iloc[1]
+    assert abs(lpc.p + 0.25) < 1e-8
+    assert abs(bp.p - (-0.51 + 0.51 ** 2)) < 1e-8
+    assert abs(bp.period - 2 * np.pi) < 1e-8 and bp.residual < 1e-10
+    i = int(bp["index"])
+    assert abs(po.points.amplitude.iloc[i] - np.sqrt(0.51)) < 1e-6
+
+
 def test_ns_and_bp_exact():
     """NS at p = 1/2 (multipliers exp(+-2 pi i sqrt 2)) and BP at p = 0.7 (mu = +1, no fold).
 

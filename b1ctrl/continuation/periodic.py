@@ -389,11 +389,11 @@ class _PeriodicProblem(Problem):
                     self._test(B, "terr", _trivial_error)) <= self.o["floquet_tol"]
         if not trust:
             return out
-        if fold:
-            sa = sb = None      # no BP test across a fold (the LPC is located instead)
-        else:
-            sa, sb = self._det_sign(A), self._det_sign(B)
-        if not fold and sa != sb:
+        # det [J; w t] keeps its sign through a fold (the tangent turns with the branch), so a
+        # sign change across a step with an LPC is a branch point in that step as well (on a
+        # snake towards a homoclinic orbit they come in LPC/BP pairs 1e-6 apart in p)
+        sa, sb = self._det_sign(A), self._det_sign(B)
+        if sa != sb:
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
         for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
