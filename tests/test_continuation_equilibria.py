@@ -375,3 +375,40 @@ def test_forward_on_a_switched_branch_is_increasing_p_or_the_largest_component()
     assert len(bps) == 1 and abs(bps[0].x[0]) < 1e-8
     fw = eq.switch(bps[0], direction="forward")
     assert abs(fw.p[-1] - 1.0) < 1e-12 and np.all(np.abs(fw.x[:, 0]) < 1e-8)
+
+
+def test_parameter_arrays_probed_with_silent_fallback():
+    """A vectorized f that broadcasts a parameter array (one value per column) gets a whole
+    difference Jacobian in one call; one that needs a scalar parameter (float(p)) or mixes the
+    columns is found out on the probe and keeps the grouped calls; the Jacobians and the branches
+    agree exactly."""
+    from b1ctrl.continuation.testfunctions import FunctionSystem
+
+    calls = {"n": 0}
+
+    def arrays(u, p):
+        calls["n"] += 1
+        return ab(u, p)
+
+    def scalar_p(u, p):
+        return ab(u, float(p))
+
+    def mixing(u, p):    # a parameter array broadcasts, but against the wrong columns
+        return ab(u, np.mean(p) if np.ndim(p) else p)
+
+    x, pr = np.array([0.1, 0.4]), np.array([0.12])
+    ref = FunctionSystem(scalar_p, 2, vectorized=True)
+    J0 = ref.jac(x, pr)
+    assert ref._param_cols is False
+    for f, expect in ((arrays, True), (mixing, False)):
+        sys = FunctionSystem(f, 2, vectorized=True)
+        assert np.array_equal(sys.jac(x, pr), J0) and sys._param_cols is expect
+        assert np.array_equal(sys.jac(x, pr), J0)
+    sys = FunctionSystem(arrays, 2, vectorized=True)
+    sys.jac(x, pr)
+    calls["n"] = 0
+    sys.jac(x, pr)
+    assert calls["n"] == 1
+    kw = dict(p_min=0.0, p_max=0.2, vectorized=True)
+    a, b = cn.equilibria(arrays, [0.0, 0.0], 0.0, **kw), cn.equilibria(scalar_p, [0.0, 0.0], 0.0, **kw)
+    assert np.array_equal(a.p, b.p) and np.array_equal(a.special.p, b.special.p)

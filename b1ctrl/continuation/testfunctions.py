@@ -73,6 +73,8 @@ class FunctionSystem:
         self._probed = self.vectorized
         self._auto = False  # vectorized by detection, not by declaration
         self._jac_cols = None  # does the user jac take state columns? (probed on first use)
+        # does a vectorized f take one parameter value per column (probed on first use)?
+        self._param_cols = None
         self.nfev = 0
 
     # ------------------------------------------------------------------ evaluation
@@ -88,10 +90,19 @@ class FunctionSystem:
         return y
 
     def F_batch(self, X, PR):
-        """``f`` at the columns of ``X`` (n, k) with parameters ``PR`` (m, k) or (m,)."""
+        """``f`` at the columns of ``X`` (n, k) with parameters ``PR`` (m, k) or (m,).
+
+        Columns are grouped by parameter vector, one call of a vectorized ``f`` per group;
+        an ``f`` that also takes parameter arrays (one value per column, probed once by
+        :meth:`_param_columns`) is called once for all columns.
+        """
         X = np.asarray(X, dtype=float)
         k = X.shape[1]
         PR = np.asarray(PR, dtype=float)
+        if PR.ndim == 2 and k > 1 and self._param_cols and self.vectorized:
+            Y = self._call_param_columns(X, PR)
+            if Y is not None:
+                return Y
         if PR.ndim == 1:
             groups = [(np.arange(k), PR)]
         elif PR.shape[0] == 1 and k <= 64 and np.all(np.isfinite(PR)):
@@ -128,7 +139,44 @@ class FunctionSystem:
             else:
                 for j in idx:
                     out[:, j] = self.F(X[:, j], args)
+        if self._param_cols is None and self.vectorized and len(groups) > 1:
+            self._param_cols = self._param_columns(X, PR, out)
         return out
+
+    def _call_param_columns(self, X, PR):
+        """``f(X, *PR)`` with one parameter value per column: (n, k), or None (and the
+        grouped calls from now on) if ``f`` does not give that shape or fails."""
+        k = X.shape[1]
+        self.nfev += k
+        try:
+            Y = np.asarray(self.f(X, *PR), dtype=float)
+        except Exception:  # noqa: BLE001 - passed the probe, not this block: grouped calls
+            Y = None
+        if Y is None or Y.size != self.n * k:
+            self._param_cols = False
+            return None
+        return Y.reshape(self.n, k)
+
+    def _param_columns(self, X, PR, ref):
+        """Whether ``f(X, *PR)`` with parameter arrays (one value per column) gives ``ref``,
+        the values of the grouped calls, on a block with several parameter values.
+
+        A difference Jacobian's columns fall into three groups (the state columns and the two
+        parameter steps), i.e. three calls of ``f`` and their bookkeeping; an ``f`` written
+        with array operations usually broadcasts a parameter array as well, and then one
+        call does. Any exception, a wrong shape or different values mean "no" (the grouped
+        calls, silently).
+        """
+        try:
+            with np.errstate(all="ignore"):
+                Y = np.asarray(self.f(X, *PR), dtype=float)
+        except Exception:  # noqa: BLE001 - any failure means: no parameter arrays
+            return False
+        if Y.size != ref.size or not np.all(np.isfinite(ref)):
+            return False
+        Y = Y.reshape(ref.shape)
+        scale = max(1.0, float(np.max(np.abs(ref))))
+        return bool(np.allclose(Y, ref, rtol=1e-12, atol=1e-14 * scale))
 
     # ------------------------------------------------------------------ first derivatives
     def jac(self, x, pr):
