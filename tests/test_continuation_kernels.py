@@ -265,3 +265,34 @@ def test_difference_jacobian_both_paths():
     fun = col.ODEFunction(_lorenz, 3, vectorized=True)
     a, b = _both(lambda: fun.jacobian(X, 28.0))
     assert a.shape == b.shape == (17, 3, 3) and np.array_equal(a, b)
+
+
+def test_value_blocks_in_one_call_with_fallback():
+    """ODEFunction.blocks: the values of several blocks of columns with their own parameters are
+    those of one call per block, whether f takes a parameter array (one call for all) or not
+    (float(p): probed once, then one call per parameter value)."""
+    calls = {"n": 0}
+
+    def arrays(X, p):
+        calls["n"] += 1
+        return _lorenz(X, p)
+
+    def scalar_p(X, p):
+        return _lorenz(X, float(p))
+
+    rng = np.random.default_rng(3)
+    X1, X2 = rng.standard_normal((3, 5)), rng.standard_normal((3, 7))
+    parts = [(X1, 28.0), (X2, 28.0), (X1, 28.5), (X2, 27.5)]
+    ref = [_lorenz(X, p) for X, p in parts]
+    for f, expect in ((arrays, True), (scalar_p, False)):
+        fun = col.ODEFunction(f, 3, vectorized=True)
+        for _ in range(2):
+            out = fun.blocks(parts)
+            assert all(np.array_equal(a, b) for a, b in zip(out, ref))
+        assert fun._param_cols is expect
+    calls["n"] = 0
+    fun = col.ODEFunction(arrays, 3, vectorized=True)
+    fun.blocks(parts)
+    calls["n"] = 0
+    fun.blocks(parts)
+    assert calls["n"] == 1

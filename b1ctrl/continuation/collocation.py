@@ -140,6 +140,8 @@ class ODEFunction:
         self._auto = False  # vectorized by detection, not by declaration
         self.jac_user = jac
         self.nfev = 0
+        # does a vectorized f take one parameter value per column (probed on first use)?
+        self._param_cols = None
 
     def __call__(self, X, p):
         """Evaluate ``f`` at the columns of ``X (n, k)`` -> ``(n, k)``."""
@@ -163,6 +165,75 @@ class ODEFunction:
         for j in range(k):
             F[:, j] = np.asarray(self.f(X[:, j], p), dtype=float).reshape(-1)
         return F
+
+    def blocks(self, parts):
+        """``f`` on several blocks of columns, each with its own scalar parameter.
+
+        Parameters
+        ----------
+        parts : list of (X (n, k_i), p_i)
+
+        Returns
+        -------
+        list of ndarray (n, k_i)
+            The values :meth:`__call__` gives block by block (the same columns), from as few
+            calls of ``f`` as it allows: each call costs the user's ``f`` its Python overhead,
+            several per Newton iteration (values, difference Jacobian, parameter steps).
+            Blocks of one parameter value are evaluated together; an ``f`` that also takes a
+            parameter array (one value per column, probed once) gets all blocks in one call.
+        """
+        if not (self._probed and self.vectorized):
+            return [self(X, p) for X, p in parts]
+        ps = [float(p) for _, p in parts]
+        if self._param_cols and len(set(ps)) > 1:
+            X = np.concatenate([X for X, _ in parts], axis=1)
+            P = np.empty(X.shape[1])
+            cuts, a = [], 0
+            for (Xi, _), v in zip(parts, ps):
+                b = a + Xi.shape[1]
+                P[a:b] = v
+                cuts.append((a, b))
+                a = b
+            self.nfev += X.shape[1]
+            try:
+                F = np.asarray(self.f(X, P), dtype=float)
+            except Exception:  # noqa: BLE001 - passed the probe, not this block: grouped
+                F = None
+            if F is not None and F.shape == X.shape:
+                return [F[:, a:b] for a, b in cuts]
+            self._param_cols = False
+        out = [None] * len(parts)
+        for v in sorted(set(ps)):
+            idx = [i for i, q in enumerate(ps) if q == v]
+            if len(idx) == 1:
+                out[idx[0]] = self(parts[idx[0]][0], v)
+                continue
+            F = self(np.concatenate([parts[i][0] for i in idx], axis=1), v)
+            a = 0
+            for i in idx:
+                b = a + parts[i][0].shape[1]
+                out[i] = F[:, a:b]
+                a = b
+        if self._param_cols is None and len(set(ps)) > 1:
+            self._param_cols = self._param_columns(parts, ps, out)
+        return out
+
+    def _param_columns(self, parts, ps, ref):
+        """Whether ``f(X, P)`` with a parameter array ``P`` (one value per column) gives the
+        block-wise values ``ref`` on blocks of different parameter values (see
+        :meth:`blocks`). Any exception, a wrong shape or different values mean "no"."""
+        X = np.concatenate([X for X, _ in parts], axis=1)
+        P = np.repeat(np.array(ps), [Xi.shape[1] for Xi, _ in parts])
+        R = np.concatenate(ref, axis=1)
+        try:
+            with np.errstate(all="ignore"):
+                F = np.asarray(self.f(X, P), dtype=float)
+        except Exception:  # noqa: BLE001 - any failure means: no parameter arrays
+            return False
+        if F.shape != R.shape or not np.all(np.isfinite(R)):
+            return False
+        scale = max(1.0, float(np.max(np.abs(R))))
+        return bool(np.allclose(F, R, rtol=1e-12, atol=1e-14 * scale))
 
     def jacobian(self, X, p, F=None):
         """``f_x`` at the columns of ``X (n, k)`` -> ``(k, n, n)``."""
@@ -367,17 +438,33 @@ def _assemble_compiled(k, fun, B, h, Xn, T, p, need_jac):
     m = B.m
     N, n = h.size, Xn.shape[1]
     Xcol = k.colloc_points(Xn, B.Lz, m)
-    F = fun(Xcol, p)
-    if not np.all(np.isfinite(F)):
-        raise FloatingPointError("f returned non-finite values on the orbit")
-    F = np.ascontiguousarray(F)
     T = float(T)
     if not need_jac:
+        F = fun(Xcol, p)
+        if not np.all(np.isfinite(F)):
+            raise FloatingPointError("f returned non-finite values on the orbit")
+        F = np.ascontiguousarray(F)
         r, _, _, _ = k.colloc_blocks(Xn, F, np.empty((0, n, n)), F, h, T, B.Lz, B.Dz, m,
                                        False)
         return r, None, None, None, F.T.reshape(N, m, n)
-    A = np.ascontiguousarray(fun.jacobian(Xcol, p, F), dtype=float)
-    Fp = np.ascontiguousarray(fun.dfdp(Xcol, p), dtype=float)
+    # the values, the difference Jacobian's points (unless the user gives f_x) and the two
+    # parameter steps of ODEFunction.dfdp in as few calls of f as it allows (ODEFunction.blocks):
+    # the same columns as ODEFunction.jacobian and .dfdp evaluate, hence the same numbers
+    hp = 6e-6 * max(1.0, abs(p))
+    fd = fun.jac_user is None
+    if fd:
+        Xpm, hx = k.fd_points(Xcol, 6e-6)
+        F, Fpm, Fpl, Fmi = fun.blocks([(Xcol, p), (Xpm, p), (Xcol, p + hp), (Xcol, p - hp)])
+    else:
+        F, Fpl, Fmi = fun.blocks([(Xcol, p), (Xcol, p + hp), (Xcol, p - hp)])
+    if not np.all(np.isfinite(F)):
+        raise FloatingPointError("f returned non-finite values on the orbit")
+    F = np.ascontiguousarray(F)
+    if fd:
+        A = k.fd_jacobian(np.ascontiguousarray(Fpm, dtype=float), hx)
+    else:
+        A = np.ascontiguousarray(fun.jacobian(Xcol, p, F), dtype=float)
+    Fp = np.ascontiguousarray((Fpl - Fmi) / (2.0 * hp), dtype=float)
     r, blocks, dT, dp = k.colloc_blocks(Xn, F, A, Fp, h, T, B.Lz, B.Dz, m, True)
     return r, blocks, dT, dp, F.T.reshape(N, m, n)
 
