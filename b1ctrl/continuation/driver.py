@@ -317,8 +317,11 @@ class DenseProblem(Problem):
         return self.jac(z)
 
     def factor(self, J, row):
-        M = np.vstack([J, row])
-        return _DenseFactor(M) if np.all(np.isfinite(M)) else None
+        # np.vstack's generality costs more than the copy of these few numbers
+        M = np.empty((J.shape[0] + 1, J.shape[1]))
+        M[:-1] = J
+        M[-1] = row
+        return _DenseFactor(M) if np.isfinite(M).all() else None
 
     def weights(self, z):
         return self.w
@@ -398,7 +401,8 @@ class Driver:
     # ---------------------------------------------------------------- linear algebra
     def wdot(self, a, b, w=None):
         w = self.pb.weights(a) if w is None else w
-        return float(np.sum(w * a * b))
+        # the method, not np.sum: the same reduction without the dispatch (per point, often)
+        return float((w * a * b).sum())
 
     def wnorm(self, a, w=None):
         return math.sqrt(max(self.wdot(a, a, w), 0.0))
@@ -439,6 +443,7 @@ class Driver:
         J = J0 if pb.chord else None
         fresh = J is None
         last = np.inf
+        F, J_of_F = None, None   # the factorisation and the Jacobian it belongs to
         for it in range(1, maxit + 1):
             try:
                 if J is None or not pb.chord:
@@ -448,20 +453,27 @@ class Driver:
                     G = pb.residual(z)
             except FloatingPointError as exc:
                 return None, str(exc)
-            if not np.all(np.isfinite(G)):
+            # array methods rather than np.all/np.max: the same reductions without numpy's
+            # dispatch wrappers, which cost more than the reductions on these small arrays
+            if not np.isfinite(G).all():
                 return None, "Newton did not converge (non-finite residual)"
-            F = pb.factor(J, row)
+            if J is not J_of_F:
+                # a chord iteration keeps J and the row: its factorisation stays valid
+                F, J_of_F = pb.factor(J, row), J
             if F is None:
                 return None, "singular Jacobian"
+            rhs = np.empty(G.size + 1)
+            rhs[:-1] = G
+            rhs[-1] = row @ (z - zp) - target
             try:
-                dz = -F.solve(np.concatenate([G, [row @ (z - zp) - target]]))
+                dz = -F.solve(rhs)
             except (np.linalg.LinAlgError, RuntimeError):
                 return None, "singular Jacobian"
-            if not np.all(np.isfinite(dz)):
+            if not np.isfinite(dz).all():
                 return None, "non-finite Newton update"
             z = z + dz
-            step = float(np.max(np.abs(dz)))
-            if step <= tol * (1.0 + float(np.max(np.abs(z)))):
+            step = float(np.abs(dz).max())
+            if step <= tol * (1.0 + float(np.abs(z).max())):
                 bad = pb.check(z)
                 if bad:
                     return None, bad
@@ -500,14 +512,14 @@ class Driver:
                 t = factor.solve(e)
             except (np.linalg.LinAlgError, RuntimeError):
                 t = None
-        if t is None or not np.all(np.isfinite(t)):
+        if t is None or not np.isfinite(t).all():
             if not hasattr(pb, "null_tangent"):
                 return None, "singular Jacobian at the converged point"
             t = pb.null_tangent(J)
             factor = pb.factor(J, w * t)
         nt = self.wnorm(t, w) or float(np.linalg.norm(t))
         t = t / nt
-        if t_ref is not None and np.sum(w * t * t_ref) < 0:
+        if t_ref is not None and (w * t * t_ref).sum() < 0:
             t = -t
         P = Point(z, t, J, iters)
         pb.finish(P, factor)

@@ -166,14 +166,21 @@ class _EquilibriumProblem(DenseProblem):
 
     def describe(self, P):
         n = self.n
-        lam = np.linalg.eigvals(P.J[:, :n])
+        A = P.J[:, :n]
+        lam = np.linalg.eigvals(A)
         lam = lam[np.lexsort((-lam.imag, -lam.real))]  # by real part, then imaginary, descending
-        anorm = float(np.max(np.sum(np.abs(P.J[:, :n]), axis=1)))
+        # array methods rather than np.max/np.sum/np.vstack: the same numbers without numpy's
+        # dispatch wrappers, which cost more than the work on an n x n matrix (every point)
+        anorm = float(np.abs(A).sum(axis=1).max())
         rtol = self.stability_tol * max(1.0, anorm)
         itol = 1e-8 * max(1.0, anorm)
-        P.data.update(lam=lam, itol=itol, n_unst=int(np.sum(lam.real > rtol)),
-                      n_cplx=int(np.sum((lam.real > rtol) & (np.abs(lam.imag) > itol))),
-                      bpdet=float(np.linalg.det(np.vstack([P.J, P.t]))))
+        unst = lam.real > rtol
+        M = np.empty((n + 1, n + 1))
+        M[:n] = P.J
+        M[n] = P.t
+        P.data.update(lam=lam, itol=itol, n_unst=int(unst.sum()),
+                      n_cplx=int((unst & (np.abs(lam.imag) > itol)).sum()),
+                      bpdet=float(np.linalg.det(M)))
 
     def event_args(self, P):
         return P.z[:self.n].copy(), float(P.z[self.n])

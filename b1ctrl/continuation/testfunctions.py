@@ -75,6 +75,7 @@ class FunctionSystem:
         self._jac_cols = None  # does the user jac take state columns? (probed on first use)
         # does a vectorized f take one parameter value per column (probed on first use)?
         self._param_cols = None
+        self._fd_index = None  # index arrays of jac's difference columns (built on first use)
         self.nfev = 0
 
     # ------------------------------------------------------------------ evaluation
@@ -197,14 +198,24 @@ class FunctionSystem:
         else:
             J[:, n] = np.asarray(self.user_dfdp(x, pr[0]), dtype=float).reshape(n)
         if cols:
+            if self._fd_index is None:
+                # the index arrays of the perturbed entries (fixed per system: which columns
+                # are differenced), built once instead of at every Jacobian
+                k = len(cols)
+                c = np.array(cols)
+                self._fd_index = (c, np.arange(k), k + np.arange(k), len(cols) == n + m)
+            c, plus, minus, every = self._fd_index
+            k = c.size
             u = np.concatenate([x, pr])
-            h = _H1 * np.maximum(1.0, np.abs(u[cols]))
-            k = len(cols)
+            h = _H1 * np.maximum(1.0, np.abs(u if every else u[c]))
             U = np.repeat(u[:, None], 2 * k, axis=1)
-            U[cols, np.arange(k)] += h
-            U[cols, k + np.arange(k)] -= h
+            U[c, plus] += h
+            U[c, minus] -= h
             Y = self.F_batch(U[:n], U[n:])
-            J[:, cols] = (Y[:, :k] - Y[:, k:]) / (2.0 * h)
+            D = (Y[:, :k] - Y[:, k:]) / (2.0 * h)
+            if every:
+                return D
+            J[:, c] = D
         return J
 
     def jac_columns(self, X, pr):
