@@ -469,6 +469,12 @@ def _assemble_compiled(k, fun, B, h, Xn, T, p, need_jac):
     return r, blocks, dT, dp, F.T.reshape(N, m, n)
 
 
+def _next(a):
+    """``np.roll(a, -1, axis=0)`` (the next interval's values, periodically) by slicing: the
+    same array without np.roll's generality, which costs more than the copy here."""
+    return np.concatenate((a[1:], a[:1]))
+
+
 def interval_error_monitor(mesh, Xn, ncol):
     """Per-interval equidistribution density ``|x^(m+1)|^(1/(m+1))`` (AUTO-style).
 
@@ -482,10 +488,10 @@ def interval_error_monitor(mesh, Xn, ncol):
     h = np.diff(mesh)
     Xj = Xn[_interval_nodes(N, m)]
     d = np.einsum("i,jic->jc", B.dm, Xj) / h[:, None] ** m       # (N, n)
-    dn = np.roll(d, -1, axis=0)
-    hn = np.roll(h, -1)
+    dn = _next(d)
+    hn = _next(h)
     e = np.linalg.norm(dn - d, axis=1) / (0.5 * (h + hn))          # at right end of j (periodic)
-    e_int = 0.5 * (e + np.roll(e, 1))
+    e_int = 0.5 * (e + np.concatenate((e[-1:], e[:-1])))
     return e_int ** (1.0 / (m + 1))
 
 
@@ -505,8 +511,8 @@ def error_estimate(mesh, Xn, ncol):
     h = np.diff(mesh)
     Xj = Xn[_interval_nodes(N, m)]
     d = np.einsum("i,jic->jc", B.dm, Xj) / h[:, None] ** m
-    jump = np.linalg.norm(np.roll(d, -1, axis=0) - d, axis=1)
-    hg = np.sqrt(h * np.roll(h, -1))
+    jump = np.linalg.norm(_next(d) - d, axis=1)
+    hg = np.sqrt(h * _next(h))
     est = hg ** m * jump / math.factorial(m)
     return float(np.max(est) / max(1.0, np.max(np.abs(Xn))))
 

@@ -119,14 +119,14 @@ def _conds(Q):
 def _balanced(P):
     """``D^-1 P_j D`` with D from balancing the mean generator ``sum_j (P_j - I)``."""
     G = P.sum(axis=0) - P.shape[0] * np.eye(P.shape[1])
-    if not np.all(np.isfinite(G)) or not np.any(G):
+    if not np.isfinite(G).all() or not G.any():
         return P
     # LAPACK's gebal (scaling only) directly: scipy.linalg.matrix_balance(G, permute=False,
     # separate=True) calls the same routine, with a dozen microseconds of checks around it
     _, _, _, scale, info = sla.lapack.dgebal(G, scale=1, permute=0)
     if info != 0:
         return P
-    if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+    if not np.isfinite(scale).all() or (scale <= 0).any():
         return P
     return P * scale[None, None, :] / scale[None, :, None]
 
@@ -206,13 +206,36 @@ def multipliers(P, cond_max=1e6):
     # keeps badly scaled states (generalized coordinates with 1e5 1/s^2 couplings) from
     # dominating the eliminations
     Pb = np.ascontiguousarray(_balanced(P), dtype=float)
-    if np.all(np.isfinite(Pb)):
+    if np.isfinite(Pb).all():
         k = krn.get()
         A, B = k.floquet_pencil(Pb) if k is not None else _pencil(Pb)
-        mu = sla.eigvals(A, -B, check_finite=False) if np.all(np.isfinite(A)) and np.all(np.isfinite(B)) else None
-        if mu is not None and np.all(np.isfinite(mu)):
+        mu = _pencil_eigvals(A, -B) if np.isfinite(A).all() and np.isfinite(B).all() else None
+        if mu is not None and np.isfinite(mu).all():
             return mu[np.argsort(-np.abs(mu), kind="stable")]
     return multipliers_lifted(P, cond_max)
+
+
+_GGEV_LWORK = {}    # LAPACK's optimal workspace of dggev per matrix order
+
+
+def _pencil_eigvals(A, B):
+    """Generalised eigenvalues of the real pencil ``(A, B)``, as ``scipy.linalg.eigvals(A, B,
+    check_finite=False)`` computes them (the same dggev call with the workspace of its query),
+    without its checks and conversions: they cost ten times the QZ of these small pencils
+    (once per orbit and per trial point of a location). An infinite or undefined eigenvalue
+    (a zero ``beta``) comes back non-finite, as from scipy; a LAPACK failure is left to scipy
+    to report."""
+    n = A.shape[0]
+    lwork = _GGEV_LWORK.get(n)
+    if lwork is None:
+        lwork = _GGEV_LWORK[n] = int(sla.lapack.dggev(A, B, lwork=-1)[-2][0].real)
+    alphar, alphai, beta, _, _, _, info = sla.lapack.dggev(A, B, 0, 0, lwork, 0, 0)
+    if info != 0:
+        return sla.eigvals(A, B, check_finite=False)
+    alpha = alphar + 1j * alphai
+    if not beta.all():
+        return np.full(n, np.nan, dtype=complex)
+    return alpha / beta
 
 
 def multipliers_lifted(P, cond_max=1e6):

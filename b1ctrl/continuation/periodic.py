@@ -351,8 +351,9 @@ class _PeriodicProblem(Problem):
         nt, terr = _nontrivial(mu)
         mx, mn = _extrema(sol, self.m)
         P.data["sol"] = sol
-        P.data["row"] = ([sol.p, sol.T, bool(np.all(np.abs(nt) < 1.0)),
-                          int(np.sum(np.abs(nt) > 1.0)), float(np.max(mx - mn) / 2.0)]
+        a = np.abs(nt)
+        P.data["row"] = ([sol.p, sol.T, bool((a < 1.0).all()),
+                          int((a > 1.0).sum()), float((mx - mn).max() / 2.0)]
                          + list(mx) + list(mn)
                          + [mu, float(terr), col.error_estimate(sol.mesh, sol.Xn, self.m), P.kind])
 
@@ -507,7 +508,8 @@ def _pattern(N, m, n):
 # ----------------------------------------------------------------------------------
 def _nontrivial(mu):
     k = flq.trivial_index(mu)
-    return np.delete(mu, k), abs(mu[k] - 1.0)
+    # slicing rather than np.delete (its generality costs more than the copy of n numbers)
+    return np.concatenate((mu[:k], mu[k + 1:])), abs(mu[k] - 1.0)
 
 
 def _trivial_error(mu):
@@ -519,12 +521,20 @@ def _psi_pd(mu):
     return float(np.real(np.prod((1.0 + nt) / (1.0 + np.abs(nt)))))
 
 
+@lru_cache(maxsize=16)
+def _pairs(k):
+    """``np.triu_indices(k, 1)``, cached (read-only): the pairs of the NS test function."""
+    i, j = np.triu_indices(k, 1)
+    i.flags.writeable = j.flags.writeable = False
+    return i, j
+
+
 def _psi_ns(mu):
     nt, _ = _nontrivial(mu)
     k = nt.size
     if k < 2:
         return 1.0
-    i, j = np.triu_indices(k, 1)
+    i, j = _pairs(k)
     pr = nt[i] * nt[j]
     return float(np.real(np.prod((pr - 1.0) / (1.0 + np.abs(pr)))))
 
