@@ -405,7 +405,7 @@ def assemble(fun, mesh, Xn, T, p, ncol, need_jac=True):
     m = B.m
     N = mesh.size - 1
     n = Xn.shape[1]
-    h = np.diff(mesh)
+    h = mesh[1:] - mesh[:-1]      # np.diff's numbers, without its dispatch (every iteration)
     k = krn.get()
     if k is not None:
         return _assemble_compiled(k, fun, B, h, np.ascontiguousarray(Xn, dtype=float), T, p,
@@ -441,7 +441,7 @@ def _assemble_compiled(k, fun, B, h, Xn, T, p, need_jac):
     T = float(T)
     if not need_jac:
         F = fun(Xcol, p)
-        if not np.all(np.isfinite(F)):
+        if not np.isfinite(F).all():
             raise FloatingPointError("f returned non-finite values on the orbit")
         F = np.ascontiguousarray(F)
         r, _, _, _ = k.colloc_blocks(Xn, F, np.empty((0, n, n)), F, h, T, B.Lz, B.Dz, m,
@@ -457,7 +457,7 @@ def _assemble_compiled(k, fun, B, h, Xn, T, p, need_jac):
         F, Fpm, Fpl, Fmi = fun.blocks([(Xcol, p), (Xpm, p), (Xcol, p + hp), (Xcol, p - hp)])
     else:
         F, Fpl, Fmi = fun.blocks([(Xcol, p), (Xcol, p + hp), (Xcol, p - hp)])
-    if not np.all(np.isfinite(F)):
+    if not np.isfinite(F).all():
         raise FloatingPointError("f returned non-finite values on the orbit")
     F = np.ascontiguousarray(F)
     if fd:

@@ -185,6 +185,8 @@ class FunctionSystem:
         x = np.asarray(x, dtype=float)
         pr = np.asarray(pr, dtype=float)
         n, m = self.n, self.m
+        if self.user_jac is None and self.user_dfdp is None:
+            return self._jac_all(x, pr)
         J = np.empty((n, n + m))
         need_x = self.user_jac is None
         need_p = self.user_dfdp is None
@@ -217,6 +219,25 @@ class FunctionSystem:
                 return D
             J[:, c] = D
         return J
+
+    def _jac_all(self, x, pr):
+        """:meth:`jac` without user derivatives: all ``n + m`` columns by central differences.
+
+        The same points and quotients as the general case (``u +- h_j e_j`` in columns ``j``
+        and ``N + j``), with the perturbed entries reached through strided views of the flat
+        block instead of fancy indexing: a Jacobian per Newton step and per point, where the
+        bookkeeping cost as much as the user's ``f``.
+        """
+        u = np.concatenate([x, pr])
+        N = u.size
+        h = _H1 * np.maximum(1.0, np.abs(u))
+        U = np.empty((N, 2 * N))
+        U[:] = u[:, None]
+        flat = U.reshape(-1)
+        flat[:N * (2 * N + 1):2 * N + 1] += h       # U[j, j], j < N
+        flat[N::2 * N + 1] -= h                      # U[j, N + j]
+        Y = self.F_batch(U[:self.n], U[self.n:])
+        return (Y[:, :N] - Y[:, N:]) / (2.0 * h)
 
     def jac_columns(self, X, pr):
         """User ``jac`` at the columns of ``X`` (n, k) with one parameter vector: (k, n, n).
