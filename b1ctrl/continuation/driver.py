@@ -443,12 +443,13 @@ class Driver:
         J = J0 if pb.chord else None
         fresh = J is None
         last = np.inf
-        F, J_of_F = None, None   # the factorisation and the Jacobian it belongs to
+        F = None    # the factorisation of [J; row], kept while J is (chord iterations)
         for it in range(1, maxit + 1):
             try:
                 if J is None or not pb.chord:
                     G, J = pb.linearize(z)
                     fresh = True
+                    F = None
                 else:
                     G = pb.residual(z)
             except FloatingPointError as exc:
@@ -457,11 +458,11 @@ class Driver:
             # dispatch wrappers, which cost more than the reductions on these small arrays
             if not np.isfinite(G).all():
                 return None, "Newton did not converge (non-finite residual)"
-            if J is not J_of_F:
-                # a chord iteration keeps J and the row: its factorisation stays valid
-                F, J_of_F = pb.factor(J, row), J
             if F is None:
-                return None, "singular Jacobian"
+                # a chord iteration keeps J and the row: its factorisation stays valid
+                F = pb.factor(J, row)
+                if F is None:
+                    return None, "singular Jacobian"
             rhs = np.empty(G.size + 1)
             rhs[:-1] = G
             rhs[-1] = row @ (z - zp) - target
