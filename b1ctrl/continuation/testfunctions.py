@@ -73,6 +73,9 @@ class FunctionSystem:
         self._probed = self.vectorized
         self._auto = False  # vectorized by detection, not by declaration
         self._jac_cols = None  # does the user jac take state columns? (probed on first use)
+        # does a vectorized f take one parameter value per column (probed on first use)?
+        self._param_cols = None
+        self._fd_index = None  # index arrays of jac's difference columns (built on first use)
         self.nfev = 0
 
     # ------------------------------------------------------------------ evaluation
@@ -88,10 +91,19 @@ class FunctionSystem:
         return y
 
     def F_batch(self, X, PR):
-        """``f`` at the columns of ``X`` (n, k) with parameters ``PR`` (m, k) or (m,)."""
+        """``f`` at the columns of ``X`` (n, k) with parameters ``PR`` (m, k) or (m,).
+
+        Columns are grouped by parameter vector, one call of a vectorized ``f`` per group;
+        an ``f`` that also takes parameter arrays (one value per column, probed once by
+        :meth:`_param_columns`) is called once for all columns.
+        """
         X = np.asarray(X, dtype=float)
         k = X.shape[1]
         PR = np.asarray(PR, dtype=float)
+        if PR.ndim == 2 and k > 1 and self._param_cols and self.vectorized:
+            Y = self._call_param_columns(X, PR)
+            if Y is not None:
+                return Y
         if PR.ndim == 1:
             groups = [(np.arange(k), PR)]
         elif PR.shape[0] == 1 and k <= 64 and np.all(np.isfinite(PR)):
@@ -128,7 +140,44 @@ class FunctionSystem:
             else:
                 for j in idx:
                     out[:, j] = self.F(X[:, j], args)
+        if self._param_cols is None and self.vectorized and len(groups) > 1:
+            self._param_cols = self._param_columns(X, PR, out)
         return out
+
+    def _call_param_columns(self, X, PR):
+        """``f(X, *PR)`` with one parameter value per column: (n, k), or None (and the
+        grouped calls from now on) if ``f`` does not give that shape or fails."""
+        k = X.shape[1]
+        self.nfev += k
+        try:
+            Y = np.asarray(self.f(X, *PR), dtype=float)
+        except Exception:  # noqa: BLE001 - passed the probe, not this block: grouped calls
+            Y = None
+        if Y is None or Y.size != self.n * k:
+            self._param_cols = False
+            return None
+        return Y.reshape(self.n, k)
+
+    def _param_columns(self, X, PR, ref):
+        """Whether ``f(X, *PR)`` with parameter arrays (one value per column) gives ``ref``,
+        the values of the grouped calls, on a block with several parameter values.
+
+        A difference Jacobian's columns fall into three groups (the state columns and the two
+        parameter steps), i.e. three calls of ``f`` and their bookkeeping; an ``f`` written
+        with array operations usually broadcasts a parameter array as well, and then one
+        call does. Any exception, a wrong shape or different values mean "no" (the grouped
+        calls, silently).
+        """
+        try:
+            with np.errstate(all="ignore"):
+                Y = np.asarray(self.f(X, *PR), dtype=float)
+        except Exception:  # noqa: BLE001 - any failure means: no parameter arrays
+            return False
+        if Y.size != ref.size or not np.all(np.isfinite(ref)):
+            return False
+        Y = Y.reshape(ref.shape)
+        scale = max(1.0, float(np.max(np.abs(ref))))
+        return bool(np.allclose(Y, ref, rtol=1e-12, atol=1e-14 * scale))
 
     # ------------------------------------------------------------------ first derivatives
     def jac(self, x, pr):
@@ -136,6 +185,8 @@ class FunctionSystem:
         x = np.asarray(x, dtype=float)
         pr = np.asarray(pr, dtype=float)
         n, m = self.n, self.m
+        if self.user_jac is None and self.user_dfdp is None:
+            return self._jac_all(x, pr)
         J = np.empty((n, n + m))
         need_x = self.user_jac is None
         need_p = self.user_dfdp is None
@@ -149,15 +200,44 @@ class FunctionSystem:
         else:
             J[:, n] = np.asarray(self.user_dfdp(x, pr[0]), dtype=float).reshape(n)
         if cols:
+            if self._fd_index is None:
+                # the index arrays of the perturbed entries (fixed per system: which columns
+                # are differenced), built once instead of at every Jacobian
+                k = len(cols)
+                c = np.array(cols)
+                self._fd_index = (c, np.arange(k), k + np.arange(k), len(cols) == n + m)
+            c, plus, minus, every = self._fd_index
+            k = c.size
             u = np.concatenate([x, pr])
-            h = _H1 * np.maximum(1.0, np.abs(u[cols]))
-            k = len(cols)
+            h = _H1 * np.maximum(1.0, np.abs(u if every else u[c]))
             U = np.repeat(u[:, None], 2 * k, axis=1)
-            U[cols, np.arange(k)] += h
-            U[cols, k + np.arange(k)] -= h
+            U[c, plus] += h
+            U[c, minus] -= h
             Y = self.F_batch(U[:n], U[n:])
-            J[:, cols] = (Y[:, :k] - Y[:, k:]) / (2.0 * h)
+            D = (Y[:, :k] - Y[:, k:]) / (2.0 * h)
+            if every:
+                return D
+            J[:, c] = D
         return J
+
+    def _jac_all(self, x, pr):
+        """:meth:`jac` without user derivatives: all ``n + m`` columns by central differences.
+
+        The same points and quotients as the general case (``u +- h_j e_j`` in columns ``j``
+        and ``N + j``), with the perturbed entries reached through strided views of the flat
+        block instead of fancy indexing: a Jacobian per Newton step and per point, where the
+        bookkeeping cost as much as the user's ``f``.
+        """
+        u = np.concatenate([x, pr])
+        N = u.size
+        h = _H1 * np.maximum(1.0, np.abs(u))
+        U = np.empty((N, 2 * N))
+        U[:] = u[:, None]
+        flat = U.reshape(-1)
+        flat[:N * (2 * N + 1):2 * N + 1] += h       # U[j, j], j < N
+        flat[N::2 * N + 1] -= h                      # U[j, N + j]
+        Y = self.F_batch(U[:self.n], U[self.n:])
+        return (Y[:, :N] - Y[:, N:]) / (2.0 * h)
 
     def jac_columns(self, X, pr):
         """User ``jac`` at the columns of ``X`` (n, k) with one parameter vector: (k, n, n).
