@@ -79,7 +79,8 @@ equilibrium BPs becomes ``branch.switch`` at the first |MXBF| branch points, bot
 MXBF > 0 and 'forward' only for MXBF < 0 (AUTO: one way), and ISW=-1 at a periodic BP a switch
 followed 'forward' (AUTO: one way); b1ctrl's 'forward' on a switched branch is increasing p, or
 along the largest component where the branch leaves at constant p;
-special-point types AUTO's ILP/ISP switch off are dropped from b1ctrl's side too.  Every
+special-point types AUTO's ILP/ISP switch off are not searched for by b1ctrl either (``detect=``;
+the same work) and dropped from its rows.  Every
 demo's constants give the period zero weight in the arclength (THL = {11: 0}); b1ctrl's
 ``period_weight=0`` is the same norm and is passed on every periodic branch
 (``--period-weight W`` to change it; ``--po-points-factor F`` gives b1ctrl F times NMX on
@@ -195,6 +196,7 @@ DEMOS = {}
 
 
 _NO_PO_BIF = {("po", "PD"), ("po", "NS"), ("po", "BP")}     # AUTO's ISP=1 on periodic runs
+_NO_LPC = ("PD", "NS", "BP")    # b1ctrl's periodic detect= for AUTO's ILP=0: folds not searched
 
 
 def demo(name, files, auto_code, off=()):
@@ -259,6 +261,10 @@ def _specials(kind, group, br, both_ends=False, f=None, jac=None):
     except Exception:  # noqa: BLE001
         rows.append((kind, group, "end", float("nan"), float("nan"), msg))
     return rows
+
+
+#: closure |x(T) - x0| / max(1, |x0|) below which :func:`ivp_check`'s multiplier is a check
+IVP_CLOSURE = 1e-8
 
 
 def ivp_check(kind, p, T, f, jac, x0):
@@ -391,7 +397,7 @@ def b1_abc(cn):
     for hb in _hb_rows(eq):
         lo, hi = _window(hb["p"], 0.25)
         po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, **_mesh(25), ncol=4, ds=0.02, ds_max=0.1,
-                         max_points=_mp(200), vectorized=True)
+                         max_points=_mp(200), vectorized=True, detect=("LPC",))   # AUTO: ISP=1
         out += _specials("po", "", po, f=f)
     return out
 
@@ -480,19 +486,19 @@ def b1_lor(cn, demos_dir):
     data = np.array([[float(v) for v in ln.split()] for ln in text.splitlines() if ln.strip()])
     t, X = data[:, 0] - data[0, 0], data[:, 1:]
     po1 = cn.periodic(f, orbit=(t, X), p0=280.0, p_min=200.0, direction=-1, **_mesh(20), ncol=4,
-                      ds=0.5, ds_max=25.0, max_points=_mp(50), vectorized=True)
+                      ds=0.5, ds_max=25.0, max_points=_mp(50), vectorized=True, detect=_NO_LPC)
     out = _specials("po", "period 1", po1, f=f)
     pd1 = [r for _, r in po1.special.iterrows() if r["type"] == "PD"]
     if not pd1:
         return out
     po2 = cn.periodic(f, po1, pd1[0], p_min=200.0, **_mesh(40), ncol=4, ds=0.1, ds_max=25.0,
-                      max_points=_mp(50), vectorized=True)
+                      max_points=_mp(50), vectorized=True, detect=_NO_LPC)
     out += _specials("po", "period 2", po2, f=f)
     pds = [(po1, r) for r in pd1] + [(po2, r) for _, r in po2.special.iterrows()
                                      if r["type"] == "PD"]
     if len(pds) > 1:
         po4 = cn.periodic(f, pds[1][0], pds[1][1], p_min=200.0, **_mesh(60), ncol=4, ds=0.1,
-                          ds_max=25.0, max_points=_mp(50), vectorized=True)
+                          ds_max=25.0, max_points=_mp(50), vectorized=True, detect=_NO_LPC)
         out += _specials("po", "period 4", po4, f=f)
     return out
 
@@ -511,7 +517,7 @@ def b1_chu(cn):
     hbs = [(br, hb) for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
         po = cn.periodic(f, hbs[0][0], hbs[0][1], **_mesh(25), ncol=4, ds=0.01, ds_max=0.1,
-                         max_points=_mp(100), vectorized=True)
+                         max_points=_mp(100), vectorized=True, detect=_NO_LPC)
         out += _specials("po", "", po, f=f)
     return out
 
@@ -767,12 +773,13 @@ def main(argv=None):
         n_au = au["points"] if au else None
         auto_rows = au["rows"] if au else []
         pairs = match(auto_rows, b1_rows)
-        tight, t_tight = {}, None
+        tight, t_tight, n_tight = {}, None, None
         if with_auto and a.auto_tight:
             # AUTO at tight tolerances, timed as the demo pass: b1ctrl's rel. difference to it,
             # and the ratio at (about) equal accuracy
             au_t, _ = run_auto(name, auto_dir, demos_dir, a.repeat, a.python, extra=AUTO_TIGHT)
             t_tight = au_t["fortran"] if au_t else None
+            n_tight = au_t["points"] if au_t else None
             for xt, yt in match(au_t["rows"] if au_t else [], b1_rows):
                 if xt is not None and yt is not None:
                     tight[id(yt)] = (xt[3], xt[4])
@@ -784,7 +791,7 @@ def main(argv=None):
                 f"b1ctrl {fmt(t_b1, 8).strip()} s, ratio b1ctrl/AUTO "
                 f"{'-' if ratio is None else f'{ratio:.1f}'}; points AUTO {n_au}, b1ctrl {n_b1}")
         if t_tight:
-            head += f"; tight AUTO {t_tight:.3g} s, ratio {ratio_t:.1f}"
+            head += f"; tight AUTO {t_tight:.3g} s ({n_tight} points), ratio {ratio_t:.1f}"
         lines = [head]
         if au_msg:
             lines.append(f"   AUTO: {au_msg}")
@@ -822,12 +829,13 @@ def main(argv=None):
         print("\n".join(lines), flush=True)
         results.append({"demo": name, "auto_seconds": t_auto, "auto_wall_seconds": t_wall,
                             "auto_tight_seconds": t_tight, "ratio_tight": ratio_t,
+                            "auto_tight_points": n_tight,
                             "auto_runs": au["runs"] if au else None, "b1ctrl_seconds": t_b1,
                             "auto_points": n_au, "b1ctrl_points": n_b1,
                             "ratio": ratio, "auto_message": au_msg, "b1ctrl_message": b1_msg,
                             "points": rows_out, "b1ctrl_branch_ends": ends})
         md.append((name, t_auto, t_wall, t_b1, ratio, rows_out, ends, au_msg, b1_msg, n_au, n_b1,
-                   t_tight, ratio_t))
+                   t_tight, ratio_t, n_tight))
 
     if a.json:
         with open(a.json, "w") as fh:
@@ -843,12 +851,12 @@ def main(argv=None):
 def markdown(md):
     g = lambda v, w=8: "-" if v is None or not np.isfinite(v) else f"{v:.{w}g}"
     e = lambda v: "-" if v is None else f"{v:.1e}"
-    out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | tight AUTO (s) "
+    out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | tight AUTO (s, points) "
             "| b1ctrl/tight AUTO | points AUTO / b1ctrl "
            "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO "
             "| b1ctrl only: IVP check |"),
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt in md:
+    for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt, nt in md:
         sp = [r for r in rows if r["type"] != "end"]
         both = [r for r in sp if r["p_auto"] is not None and r["p_b1ctrl"] is not None]
         na = sum(r["p_auto"] is not None for r in sp)
@@ -856,15 +864,17 @@ def markdown(md):
         mx = max([max(r["rel_p"] or 0, r["rel_q"] or 0) for r in both], default=None)
         bt = [r for r in both if r.get("p_auto_tight") is not None]
         mt = max([max(r["rel_p_tight"] or 0, r["rel_q_tight"] or 0) for r in bt], default=None)
-        chk = [r["ivp_check"]["distance"] for r in sp if r.get("ivp_check")]
+        checked = [r["ivp_check"] for r in sp if r.get("ivp_check")]
+        # the distance is a check only where the integrated orbit closes (IVP_CLOSURE)
+        chk = [c["distance"] for c in checked if c["closure"] <= IVP_CLOSURE]
         only = sum(r["p_auto"] is None for r in sp)
         out.append(f"| {name} | {g(ta, 3)} | {g(tw, 3)} | {g(tb, 3)} | "
-                   f"{'-' if ratio is None else f'{ratio:.1f}'} | {g(tt, 3)} | "
+                   f"{'-' if ratio is None else f'{ratio:.1f}'} | {g(tt, 3)}, {nt} | "
                    f"{'-' if rt is None else f'{rt:.1f}'} | {n_au} / {n_b1} | "
                    f"{len(both)} of {na} AUTO "
                    f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | "
-                   + (f"{len(chk)} of {only}, multiplier within {e(max(chk))} |" if chk
-                      else f"- ({only}) |"))
+                   + (f"{only}: {len(chk)} with closure <= {IVP_CLOSURE:g}, multiplier within "
+                      f"{e(max(chk))} |" if chk else f"{only}: none checked |"))
     out.append("")
     for name, ta, tw, tb, ratio, rows, ends, am, bm, *_ in md:
         out += [f"### {name}", ""]

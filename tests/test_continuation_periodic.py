@@ -239,6 +239,18 @@ def test_branch_point_in_the_same_step_as_a_fold(ds_max):
     assert abs(po.points.amplitude.iloc[i] - np.sqrt(0.51)) < 1e-6
 
 
+def test_detect_selects_the_special_point_types():
+    """``detect`` as a list of types: the others are not searched for (AUTO's ILP/ISP)."""
+    eq = cn.equilibria(quintic_w, [0.0, 0.0, 0.0], -0.5, p_min=-1, p_max=1)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    opts = dict(p_min=-1, p_max=0.5, ntst=30, vectorized=True, ds=0.05, ds_max=0.2)
+    assert list(cn.periodic(quintic_w, eq, hb, detect=("PD", "NS", "BP"), **opts).special.type) == ["BP"]
+    assert list(cn.periodic(quintic_w, eq, hb, detect=["lpc"], **opts).special.type) == ["LPC"]
+    assert len(cn.periodic(quintic_w, eq, hb, detect=False, **opts).special) == 0
+    with pytest.raises(ContinuationError, match="unknown periodic special-point type"):
+        cn.periodic(quintic_w, eq, hb, detect=("LP",), **opts)
+
+
 def test_ns_and_bp_exact():
     """NS at p = 1/2 (multipliers exp(+-2 pi i sqrt 2)) and BP at p = 0.7 (mu = +1, no fold).
 

@@ -381,7 +381,8 @@ class _PeriodicProblem(Problem):
         # a sign change of dp/ds at noise level (|t_p| ~ 1e-10 on the almost vertical branch
         # near a homoclinic orbit) is not a fold
         fold = pA * pB < 0 and max(abs(pA), abs(pB)) > self.o["fold_tol"]
-        if fold:
+        det = self.o["detect"]
+        if fold and "LPC" in det:
             out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB, warm=True))
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
@@ -393,11 +394,13 @@ class _PeriodicProblem(Problem):
         # det [J; w t] keeps its sign through a fold (the tangent turns with the branch), so a
         # sign change across a step with an LPC is a branch point in that step as well (on a
         # snake towards a homoclinic orbit they come in LPC/BP pairs 1e-6 apart in p)
-        sa, sb = self._det_sign(A), self._det_sign(B)
+        sa, sb = (self._det_sign(A), self._det_sign(B)) if "BP" in det else (None, None)
         if sa != sb:
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
         for kind, psi in (("PD", _psi_pd), ("NS", _psi_ns)):
+            if kind not in det:
+                continue
             a, b = self._test(A, kind, psi), self._test(B, kind, psi)
             if a * b < 0:
                 out.append(Crossing(kind, lambda Z, kind=kind, psi=psi: self._test(Z, kind, psi),
@@ -724,8 +727,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         switch follows the new branch both ways by default; 'forward' starts it along the
         second null direction with its p component positive (where it has none, as at a
         symmetry-breaking pitchfork: its largest component), as for equilibria.
-    detect : bool
-        Detect and locate LPC/PD/NS/BP.
+    detect : bool or sequence of {'LPC', 'PD', 'NS', 'BP'}
+        Which special points to detect and locate (True: all four; False: none). A type left
+        out is not searched for at all (AUTO's ILP = 0 is ``("PD", "NS", "BP")``).
     mesh_tol : float
         When the estimated relative discretisation error (:func:`collocation.error_estimate`)
         of an orbit exceeds this, the mesh is refined to twice the intervals (equidistributed)
@@ -767,7 +771,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              amplitude=float(amplitude), period_max=None if period_max is None else float(period_max),
              stop_at_hopf=bool(stop_at_hopf),
              adapt_mesh=bool(adapt_mesh), adapt_every=adapt_every,
-             newton_tol=float(newton_tol), detect=bool(detect), mesh_tol=float(mesh_tol),
+             newton_tol=float(newton_tol), detect=_detect_types(detect), mesh_tol=float(mesh_tol),
              floquet_tol=float(floquet_tol), fold_tol=float(fold_tol),
              period_weight=float(period_weight))
     if not callable(f):
@@ -996,6 +1000,27 @@ def _get_row(special, key, kind):
 
 
 # ----------------------------------------------------------------------------------
+_PO_TYPES = ("LPC", "PD", "NS", "BP")
+
+
+def _detect_types(detect):
+    """``detect`` as a tuple of periodic special-point types (True: all, False: none)."""
+    if isinstance(detect, (bool, np.bool_)):
+        return _PO_TYPES if detect else ()
+    if isinstance(detect, str):
+        detect = (detect,)
+    try:
+        out = tuple(str(d).upper() for d in detect)
+    except TypeError:
+        raise ContinuationError(f"detect must be True, False or a sequence of {_PO_TYPES}, "
+                                f"got {detect!r}") from None
+    bad = [d for d in out if d not in _PO_TYPES]
+    if bad:
+        raise ContinuationError(f"detect: unknown periodic special-point type(s) {bad}; "
+                                f"use any of {', '.join(_PO_TYPES)}")
+    return out
+
+
 def _run_from_direction(drv, pb, names, ncol, base, D, eps, phase_src, from_hopf=False):
     """First orbit from ``base`` along the node direction ``D`` (Hopf or PD start)."""
     t0 = np.concatenate([D.ravel(), [0.0, 0.0]])
