@@ -178,6 +178,7 @@ class _PeriodicProblem(Problem):
     p_index = -1
 
     def __init__(self, fun, n, ncol, mesh, o):
+        o["detect"] = _detect_types(o.get("detect", True))
         self.fun, self.n, self.m, self.o = fun, n, ncol, o
         self.set_mesh(mesh)
         self.bounds = [(-1, o["p_min"], o["p_max"])]
