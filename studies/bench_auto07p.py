@@ -196,7 +196,6 @@ DEMOS = {}
 
 
 _NO_PO_BIF = {("po", "PD"), ("po", "NS"), ("po", "BP")}     # AUTO's ISP=1 on periodic runs
-_NO_LPC = ("PD", "NS", "BP")    # b1ctrl's periodic detect= for AUTO's ILP=0: folds not searched
 
 
 def demo(name, files, auto_code, off=()):
@@ -220,12 +219,19 @@ _PERIOD_WEIGHT = [0.0]  # --period-weight: weight of T in the arclength (AUTO's 
 _REFINE = [False]   # --refine-mesh: b1ctrl's adaptive refinement instead of AUTO's fixed NTST
 
 
+_OFF = [set()]      # the current demo's (kind, type) pairs AUTO's ILP/ISP switch off
+
+
 def _mesh(ntst):
-    """Mesh options of a periodic branch with AUTO's NTST: fixed at ``ntst`` intervals (AUTO
-    only redistributes), or with ``--refine-mesh`` b1ctrl's default refinement."""
+    """Options of a periodic branch from AUTO's constants: the mesh, fixed at ``ntst``
+    intervals (AUTO only redistributes) or with ``--refine-mesh`` b1ctrl's default refinement,
+    and ``detect``: the special-point types AUTO searches for (its ILP/ISP), so that b1ctrl
+    does not locate points AUTO does not look for."""
+    det = tuple(t for t in ("LPC", "PD", "NS", "BP") if ("po", t) not in _OFF[0])
     if _REFINE[0]:
-        return {"ntst": ntst, "period_weight": _PERIOD_WEIGHT[0]}
-    return {"ntst": ntst, "ntst_max": ntst, "mesh_tol": INF, "period_weight": _PERIOD_WEIGHT[0]}
+        return {"ntst": ntst, "period_weight": _PERIOD_WEIGHT[0], "detect": det}
+    return {"ntst": ntst, "ntst_max": ntst, "mesh_tol": INF, "period_weight": _PERIOD_WEIGHT[0],
+            "detect": det}
 
 
 _NPOINTS = [0]      # points computed by b1ctrl in the current pass (all branches)
@@ -397,7 +403,7 @@ def b1_abc(cn):
     for hb in _hb_rows(eq):
         lo, hi = _window(hb["p"], 0.25)
         po = cn.periodic(f, eq, hb, p_min=lo, p_max=hi, **_mesh(25), ncol=4, ds=0.02, ds_max=0.1,
-                         max_points=_mp(200), vectorized=True, detect=("LPC",))   # AUTO: ISP=1
+                         max_points=_mp(200), vectorized=True)
         out += _specials("po", "", po, f=f)
     return out
 
@@ -486,19 +492,19 @@ def b1_lor(cn, demos_dir):
     data = np.array([[float(v) for v in ln.split()] for ln in text.splitlines() if ln.strip()])
     t, X = data[:, 0] - data[0, 0], data[:, 1:]
     po1 = cn.periodic(f, orbit=(t, X), p0=280.0, p_min=200.0, direction=-1, **_mesh(20), ncol=4,
-                      ds=0.5, ds_max=25.0, max_points=_mp(50), vectorized=True, detect=_NO_LPC)
+                      ds=0.5, ds_max=25.0, max_points=_mp(50), vectorized=True)
     out = _specials("po", "period 1", po1, f=f)
     pd1 = [r for _, r in po1.special.iterrows() if r["type"] == "PD"]
     if not pd1:
         return out
     po2 = cn.periodic(f, po1, pd1[0], p_min=200.0, **_mesh(40), ncol=4, ds=0.1, ds_max=25.0,
-                      max_points=_mp(50), vectorized=True, detect=_NO_LPC)
+                      max_points=_mp(50), vectorized=True)
     out += _specials("po", "period 2", po2, f=f)
     pds = [(po1, r) for r in pd1] + [(po2, r) for _, r in po2.special.iterrows()
                                      if r["type"] == "PD"]
     if len(pds) > 1:
         po4 = cn.periodic(f, pds[1][0], pds[1][1], p_min=200.0, **_mesh(60), ncol=4, ds=0.1,
-                          ds_max=25.0, max_points=_mp(50), vectorized=True, detect=_NO_LPC)
+                          ds_max=25.0, max_points=_mp(50), vectorized=True)
         out += _specials("po", "period 4", po4, f=f)
     return out
 
@@ -517,7 +523,7 @@ def b1_chu(cn):
     hbs = [(br, hb) for br in [eq] + branches for hb in _hb_rows(br)]
     if hbs:
         po = cn.periodic(f, hbs[0][0], hbs[0][1], **_mesh(25), ncol=4, ds=0.01, ds_max=0.1,
-                         max_points=_mp(100), vectorized=True, detect=_NO_LPC)
+                         max_points=_mp(100), vectorized=True)
         out += _specials("po", "", po, f=f)
     return out
 
@@ -664,6 +670,7 @@ def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None):
 def run_b1ctrl(name, demos_dir, repeat):
     from b1ctrl import continuation as cn
     fn = DEMOS[name]["b1ctrl"]
+    _OFF[0] = set(DEMOS[name]["off"])
     call = (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
     try:
         _NPOINTS[0] = 0

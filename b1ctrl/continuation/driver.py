@@ -32,6 +32,9 @@ __all__ = ["ContinuationOptions", "Problem", "DenseProblem", "Driver", "Point", 
 #: Relative arclength (of the first step) next to the start of a run within which a located
 #: zero is taken as the start point's own and dropped (see :meth:`Driver.detect`).
 _START_ZONE = 1e-9
+#: Consecutive location trials without halving the smallest |test value| after which the
+#: location stops (:meth:`Driver.locate`).
+_STALL = 6
 
 
 # =============================================================================== options
@@ -156,7 +159,9 @@ class Crossing:
     ``psi`` is meaningful (bisection instead of regula falsi); ``tol``: relative arclength
     tolerance of the location; ``warm``: the trial points may start Newton from their neighbour
     (a regular point of the curve's system: not a branch point or another zero where the Newton
-    matrix is singular).
+    matrix is singular); ``stall``: stop the location when the test function stagnates (see
+    :meth:`Driver.locate`), for test functions with a noise floor or jumps whose located
+    point is checked afterwards (``Problem.refine``).
     """
 
     kind: str
@@ -166,6 +171,7 @@ class Crossing:
     tol: float = 1e-10
     sign_only: bool = False
     warm: bool = False
+    stall: bool = False
 
 
 class Problem:
@@ -583,6 +589,10 @@ class Driver:
         Za, Zb = None, B          # the points at the bracket ends (A's predictor for sa = 0)
         best = None
         side = 0
+        # stagnation: a test function at its noise floor (the zero is found) or one that jumps
+        # (no zero: e.g. a huge multiplier changing sign) no longer falls by half per trial;
+        # after _STALL such trials the smallest value found is the answer
+        fmin, stall, best_min = math.inf, 0, None
         if first and c.sign_only:
             s0 = 0.5 * _START_ZONE * abs(sb)
             Z, _ = self.step(A, math.copysign(s0, sb))
@@ -619,6 +629,13 @@ class Driver:
             if not np.isfinite(fs):
                 break
             best = (Z, fs, s)
+            if c.stall and not c.sign_only:
+                stall = 0 if abs(fs) < 0.5 * fmin else stall + 1
+                if abs(fs) < fmin:
+                    fmin, best_min = abs(fs), best
+                if stall >= _STALL:
+                    best = best_min
+                    break
             if (fs == 0.0 or abs(sb - sa) < c.tol * (abs(sb) + abs(sa) + 1e-300)
                     or (not c.sign_only and abs(fs) <= 1e-10 * max(abs(c.a), abs(c.b)))):
                 break

@@ -384,7 +384,7 @@ class _PeriodicProblem(Problem):
         fold = pA * pB < 0 and max(abs(pA), abs(pB)) > self.o["fold_tol"]
         det = self.o["detect"]
         if fold and "LPC" in det:
-            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB, warm=True))
+            out.append(Crossing("LPC", lambda Z: Z.t[-1], pA, pB, warm=True, stall=True))
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
         # (the trivial one shows it), which would give false PD/NS.
@@ -405,7 +405,7 @@ class _PeriodicProblem(Problem):
             a, b = self._test(A, kind, psi), self._test(B, kind, psi)
             if a * b < 0:
                 out.append(Crossing(kind, lambda Z, kind=kind, psi=psi: self._test(Z, kind, psi),
-                                    a, b, warm=True))
+                                    a, b, warm=True, stall=True))
         return out
 
     def _test(self, P, key, fn):
@@ -419,9 +419,12 @@ class _PeriodicProblem(Problem):
         return cache[1][key]
 
     def refine(self, c, Z, A, B):
-        if c.kind in ("PD", "NS"):
+        if c.kind in ("PD", "NS", "LPC"):
             val = c.psi(Z)
-            # a genuine zero, not a jump of the test function (multiplier reordering)
+            # a genuine zero, not a jump of the test function: multipliers reordered or through
+            # infinity (PD, NS), or a tangent whose p component changes sign with the phase
+            # reference near a homoclinic orbit (LPC: the location closes in on the step's
+            # start, where dp/ds keeps the sign of the step's end)
             if abs(val) > 1e-3 * max(abs(c.a), abs(c.b)):
                 return None
         if self.hopf_level is not None:
