@@ -32,9 +32,9 @@ __all__ = ["ContinuationOptions", "Problem", "DenseProblem", "Driver", "Point", 
 #: Relative arclength (of the first step) next to the start of a run within which a located
 #: zero is taken as the start point's own and dropped (see :meth:`Driver.detect`).
 _START_ZONE = 1e-9
-#: Consecutive location trials without halving the smallest |test value| after which the
-#: location stops (:meth:`Driver.locate`).
-_STALL = 6
+#: Consecutive location trials without halving the smallest |test value| (already at 1e-6 of
+#: the end values) after which the location stops (:meth:`Driver.locate`).
+_STALL = 4
 
 
 # =============================================================================== options
@@ -585,14 +585,15 @@ class Driver:
         relative tolerance never being met at ``s = 0``) in order to be dropped.
         """
         sa, sb = 0.0, self.wdot(A.t, B.z - A.z)
+        span = abs(sb)      # the bracket's tolerance is relative to it where the zero nears A
         fa, fb = c.a, c.b
         Za, Zb = None, B          # the points at the bracket ends (A's predictor for sa = 0)
         best = None
         side = 0
-        # stagnation: a test function at its noise floor (the zero is found) or one that jumps
-        # (no zero: e.g. a huge multiplier changing sign) no longer falls by half per trial;
-        # after _STALL such trials the smallest value found is the answer
+        # stagnation at the noise floor: a test value already 1e-6 of its end values that no
+        # longer falls by half per trial; after _STALL such trials the smallest one is the answer
         fmin, stall, best_min = math.inf, 0, None
+        fend = max(abs(c.a), abs(c.b))
         if first and c.sign_only:
             s0 = 0.5 * _START_ZONE * abs(sb)
             Z, _ = self.step(A, math.copysign(s0, sb))
@@ -633,10 +634,10 @@ class Driver:
                 stall = 0 if abs(fs) < 0.5 * fmin else stall + 1
                 if abs(fs) < fmin:
                     fmin, best_min = abs(fs), best
-                if stall >= _STALL:
+                if stall >= _STALL and fmin <= 1e-6 * fend:
                     best = best_min
                     break
-            if (fs == 0.0 or abs(sb - sa) < c.tol * (abs(sb) + abs(sa) + 1e-300)
+            if (fs == 0.0 or abs(sb - sa) < c.tol * max(abs(sb) + abs(sa), span)
                     or (not c.sign_only and abs(fs) <= 1e-10 * max(abs(c.a), abs(c.b)))):
                 break
             if np.sign(fs) == np.sign(fb):

@@ -403,7 +403,9 @@ class _PeriodicProblem(Problem):
             if kind not in det:
                 continue
             a, b = self._test(A, kind, psi), self._test(B, kind, psi)
-            if a * b < 0:
+            # both ends at +-1 to 1e-6: every factor saturated, i.e. huge multipliers whose
+            # sign is rounding noise near a homoclinic orbit: a jump, not a crossing of -1
+            if a * b < 0 and min(abs(a), abs(b)) < 1.0 - 1e-6:
                 out.append(Crossing(kind, lambda Z, kind=kind, psi=psi: self._test(Z, kind, psi),
                                     a, b, warm=True, stall=True))
         return out
