@@ -296,3 +296,19 @@ def test_value_blocks_in_one_call_with_fallback():
     calls["n"] = 0
     fun.blocks(parts)
     assert calls["n"] == 1
+
+
+def _diagonal_chain(d, N, seed=0):
+    """Transfer matrices ``R diag(d) R^-1`` (N equal intervals): multipliers ``d**N``."""
+    rng = np.random.default_rng(seed)
+    R = rng.standard_normal((len(d), len(d))) + 3 * np.eye(len(d))
+    return np.array([R @ np.diag(d) @ np.linalg.inv(R)] * N)
+
+
+def test_multipliers_by_stable_elimination_equal_the_lifted_ones():
+    P = _diagonal_chain([1.5, 1.0, -0.8, 0.3], 12)
+    exact = np.array([1.5, 1.0, -0.8, 0.3]) ** 12
+    exact = exact[np.argsort(-np.abs(exact))]
+    for mu in (flq.multipliers(P), flq.multipliers_lifted(P)):
+        assert np.allclose(mu, exact, rtol=1e-9, atol=0)
+
