@@ -377,6 +377,20 @@ def test_forward_on_a_switched_branch_is_increasing_p_or_the_largest_component()
     assert abs(fw.p[-1] - 1.0) < 1e-12 and np.all(np.abs(fw.x[:, 0]) < 1e-8)
 
 
+def counting(f):
+    """``f(x, p)`` with a call counter ``.calls`` (also used by test_continuation_kernels)."""
+    def g(x, p):
+        g.calls += 1
+        return f(x, p)
+    g.calls = 0
+    return g
+
+
+def scalar_parameter(f):
+    """``f(x, p)`` that only takes a scalar parameter (``float(p)`` fails on an array)."""
+    return lambda x, p: f(x, float(p))
+
+
 def test_parameter_arrays_probed_with_silent_fallback():
     """A vectorized f that broadcasts a parameter array (one value per column) gets a whole
     difference Jacobian in one call; one that needs a scalar parameter (float(p)) or mixes the
@@ -384,14 +398,7 @@ def test_parameter_arrays_probed_with_silent_fallback():
     agree exactly."""
     from b1ctrl.continuation.testfunctions import FunctionSystem
 
-    calls = {"n": 0}
-
-    def arrays(u, p):
-        calls["n"] += 1
-        return ab(u, p)
-
-    def scalar_p(u, p):
-        return ab(u, float(p))
+    arrays, scalar_p = counting(ab), scalar_parameter(ab)
 
     def mixing(u, p):    # a parameter array broadcasts, but against the wrong columns
         return ab(u, np.mean(p) if np.ndim(p) else p)
@@ -406,9 +413,9 @@ def test_parameter_arrays_probed_with_silent_fallback():
         assert np.array_equal(sys.jac(x, pr), J0)
     sys = FunctionSystem(arrays, 2, vectorized=True)
     sys.jac(x, pr)
-    calls["n"] = 0
+    arrays.calls = 0
     sys.jac(x, pr)
-    assert calls["n"] == 1
+    assert arrays.calls == 1
     kw = dict(p_min=0.0, p_max=0.2, vectorized=True)
     a, b = cn.equilibria(arrays, [0.0, 0.0], 0.0, **kw), cn.equilibria(scalar_p, [0.0, 0.0], 0.0, **kw)
     assert np.array_equal(a.p, b.p) and np.array_equal(a.special.p, b.special.p)

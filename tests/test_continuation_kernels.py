@@ -12,6 +12,7 @@ import pytest
 from b1ctrl import continuation as cn
 
 # the systems with known NS / BP / PD points of the periodic-branch tests
+from test_continuation_equilibria import counting, scalar_parameter
 from test_continuation_periodic import ns_bp as _ns_bp, rossler as _rossler
 
 krn = importlib.import_module("b1ctrl.continuation._kernels")
@@ -271,15 +272,7 @@ def test_value_blocks_in_one_call_with_fallback():
     """ODEFunction.blocks: the values of several blocks of columns with their own parameters are
     those of one call per block, whether f takes a parameter array (one call for all) or not
     (float(p): probed once, then one call per parameter value)."""
-    calls = {"n": 0}
-
-    def arrays(X, p):
-        calls["n"] += 1
-        return _lorenz(X, p)
-
-    def scalar_p(X, p):
-        return _lorenz(X, float(p))
-
+    arrays, scalar_p = counting(_lorenz), scalar_parameter(_lorenz)
     rng = np.random.default_rng(3)
     X1, X2 = rng.standard_normal((3, 5)), rng.standard_normal((3, 7))
     parts = [(X1, 28.0), (X2, 28.0), (X1, 28.5), (X2, 27.5)]
@@ -290,12 +283,11 @@ def test_value_blocks_in_one_call_with_fallback():
             out = fun.blocks(parts)
             assert all(np.array_equal(a, b) for a, b in zip(out, ref))
         assert fun._param_cols is expect
-    calls["n"] = 0
     fun = col.ODEFunction(arrays, 3, vectorized=True)
     fun.blocks(parts)
-    calls["n"] = 0
+    arrays.calls = 0
     fun.blocks(parts)
-    assert calls["n"] == 1
+    assert arrays.calls == 1
 
 
 def _diagonal_chain(d, N, seed=0):
