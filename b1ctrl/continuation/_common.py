@@ -111,3 +111,23 @@ def broadcasts(f, X, args, n):
         return False
     scale = max(1.0, float(np.max(np.abs(Fp))))
     return bool(np.allclose(Fb, Fp, rtol=1e-10, atol=1e-12 * scale))
+
+
+def takes_parameter_arrays(f, X, args, ref, exact_shape=False):
+    """Whether ``f(X, *args)``, with parameter arrays in ``args`` (one value per column of
+    ``X``), gives ``ref``: the values of calls grouped by parameter value (to 1e-12).
+
+    The probe behind the one-call difference Jacobians of :mod:`.testfunctions` and
+    :mod:`.collocation`. Any exception, a wrong size (with ``exact_shape``: shape) or
+    different values mean "no"; the caller then keeps the grouped calls, silently.
+    """
+    try:
+        with np.errstate(all="ignore"):
+            Y = np.asarray(f(X, *args), dtype=float)
+    except Exception:  # noqa: BLE001 - any failure means: no parameter arrays
+        return False
+    if (Y.shape != ref.shape if exact_shape else Y.size != ref.size) \
+            or not np.all(np.isfinite(ref)):
+        return False
+    scale = max(1.0, float(np.max(np.abs(ref))))
+    return bool(np.allclose(Y.reshape(ref.shape), ref, rtol=1e-12, atol=1e-14 * scale))

@@ -20,7 +20,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import _kernels as krn
-from ._common import ContinuationError, broadcasts
+from ._common import ContinuationError, broadcasts, takes_parameter_arrays
 
 __all__ = [
     "Basis",
@@ -224,16 +224,8 @@ class ODEFunction:
         :meth:`blocks`). Any exception, a wrong shape or different values mean "no"."""
         X = np.concatenate([X for X, _ in parts], axis=1)
         P = np.repeat(np.array(ps), [Xi.shape[1] for Xi, _ in parts])
-        R = np.concatenate(ref, axis=1)
-        try:
-            with np.errstate(all="ignore"):
-                F = np.asarray(self.f(X, P), dtype=float)
-        except Exception:  # noqa: BLE001 - any failure means: no parameter arrays
-            return False
-        if F.shape != R.shape or not np.all(np.isfinite(R)):
-            return False
-        scale = max(1.0, float(np.max(np.abs(R))))
-        return bool(np.allclose(F, R, rtol=1e-12, atol=1e-14 * scale))
+        return takes_parameter_arrays(self.f, X, (P,), np.concatenate(ref, axis=1),
+                                      exact_shape=True)
 
     def jacobian(self, X, p, F=None):
         """``f_x`` at the columns of ``X (n, k)`` -> ``(k, n, n)``."""

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import ContinuationError, broadcasts
+from ._common import ContinuationError, broadcasts, takes_parameter_arrays
 
 __all__ = [
     "FunctionSystem",
@@ -168,16 +168,7 @@ class FunctionSystem:
         call does. Any exception, a wrong shape or different values mean "no" (the grouped
         calls, silently).
         """
-        try:
-            with np.errstate(all="ignore"):
-                Y = np.asarray(self.f(X, *PR), dtype=float)
-        except Exception:  # noqa: BLE001 - any failure means: no parameter arrays
-            return False
-        if Y.size != ref.size or not np.all(np.isfinite(ref)):
-            return False
-        Y = Y.reshape(ref.shape)
-        scale = max(1.0, float(np.max(np.abs(ref))))
-        return bool(np.allclose(Y, ref, rtol=1e-12, atol=1e-14 * scale))
+        return takes_parameter_arrays(self.f, X, tuple(PR), ref)
 
     # ------------------------------------------------------------------ first derivatives
     def jac(self, x, pr):
