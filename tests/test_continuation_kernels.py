@@ -214,8 +214,10 @@ def test_branches_agree_on_both_paths():
 @needs_numba
 @pytest.mark.parametrize("spread,N", [(0.05, 20), (3.0, 25), (5.0, 60)])
 def test_floquet_multipliers_both_paths(spread, N):
-    """Multipliers from one group (well-conditioned monodromy) and from many (multipliers
-    spanning exp(+-spread N)): the same on both paths, relative to their modulus, to 1e-12."""
+    """Multipliers from one pencil (well-conditioned monodromy) and from a cyclic pencil of
+    several (multipliers spanning exp(+-spread N)): the same on both paths, relative to their
+    modulus, to 1e-10 (the group pencils are reduced by LAPACK's QR on one path and by compiled
+    reflections on the other; the K-th power of the roots multiplies that rounding by K)."""
     rng = np.random.default_rng(N)
     n = 3
     Sx = rng.standard_normal((n, n))
@@ -223,7 +225,7 @@ def test_floquet_multipliers_both_paths(spread, N):
     P = np.array([sla_expm(Sx @ (D + 0.1 * rng.standard_normal((n, n))) @ np.linalg.inv(Sx))
                   for _ in range(N)])
     a, b = _both(lambda: flq.multipliers(P))
-    assert np.all(np.isfinite(a)) and np.all(np.abs(a - b) <= 1e-12 * np.maximum(np.abs(a), 1.0))
+    assert np.all(np.isfinite(a)) and np.all(np.abs(a - b) <= 1e-10 * np.maximum(np.abs(a), 1.0))
 
 
 def sla_expm(A):
@@ -304,3 +306,25 @@ def test_multipliers_by_stable_elimination_equal_the_lifted_ones():
     for mu in (flq.multipliers(P), flq.multipliers_lifted(P)):
         assert np.allclose(mu, exact, rtol=1e-9, atol=0)
 
+
+
+def test_multipliers_beyond_one_pencil_from_the_cyclic_pencil(monkeypatch):
+    """Multipliers from 1.3e36 to 1e-120 (an orbit near a homoclinic one): one pencil loses the
+    largest (its beta at rounding level), the cyclic pencil of grouped pencils resolves it and
+    the unit one, without the lifted eigenproblem. Transfer matrices ``R_{j+1} D R_j^-1`` with
+    random well-conditioned ``R_j`` (``R_N = R_0``): the monodromy is similar to ``D^N``."""
+    d = np.array([8.0, -1.0, 0.3, 1e-3])
+    N = 40
+    rng = np.random.default_rng(7)
+    R = [rng.standard_normal((4, 4)) + 4 * np.eye(4) for _ in range(N)]
+    R.append(R[0])
+    P = np.array([R[j + 1] @ np.diag(d) @ np.linalg.inv(R[j]) for j in range(N)])
+    # it would be caught by the lifted problem as well, but 10-100x slower: not reached here
+    monkeypatch.setattr(flq, "multipliers_lifted",
+                        lambda *a, **k: pytest.fail("lifted eigenproblem used"))
+    mu = flq.multipliers(P)
+    exact = d ** N
+    assert abs(mu[0] - exact[0]) <= 1e-9 * exact[0]
+    assert abs(mu[1] - exact[1]) <= 1e-9
+    assert np.all(np.abs(mu[2:]) < 1e-12)
+    assert int((np.abs(mu) > 1.0 + 1e-6).sum()) == 1

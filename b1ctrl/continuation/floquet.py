@@ -15,6 +15,16 @@ are the generalised eigenvalues of the ``n x n`` pencil ``(A, -B)`` (QZ). This i
 stable elimination of Fairgrieve & Jepson (SIAM J. Numer. Anal. 28, 1991) that AUTO-07p
 uses: backward stable in the ``P_j``, with the cost of ``N`` small QR factorisations.
 
+One pencil resolves multipliers up to about ``1/eps``: beyond, ``beta`` is at rounding level
+(a multiplier of 1e15 comes back infinite). Near a homoclinic orbit they reach 1e36. There
+the chain is cut into ``K`` groups, each reduced to its own pencil ``A_g x_g + B_g x_{g+1} = 0``,
+and the *cyclic pencil* ``A_g y_g = lambda (-B_g) y_{g+1}`` (``y_K = y_0``) of order ``nK`` is
+solved: its eigenvalues are the K-th roots of the multipliers, so ``K`` is doubled until the
+largest root is below :data:`ROOT_MAX` (the periodic-pencil idea of Bojanczyk, Golub & Van Dooren
+1992 with a dense QZ; a periodic QZ would not need the roots). On the 138 such orbits of the
+C2 + SCAS-C0 closed loop (multipliers up to 7e36) this gives the same unstable count as the
+lifted problem below in 1.2 s instead of 54 s.
+
 :func:`multipliers_lifted` is the earlier method, kept as a cross-check: consecutive
 transfer matrices grouped while their product stays well conditioned, and the *lifted*
 cyclic eigenproblem
@@ -195,8 +205,8 @@ def multipliers(P, cond_max=1e6):
     P : ndarray (N, n, n)
         Interval transfer matrices.
     cond_max : float
-        Grouping threshold of :func:`multipliers_lifted`, the fallback should the pencil have
-        an infinite or undefined eigenvalue (a transfer matrix not finite).
+        Grouping threshold of :func:`multipliers_lifted`, the fallback where no pencil resolves
+        the multipliers (a transfer matrix not finite).
 
     Returns
     -------
@@ -210,9 +220,63 @@ def multipliers(P, cond_max=1e6):
         k = krn.get()
         A, B = k.floquet_pencil(Pb) if k is not None else _pencil(Pb)
         mu = _pencil_eigvals(A, -B) if np.isfinite(A).all() and np.isfinite(B).all() else None
-        if mu is not None and np.isfinite(mu).all():
+        if _resolved(mu):
             return mu[np.argsort(-np.abs(mu), kind="stable")]
+        K = 2
+        while K <= Pb.shape[0]:
+            mu = _cyclic_pencil_multipliers(Pb, K)
+            if mu is not None:
+                return mu[np.argsort(-np.abs(mu), kind="stable")]
+            K *= 2
     return multipliers_lifted(P, cond_max)
+
+
+#: Largest modulus of an eigenvalue of a (cyclic) pencil taken as resolved: its ``beta`` is then
+#: above 1e-6 of ``alpha``, so rounding costs it at most ~1e-10 relative.
+ROOT_MAX = 1e6
+
+
+def _resolved(lam):
+    return lam is not None and bool(np.isfinite(lam).all()) and float(np.abs(lam).max()) <= ROOT_MAX
+
+
+def _group_edges(P, K):
+    """Cuts of the chain into ``K`` groups of about equal growth (sum of ``log ||P_j||``), so
+    that no group carries most of the orbit's expansion (it is concentrated near a saddle)."""
+    N = P.shape[0]
+    growth = np.log(np.maximum(np.abs(P).sum(axis=2).max(axis=1), 1.0))
+    c = np.concatenate([[0.0], np.cumsum(growth)])
+    if c[-1] > 0.0:
+        cuts = np.searchsorted(c, c[-1] * np.arange(1, K) / K)
+    else:
+        cuts = np.arange(1, K) * N // K
+    cuts = np.unique(np.clip(cuts, 1, N - 1))
+    return np.concatenate([[0], cuts, [N]])
+
+
+def _cyclic_pencil_multipliers(P, K):
+    """Multipliers from the cyclic pencil of ``K`` group pencils (module docstring), or None if
+    its roots are not resolved (:data:`ROOT_MAX`)."""
+    n = P.shape[1]
+    k = krn.get()
+    edges = _group_edges(P, K)
+    G = len(edges) - 1
+    AA = np.zeros((G * n, G * n))
+    BB = np.zeros((G * n, G * n))
+    for g in range(G):
+        part = np.ascontiguousarray(P[edges[g]:edges[g + 1]])
+        A, B = k.floquet_pencil(part) if k is not None else _pencil(part)
+        if not (np.isfinite(A).all() and np.isfinite(B).all()):
+            return None
+        h = ((g + 1) % G) * n
+        AA[g * n:(g + 1) * n, g * n:(g + 1) * n] = A
+        BB[g * n:(g + 1) * n, h:h + n] = -B
+    lam = _pencil_eigvals(AA, BB)
+    if not _resolved(lam):
+        return None
+    lam = np.asarray(lam, dtype=complex)
+    mu = k.cluster_roots(lam, G, n) if k is not None else _cluster_roots(lam, G, n)
+    return np.asarray(mu, dtype=complex)
 
 
 _GGEV_LWORK = {}    # LAPACK's optimal workspace of dggev per matrix order
