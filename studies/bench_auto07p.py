@@ -17,6 +17,11 @@ same invocation, and the script prints
   the times at (about) equal accuracy: the demos' own tolerances locate AUTO's points to about
   1e-5 (abc's LPC period: AUTO 6.5255103, b1ctrl 6.5253105, tight AUTO 6.5253106, b1ctrl at
   NTST 100 6.52531055);
+* with ``--converged F`` (untimed), b1ctrl's periodic branches recomputed on F times AUTO's
+  NTST: the discretisation-converged value of every periodic special point, and the distance of
+  AUTO's and of b1ctrl's demo-NTST values to it. Where the two codes differ by more than their
+  location tolerances, this says which discretisation is closer (on ``tor``'s snake beyond
+  T = 35 both NTST-25 meshes are off by 1e-4);
 * for every periodic special point that b1ctrl reports and AUTO does not, an independent check
   (untimed): the monodromy matrix integrated over one period from b1ctrl's orbit (scipy DOP853,
   rtol 1e-12; :func:`ivp_check`), its closure error and the distance of the multiplier the
@@ -92,7 +97,7 @@ Usage::
     python studies/bench_auto07p.py [--demos ab,abc,...] [--repeat 3]
         [--auto-demos DIR] [--auto-dir DIR] [--python PYTHON3] [--json FILE]
         [--markdown FILE] [--po-points-factor F] [--period-weight W] [--refine-mesh] [--auto-tight]
-        [--b1ctrl-only]
+        [--converged F] [--b1ctrl-only]
 
 Exit status 2 (with a one-line message) when AUTO-07p or the demo files are not found,
 unless ``--b1ctrl-only`` is given (b1ctrl's side alone; its points are printed).
@@ -198,12 +203,13 @@ DEMOS = {}
 _NO_PO_BIF = {("po", "PD"), ("po", "NS"), ("po", "BP")}     # AUTO's ISP=1 on periodic runs
 
 
-def demo(name, files, auto_code, off=()):
+def demo(name, files, auto_code, off=(), tight=None):
     """Register a demo; ``off``: (kind, type) pairs the demo's constants switch off in AUTO
     (ILP=0: no LP/LPC; ISP=0/1: no PD/TR/BP on periodic branches), dropped from b1ctrl's
-    side as well."""
+    side as well; ``tight``: this demo's changes to :data:`AUTO_TIGHT`."""
     def deco(fn):
-        DEMOS[name] = {"files": files, "auto": auto_code, "b1ctrl": fn, "off": set(off)}
+        DEMOS[name] = {"files": files, "auto": auto_code, "b1ctrl": fn, "off": set(off),
+                       "tight": dict(tight or {})}
         return fn
     return deco
 
@@ -220,6 +226,7 @@ _REFINE = [False]   # --refine-mesh: b1ctrl's adaptive refinement instead of AUT
 
 
 _OFF = [set()]      # the current demo's (kind, type) pairs AUTO's ILP/ISP switch off
+_NTST_FACTOR = [1]  # --converged: the reference pass runs every periodic branch on F * NTST
 
 
 def _mesh(ntst):
@@ -228,6 +235,7 @@ def _mesh(ntst):
     and ``detect``: the special-point types AUTO searches for (its ILP/ISP), so that b1ctrl
     does not locate points AUTO does not look for."""
     det = tuple(t for t in ("LPC", "PD", "NS", "BP") if ("po", t) not in _OFF[0])
+    ntst = ntst * _NTST_FACTOR[0]
     if _REFINE[0]:
         return {"ntst": ntst, "period_weight": _PERIOD_WEIGHT[0], "detect": det}
     return {"ntst": ntst, "ntst_max": ntst, "mesh_tol": INF, "period_weight": _PERIOD_WEIGHT[0],
@@ -455,7 +463,7 @@ def b1_pp2(cn):
 eq = R('eq', '', e='tor', c='tor')
 po = R('po', '', eq('HB1'), IPS=2, ICP=[1, 11])
 R('po', 'BP switch', po('BP1'), ISW=-1, NMX=90)
-""")
+""", tight={"EPSS": 1e-6})   # at EPSS 1e-7 AUTO's periodic run turns back at its first BP (T 8.69)
 def b1_tor(cn):
     f, jac = rhs_tor()
     opts = {"p_min": -0.9, "p_max": -0.4, "jac": jac, "vectorized": True, "ds": 0.001, "ds_max": 0.01,
@@ -667,14 +675,14 @@ def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None):
 
 
 # ================================================================ the b1ctrl side
-def run_b1ctrl(name, demos_dir, repeat):
+def run_b1ctrl(name, demos_dir, repeat, record=True):
     from b1ctrl import continuation as cn
     fn = DEMOS[name]["b1ctrl"]
     _OFF[0] = set(DEMOS[name]["off"])
     call = (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
     try:
         _NPOINTS[0] = 0
-        _RECORD[0] = True
+        _RECORD[0] = record
         try:
             rows = call()             # warm-up, untimed; its rows are reported
         finally:
@@ -721,6 +729,14 @@ def match(auto_rows, b1_rows):
     return pairs
 
 
+def _rel2(p, q, pc, qc):
+    """max of the relative differences of (p, q) to the reference (pc, qc), None if any is missing."""
+    if pc is None or p is None:
+        return None
+    r = [rel(p, pc), rel(q, qc)]
+    return None if None in r else max(r)
+
+
 def fmt(v, w=14):
     return f"{v:{w}.8g}" if v is not None and np.isfinite(v) else " " * (w - 1) + "-"
 
@@ -747,6 +763,9 @@ def main(argv=None):
     ap.add_argument("--refine-mesh", action="store_true",
                     help="b1ctrl refines the mesh beyond AUTO's NTST (its default) instead of "
                          "keeping NTST fixed as AUTO does")
+    ap.add_argument("--converged", type=int, default=0, metavar="F",
+                    help="also run b1ctrl's periodic branches (untimed) on F times AUTO's NTST: "
+                         "the discretisation-converged reference of the periodic special points")
     ap.add_argument("--json", metavar="FILE", help="write the results as JSON")
     ap.add_argument("--markdown", metavar="FILE", help="write the tables as Markdown")
     a = ap.parse_args(argv)
@@ -784,12 +803,24 @@ def main(argv=None):
         if with_auto and a.auto_tight:
             # AUTO at tight tolerances, timed as the demo pass: b1ctrl's rel. difference to it,
             # and the ratio at (about) equal accuracy
-            au_t, _ = run_auto(name, auto_dir, demos_dir, a.repeat, a.python, extra=AUTO_TIGHT)
+            au_t, _ = run_auto(name, auto_dir, demos_dir, a.repeat, a.python,
+                               extra={**AUTO_TIGHT, **DEMOS[name]["tight"]})
             t_tight = au_t["fortran"] if au_t else None
             n_tight = au_t["points"] if au_t else None
             for xt, yt in match(au_t["rows"] if au_t else [], b1_rows):
                 if xt is not None and yt is not None:
                     tight[id(yt)] = (xt[3], xt[4])
+        conv = {}
+        if a.converged > 1:
+            # the same branches on a finer mesh, untimed: which demo-NTST value is closer
+            _NTST_FACTOR[0] = a.converged
+            try:
+                _, c_rows, _, _ = run_b1ctrl(name, demos_dir, 0, record=False)
+            finally:
+                _NTST_FACTOR[0] = 1
+            for yb, zc in match(b1_rows, c_rows):
+                if yb is not None and zc is not None and yb[0] == "po" and yb[2] != "end":
+                    conv[id(yb)] = (zc[3], zc[4])
         t_auto = au["fortran"] if au else None
         t_wall = au["wall"] if au else None
         ratio = t_b1 / t_auto if (t_b1 is not None and t_auto) else None
@@ -817,6 +848,12 @@ def main(argv=None):
             lines.append(f"   {lbl[:24]:24s} {ty:4s} {fmt(pa)} {fmt(pb)} {fmtr(rp)} "
                          f"{fmt(qa)} {fmt(qb)} {fmtr(rq)}")
             pt, qt = tight.get(id(y), (None, None)) if y is not None else (None, None)
+            pc, qc = conv.get(id(y), (None, None)) if y is not None else (None, None)
+            if pc is not None:
+                lines.append(f"   {'':24s} {'':4s} converged ({a.converged} NTST): p {fmt(pc).strip()}, "
+                             f"T {fmt(qc).strip()}; rel. diff AUTO "
+                             f"{fmtr(_rel2(pa, qa, pc, qc)).strip()}, b1ctrl "
+                             f"{fmtr(_rel2(pb, qb, pc, qc)).strip()}")
             check = None
             if x is None and y is not None and tuple(y[:5]) in _ORBITS:
                 # a point AUTO does not report: the integrated monodromy decides
@@ -829,6 +866,9 @@ def main(argv=None):
                                  "q": "U(1)" if kind == "eq" else "period",
                                  "p_auto_tight": pt, "q_auto_tight": qt,
                                  "rel_p_tight": rel(pt, pb), "rel_q_tight": rel(qt, qb),
+                                 "p_converged": pc, "q_converged": qc,
+                                 "rel_auto_converged": _rel2(pa, qa, pc, qc),
+                                 "rel_b1ctrl_converged": _rel2(pb, qb, pc, qc),
                                  "ivp_check": check})
         ends = [f"{r[0]} {r[1]}".strip() + ": " + r[5] for r in b1_rows if r[2] == "end"]
         if ends:
@@ -861,8 +901,8 @@ def markdown(md):
     out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | tight AUTO (s, points) "
             "| b1ctrl/tight AUTO | points AUTO / b1ctrl "
            "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO "
-            "| b1ctrl only: IVP check |"),
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| periodic, to converged: AUTO / b1ctrl | b1ctrl only: IVP check |"),
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt, nt in md:
         sp = [r for r in rows if r["type"] != "end"]
         both = [r for r in sp if r["p_auto"] is not None and r["p_b1ctrl"] is not None]
@@ -871,6 +911,10 @@ def markdown(md):
         mx = max([max(r["rel_p"] or 0, r["rel_q"] or 0) for r in both], default=None)
         bt = [r for r in both if r.get("p_auto_tight") is not None]
         mt = max([max(r["rel_p_tight"] or 0, r["rel_q_tight"] or 0) for r in bt], default=None)
+        bc = [r for r in both if r.get("rel_b1ctrl_converged") is not None]
+        conv = (f"{e(max(r['rel_auto_converged'] for r in bc))} / "
+                f"{e(max(r['rel_b1ctrl_converged'] for r in bc))} ({len(bc)} points)"
+                if bc else "-")
         checked = [r["ivp_check"] for r in sp if r.get("ivp_check")]
         # the distance is a check only where the integrated orbit closes (IVP_CLOSURE)
         chk = [c["distance"] for c in checked if c["closure"] <= IVP_CLOSURE]
@@ -879,7 +923,7 @@ def markdown(md):
                    f"{'-' if ratio is None else f'{ratio:.1f}'} | {g(tt, 3)}, {nt} | "
                    f"{'-' if rt is None else f'{rt:.1f}'} | {n_au} / {n_b1} | "
                    f"{len(both)} of {na} AUTO "
-                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | "
+                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | {conv} | "
                    + (f"{only}: {len(chk)} with closure <= {IVP_CLOSURE:g}, multiplier within "
                       f"{e(max(chk))} |" if chk else f"{only}: none checked |"))
     out.append("")
@@ -890,8 +934,9 @@ def markdown(md):
         if bm:
             out.append(f"b1ctrl failed: {bm}  ")
         out += ["| branch | type | p AUTO | p b1ctrl | rel | U(1) or T, AUTO | b1ctrl | rel "
-                "| p, U(1) or T, tight AUTO | rel | IVP check (b1ctrl only) |",
-                "|---|---|---|---|---|---|---|---|---|---|---|"]
+                "| p, U(1) or T, tight AUTO | rel | p, T converged | rel AUTO | rel b1ctrl "
+                "| IVP check (b1ctrl only) |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             tq = r.get("q_auto_tight")
             tr = max(r.get("rel_p_tight") or 0, r.get("rel_q_tight") or 0) if tq is not None else None
@@ -899,6 +944,8 @@ def markdown(md):
                        f"{g(r['p_b1ctrl'])} | {e(r['rel_p'])} | {g(r['q_auto'])} | "
                        f"{g(r['q_b1ctrl'])} | {e(r['rel_q'])} | "
                        f"{g(r.get('p_auto_tight'))}, {g(tq)} | {e(tr)} | "
+                       f"{g(r.get('p_converged'))}, {g(r.get('q_converged'))} | "
+                       f"{e(r.get('rel_auto_converged'))} | {e(r.get('rel_b1ctrl_converged'))} | "
                        + (f"closure {e(r['ivp_check']['closure'])}, multiplier "
                           f"{e(r['ivp_check']['distance'])} |" if r.get("ivp_check") else "- |"))
         if ends:
