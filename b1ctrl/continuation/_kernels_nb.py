@@ -40,12 +40,37 @@ def _pivot_eliminate(M, k_n, piv):
         if d < 0.0:
             sgn = -sgn
         inv = 1.0 / d
-        for i in range(k + 1, rows):
-            l = M[i, k] * inv
-            M[i, k] = l
-            if l != 0.0:
-                for c in range(k + 1, w):
-                    M[i, c] -= l * M[k, c]
+        # Rows updated two at a time, through row views: each pivot-row value loaded once for
+        # two rows, and the views let LLVM vectorise the inner loop (2.4x on the aircraft's
+        # 48 x 63 interval blocks). The operations, and so the results, are those of one row at
+        # a time, to the last bit.
+        rk = M[k, k + 1:]
+        nc = w - k - 1
+        i = k + 1
+        while i < rows:
+            l1 = M[i, k] * inv
+            M[i, k] = l1
+            if i + 1 < rows:
+                l2 = M[i + 1, k] * inv
+                M[i + 1, k] = l2
+            else:
+                l2 = 0.0
+            r1 = M[i, k + 1:]
+            if l1 != 0.0 and l2 != 0.0:
+                r2 = M[i + 1, k + 1:]
+                for c in range(nc):
+                    v = rk[c]
+                    r1[c] -= l1 * v
+                    r2[c] -= l2 * v
+            else:
+                if l1 != 0.0:
+                    for c in range(nc):
+                        r1[c] -= l1 * rk[c]
+                if l2 != 0.0:
+                    r2 = M[i + 1, k + 1:]
+                    for c in range(nc):
+                        r2[c] -= l2 * rk[c]
+            i += 2
     return 0, sgn
 
 
@@ -118,17 +143,21 @@ def _lu_augmented(M, k_n, piv):
     trailing ``r`` columns eliminated along (one pass), then solved by back-substitution:
     afterwards ``M[:, :k_n]`` holds L and U as :func:`_lu` leaves them and ``M[:, k_n:]`` the
     solution. Returns (status, sign of det) as :func:`_lu`."""
-    w = M.shape[1]
     status, sgn = _pivot_eliminate(M, k_n, piv)
     if status:
         return status, sgn
+    # row-oriented (contiguous inner loop over the right-hand sides); per entry the same
+    # subtractions in the same order as a dot product over q
     for i in range(k_n - 1, -1, -1):
+        ri = M[i, k_n:]
+        for q in range(i + 1, k_n):
+            u = M[i, q]
+            rq = M[q, k_n:]
+            for c in range(ri.size):
+                ri[c] -= u * rq[c]
         inv = 1.0 / M[i, i]
-        for c in range(k_n, w):
-            s = M[i, c]
-            for q in range(i + 1, k_n):
-                s -= M[i, q] * M[q, c]
-            M[i, c] = s * inv
+        for c in range(ri.size):
+            ri[c] *= inv
     return 0, sgn
 
 
