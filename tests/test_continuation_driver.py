@@ -289,3 +289,50 @@ def test_abc_families_with_default_options():
         lpcs += list(po.special.p)
     for ref in (0.21369736, 0.21190327, 0.22496206):
         assert min(abs(np.array(lpcs) - ref)) < 1e-7
+
+
+# ------------------------------------------------------------------------------ location
+def _line_driver():
+    """A straight branch ``x = 2 p`` (z = (x, p)) and a driver that counts its corrections."""
+    from b1ctrl.continuation.driver import DenseProblem, Driver
+
+    pb = DenseProblem(lambda z: np.array([z[0] - 2.0 * z[1]]),
+                      lambda z: np.array([[1.0, -2.0]]), np.ones(2))
+    drv = Driver(pb, ContinuationOptions.build())
+    calls = {"n": 0}
+    correct = drv.correct
+
+    def counted(*a, **k):
+        calls["n"] += 1
+        return correct(*a, **k)
+
+    drv.correct = counted
+    t = np.array([2.0, 1.0]) / np.sqrt(5.0)
+    A, _ = drv.finish(np.array([0.0, 0.0]), None, t)
+    B, _ = drv.finish(np.array([2.0, 1.0]), None, t)
+    return drv, A, B, calls
+
+
+def test_location_by_brent_on_a_nonlinear_test_function():
+    """A zero of a strongly nonlinear test function (exp(8 p) - exp(8 * 0.37)) is found to 1e-9 in
+    p within 9 corrections (regula falsi with the Illinois rule took 15)."""
+    from b1ctrl.continuation.driver import Crossing
+
+    drv, A, B, calls = _line_driver()
+    psi = lambda Z: float(np.exp(8.0 * Z.z[1]) - np.exp(8.0 * 0.37))
+    Z, val, s = drv.locate(A, B, Crossing("X", psi, psi(A), psi(B), warm=True))
+    assert abs(Z.z[1] - 0.37) < 1e-9 and abs(val) <= 1e-8 * abs(psi(B))
+    assert calls["n"] <= 9
+
+
+def test_location_gives_up_on_a_jump_at_the_step_start():
+    """A test function with a noise floor (``stall``) whose sign change is a jump at the step's
+    start (no zero inside the step: periodic LPCs near a homoclinic orbit) ends after a few
+    trials (5; the Illinois location took 12), with a value far from zero, which Problem.refine
+    rejects."""
+    from b1ctrl.continuation.driver import Crossing
+
+    drv, A, B, calls = _line_driver()
+    psi = lambda Z: 0.5 + 0.1 * Z.z[1]          # positive on the whole step
+    Z, val, s = drv.locate(A, B, Crossing("LPC", psi, -1.0, psi(B), warm=True, stall=True))
+    assert calls["n"] <= 8 and val > 0.4

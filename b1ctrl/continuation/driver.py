@@ -7,7 +7,7 @@ and how to refine a located special point. The :class:`Driver` owns everything e
 manner of scipy's ``OdeSolver``: the tangent predictor, the Newton corrector on the
 pseudo-arclength hyperplane (Keller 1977), step-size control with retries of a failed step at
 half the step before giving up, exact stops on parameter bounds, location of every sign change
-of a test function or user event by regula falsi along the branch, loop closure, status and
+of a test function or user event by Brent's method along the branch, loop closure, status and
 message.
 
 References
@@ -32,9 +32,14 @@ __all__ = ["ContinuationOptions", "Problem", "DenseProblem", "Driver", "Point", 
 #: Relative arclength (of the first step) next to the start of a run within which a located
 #: zero is taken as the start point's own and dropped (see :meth:`Driver.detect`).
 _START_ZONE = 1e-9
-#: Consecutive location trials without halving the smallest |test value| (already at 1e-6 of
-#: the end values) after which the location stops (:meth:`Driver.locate`).
+#: Consecutive location trials without halving the smallest |test value| after which the
+#: location of a test function with a noise floor stops (:meth:`Driver.locate`), where that value
+#: is below _STALL_LEVEL of the end values (or the bracket still ends at the step's end).
 _STALL = 4
+_STALL_LEVEL = 1e-4
+#: |test value| below this fraction of its end values ends a location: the zero is then within
+#: about 1e-8 of the step in arclength (the test functions are linear in s near their zeros).
+_VALUE_TOL = 1e-8
 
 
 # =============================================================================== options
@@ -156,7 +161,7 @@ class Crossing:
     """A test function that changes sign between two points, to be located by the driver.
 
     ``psi(point) -> float``; ``a, b`` its values at the ends; ``sign_only``: only the sign of
-    ``psi`` is meaningful (bisection instead of regula falsi); ``tol``: relative arclength
+    ``psi`` is meaningful (bisection instead of Brent's method); ``tol``: relative arclength
     tolerance of the location; ``warm``: the trial points may start Newton from their neighbour
     (a regular point of the curve's system: not a branch point or another zero where the Newton
     matrix is singular); ``stall``: stop the location when the test function stagnates (see
@@ -575,81 +580,134 @@ class Driver:
     def locate(self, A, B, c, first=False):
         """Zero of ``c.psi`` on the branch between ``A`` and ``B`` (a :class:`Crossing`).
 
-        Illinois regula falsi in the arclength ``s`` measured along ``A``'s tangent, each
-        trial point corrected onto the branch; bisection for sign-only test functions.
-        Returns the best point found, or None.
+        Brent's method (inverse quadratic interpolation and secant steps safeguarded by
+        bisection; R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4)
+        in the arclength ``s`` measured along ``A``'s tangent, each trial point corrected onto
+        the branch; bisection for sign-only test functions. Returns the trial point of smallest
+        ``|psi|`` as ``(point, psi, s)``, or None.
 
-        With ``first`` (``A`` starts the run) a sign-only change is first probed at the edge
-        of the zone next to ``A`` where :meth:`detect` drops a zero: a change already there
-        belongs to the start point and would only be bisected (to the 60-step limit, the
-        relative tolerance never being met at ``s = 0``) in order to be dropped.
+        With ``first`` (``A`` starts the run) the change is first probed at the edge of the
+        zone next to ``A`` where :meth:`detect` drops a zero: a change already there belongs to
+        the start point (a test function that vanishes on it) and would only be located (the
+        bracket's tolerance, relative to the step, cannot resolve the zone) in order to be
+        dropped.
         """
-        sa, sb = 0.0, self.wdot(A.t, B.z - A.z)
-        span = abs(sb)      # the bracket's tolerance is relative to it where the zero nears A
-        fa, fb = c.a, c.b
-        Za, Zb = None, B          # the points at the bracket ends (A's predictor for sa = 0)
-        best = None
-        side = 0
-        # stagnation at the noise floor: a test value already 1e-6 of its end values that no
-        # longer falls by half per trial; after _STALL such trials the smallest one is the answer
-        fmin, stall, best_min = math.inf, 0, None
-        fend = max(abs(c.a), abs(c.b))
-        if first and c.sign_only:
+        sb = self.wdot(A.t, B.z - A.z)
+        if first:
             s0 = 0.5 * _START_ZONE * abs(sb)
             Z, _ = self.step(A, math.copysign(s0, sb))
             if Z is not None:
                 f0 = c.psi(Z)
-                if np.isfinite(f0) and np.sign(f0) == np.sign(fb) != np.sign(fa):
+                if np.isfinite(f0) and np.sign(f0) == np.sign(c.b) != np.sign(c.a):
                     return Z, f0, math.copysign(s0, sb)
-        for _ in range(60 if c.sign_only else 40):
-            if c.sign_only or fb == fa:
-                s = 0.5 * (sa + sb)
+        if c.sign_only:
+            return self._bisect(A, B, c, sb)
+        span = abs(sb)      # the bracket's tolerance is relative to it where the zero nears A
+        fend = max(abs(c.a), abs(c.b))
+        # points on the branch to start a trial's Newton from (None: A's own predictor; a trial
+        # next to A started from a point further away can land on another sheet of the curve)
+        trials = [(0.0, None), (sb, B)]
+        best = None
+        # stagnation at the noise floor: a test value already 1e-4 of its end values that no
+        # longer falls by half per trial; after _STALL such trials the smallest one is the answer
+        # (Brent's steps converge superlinearly on a smooth zero, so stagnation is noise; that
+        # the zero is genuine is Problem.refine's to judge)
+        fmin, stall = math.inf, 0
+        a, fa, b, fb = 0.0, c.a, sb, c.b
+        cc, fc = a, fa
+        d = e = b - a
+        for _ in range(40):
+            if fb * fc > 0.0:
+                cc, fc = a, fa
+                d = e = b - a
+            if abs(fc) < abs(fb):
+                a, b, cc = b, cc, b
+                fa, fb, fc = fb, fc, fb
+            tol1 = 0.5 * c.tol * max(abs(b) + abs(cc), span)
+            m = 0.5 * (cc - b)
+            if abs(m) <= tol1 or fb == 0.0:
+                break
+            if abs(e) >= tol1 and abs(fa) > abs(fb):
+                r3 = fb / fa
+                if a == cc:
+                    pn, qn = 2.0 * m * r3, 1.0 - r3             # secant
+                else:
+                    q1, r1 = fa / fc, fb / fc                   # inverse quadratic
+                    pn = r3 * (2.0 * m * q1 * (q1 - r1) - (b - a) * (r1 - 1.0))
+                    qn = (q1 - 1.0) * (r1 - 1.0) * (r3 - 1.0)
+                if pn > 0.0:
+                    qn = -qn
+                else:
+                    pn = -pn
+                if 2.0 * pn < min(3.0 * m * qn - abs(tol1 * qn), abs(e * qn)):
+                    e, d = d, pn / qn
+                else:
+                    d = e = m
             else:
-                s = sb - fb * (sb - sa) / (fb - fa)
-                if not (min(sa, sb) < s < max(sa, sb)):
-                    s = 0.5 * (sa + sb)
-            # Newton from the bracket end nearest in s (the trial points close in on the zero;
-            # B or a trial point on the far side), with A's tangent predictor as the fall-back.
-            # Only where the zero is a regular point (c.warm): at a branch point the Newton
-            # matrix is singular, and an iterate started next to it jumps off.
-            Z = None
-            if not c.warm:
-                pass
-            elif Zb is not None and abs(s - sb) < abs(s - sa):
-                Z, _ = self.step(A, s, near=(Zb, sb))
-            elif Za is not None:
-                Z, _ = self.step(A, s, near=(Za, sa))
-            if Z is None:
-                Z, _ = self.step(A, s)
+                d = e = m
+            a, fa = b, fb
+            s = b + (d if abs(d) > tol1 else math.copysign(tol1, m))
+            Z = self._trial(A, s, trials if c.warm else ())
             if Z is None and best is None:
-                s = 0.5 * (sa + sb)  # one retry at the midpoint before giving up
-                Z, _ = self.step(A, s)
+                s = b + m           # one retry at the bracket's midpoint before giving up
+                Z = self._trial(A, s, ())
+            if Z is None:
+                break
+            fs = c.psi(Z)
+            if not np.isfinite(fs):
+                break
+            trials.append((s, Z))
+            b, fb = s, fs
+            if best is None or abs(fs) < abs(best[1]):
+                best = (Z, fs, s)
+            if c.stall:
+                stall = 0 if abs(fs) < 0.5 * fmin else stall + 1
+                fmin = min(fmin, abs(fs))
+                # ... or a jump at an end of the step: the trials close in on it from one side
+                # (the bracket still ends there) and the test value does not fall (a periodic
+                # LPC near a homoclinic orbit, whose dp/ds flips with the phase reference)
+                if stall >= _STALL and (fmin <= _STALL_LEVEL * fend or cc in (0.0, sb)):
+                    break
+            if fs == 0.0 or abs(fs) <= _VALUE_TOL * fend:
+                break
+        return best
+
+    def _trial(self, A, s, trials):
+        """The branch point at arclength ``s`` from ``A``: Newton from the tangent predictor of
+        the nearest of ``trials`` (``(s_i, point)``, ``None`` for ``A``; the trial points of a
+        location close in on each other), else from ``A``'s. Only where the zero is a regular point (``c.warm``): at
+        a branch point the Newton matrix is singular, and an iterate started next to it jumps
+        off."""
+        Z = None
+        if len(trials):
+            si, Zi = min(trials, key=lambda tr: abs(tr[0] - s))
+            if Zi is not None:
+                Z, _ = self.step(A, s, near=(Zi, si))
+        if Z is None:
+            Z, _ = self.step(A, s)
+        return Z
+
+    def _bisect(self, A, B, c, sb):
+        """:meth:`locate` for a sign-only test function: bisection in ``s``."""
+        sa = 0.0
+        span = abs(sb)
+        fa, fb = c.a, c.b
+        best = None
+        for _ in range(60):
+            s = 0.5 * (sa + sb)
+            Z, _ = self.step(A, s)
             if Z is None:
                 break
             fs = c.psi(Z)
             if not np.isfinite(fs):
                 break
             best = (Z, fs, s)
-            if c.stall and not c.sign_only:
-                stall = 0 if abs(fs) < 0.5 * fmin else stall + 1
-                if abs(fs) < fmin:
-                    fmin, best_min = abs(fs), best
-                if stall >= _STALL and fmin <= 1e-6 * fend:
-                    best = best_min
-                    break
-            if (fs == 0.0 or abs(sb - sa) < c.tol * max(abs(sb) + abs(sa), span)
-                    or (not c.sign_only and abs(fs) <= 1e-10 * max(abs(c.a), abs(c.b)))):
+            if fs == 0.0 or abs(sb - sa) < c.tol * max(abs(sb) + abs(sa), span):
                 break
             if np.sign(fs) == np.sign(fb):
-                sb, fb, Zb = s, fs, Z
-                if side == -1:
-                    fa *= 0.5
-                side = -1
+                sb, fb = s, fs
             else:
-                sa, fa, Za = s, fs, Z
-                if side == 1:
-                    fb *= 0.5
-                side = 1
+                sa, fa = s, fs
         return best
 
     def _event_crossings(self, A, B):

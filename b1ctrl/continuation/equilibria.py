@@ -5,7 +5,7 @@ Pseudo-arclength continuation (Keller 1977; Allgower & Georg 1990, ch. 2) of the
 on the bordered system, adaptive step. At every point the eigenvalues of ``f_x`` give stability;
 test functions (tangent p-component for folds, determinant of the augmented Jacobian for branch
 points, eigenvalue crossings for Hopf points) are monitored, and each sign change is located by
-regula falsi along the branch and refined by Newton on a defining system
+Brent's method along the branch and refined by Newton on a defining system
 (:mod:`.testfunctions`). Hopf points carry the first Lyapunov coefficient (:mod:`.normal_forms`).
 
 References
@@ -303,7 +303,7 @@ def equilibria(f, x0=None, p0=None, p_min=-np.inf, p_max=np.inf, jac=None, state
         (orthogonal to the first within the null space of ``[f_x, f_p]``).
     events : sequence of Event or dict, optional
         User events ``{"label": str, "fun": fun(x, p) -> float, "terminal": bool}``: each sign
-        change of ``fun`` along the branch is located (regula falsi on the branch) and reported
+        change of ``fun`` along the branch is located (Brent's method on the branch) and reported
         in ``special`` with ``type`` the label and ``x`` the located state; a terminal event
         ends the branch there (:attr:`Status.TERMINAL_EVENT`).
     options : ContinuationOptions, optional
