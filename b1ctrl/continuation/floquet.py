@@ -16,14 +16,16 @@ stable elimination of Fairgrieve & Jepson (SIAM J. Numer. Anal. 28, 1991) that A
 uses: backward stable in the ``P_j``, with the cost of ``N`` small QR factorisations.
 
 One pencil resolves multipliers up to about ``1/eps``: beyond, ``beta`` is at rounding level
-(a multiplier of 1e15 comes back infinite). Near a homoclinic orbit they reach 1e36. There
-the chain is cut into ``K`` groups, each reduced to its own pencil ``A_g x_g + B_g x_{g+1} = 0``,
-and the *cyclic pencil* ``A_g y_g = lambda (-B_g) y_{g+1}`` (``y_K = y_0``) of order ``nK`` is
-solved: its eigenvalues are the K-th roots of the multipliers, so ``K`` is doubled until the
-largest root is below :data:`ROOT_MAX` (the periodic-pencil idea of Bojanczyk, Golub & Van Dooren
-1992 with a dense QZ; a periodic QZ would not need the roots). On the 138 such orbits of the
-C2 + SCAS-C0 closed loop (multipliers up to 7e36) this gives the same unstable count as the
-lifted problem below in 1.2 s instead of 54 s.
+(a multiplier of 1e15 comes back infinite), so it is used up to :data:`ROOT_MAX`. Near a
+homoclinic orbit multipliers reach 1e36. There the chain is cut into ``K`` groups, each reduced
+to its own pencil ``A_g x_g + B_g x_{g+1} = 0``, and the *cyclic pencil*
+``A_g y_g = lambda (-B_g) y_{g+1}`` (``y_K = y_0``) of order ``nK`` is solved: its eigenvalues are
+the K-th roots of the multipliers, so ``K`` is doubled until the largest root is below
+:data:`CYCLIC_ROOT_MAX` (the periodic-pencil idea of Bojanczyk, Golub & Van Dooren 1992 with a
+dense QZ; a periodic QZ would not need the roots). On the 299 orbits of the C2 + SCAS-C0
+closed loop with multipliers above 1e6 (up to 6e36) this gives the lifted problem's unstable
+counts and its largest multiplier to a median 7e-12, in 2.8 s; the lifted problem had taken 54 s
+for the 138 of them one pencil cannot resolve.
 
 :func:`multipliers_lifted` is the earlier method, kept as a cross-check: consecutive
 transfer matrices grouped while their product stays well conditioned, and the *lifted*
@@ -231,13 +233,18 @@ def multipliers(P, cond_max=1e6):
     return multipliers_lifted(P, cond_max)
 
 
-#: Largest modulus of an eigenvalue of a (cyclic) pencil taken as resolved: its ``beta`` is then
-#: above 1e-6 of ``alpha``, so rounding costs it at most ~1e-10 relative.
+#: Largest modulus of a multiplier taken from the single pencil: its ``beta`` is then above 1e-6
+#: of ``alpha``, so rounding costs it at most ~1e-10 relative.
 ROOT_MAX = 1e6
+#: Largest modulus of a root taken from the cyclic pencil of K groups. The K-th power multiplies
+#: the root's rounding by K: at 1e3 the largest multipliers of the aircraft's homoclinic-snake
+#: orbits (up to 6e36) agree with the lifted eigenproblem to a median 7e-12 (1e-10 at 1e4, 3e-9 at
+#: 1e6; measured on 299 orbits).
+CYCLIC_ROOT_MAX = 1e3
 
 
-def _resolved(lam):
-    return lam is not None and bool(np.isfinite(lam).all()) and float(np.abs(lam).max()) <= ROOT_MAX
+def _resolved(lam, bound=ROOT_MAX):
+    return lam is not None and bool(np.isfinite(lam).all()) and float(np.abs(lam).max()) <= bound
 
 
 def _group_edges(P, K):
@@ -256,7 +263,7 @@ def _group_edges(P, K):
 
 def _cyclic_pencil_multipliers(P, K):
     """Multipliers from the cyclic pencil of ``K`` group pencils (module docstring), or None if
-    its roots are not resolved (:data:`ROOT_MAX`)."""
+    its roots are not resolved (:data:`CYCLIC_ROOT_MAX`)."""
     n = P.shape[1]
     k = krn.get()
     edges = _group_edges(P, K)
@@ -272,7 +279,7 @@ def _cyclic_pencil_multipliers(P, K):
         AA[g * n:(g + 1) * n, g * n:(g + 1) * n] = A
         BB[g * n:(g + 1) * n, h:h + n] = -B
     lam = _pencil_eigvals(AA, BB)
-    if not _resolved(lam):
+    if not _resolved(lam, CYCLIC_ROOT_MAX):
         return None
     lam = np.asarray(lam, dtype=complex)
     mu = k.cluster_roots(lam, G, n) if k is not None else _cluster_roots(lam, G, n)
