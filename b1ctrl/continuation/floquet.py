@@ -24,7 +24,7 @@ the K-th roots of the multipliers, so ``K`` is doubled until the largest root is
 :data:`CYCLIC_ROOT_MAX` (the periodic-pencil idea of Bojanczyk, Golub & Van Dooren 1992 with a
 dense QZ; a periodic QZ would not need the roots). On the 299 orbits of the C2 + SCAS-C0
 closed loop with multipliers above 1e6 (up to 6e36) this gives the lifted problem's unstable
-counts and its largest multiplier to a median 7e-12, in 2.8 s; the lifted problem had taken 54 s
+counts and its largest multiplier to a median 2.5e-11, in 1.7 s; the lifted problem had taken 54 s
 for the 138 of them one pencil cannot resolve.
 
 :func:`multipliers_lifted` is the earlier method, kept as a cross-check: consecutive
@@ -39,6 +39,8 @@ to 2e-10 relative on the 383 orbits of the SCAS-C0 study (multipliers of modulus
 the lifted problem costs ``(nG)^3`` (23 ms at n = 12, G = 20), the pencil 0.1 ms.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import scipy.linalg as sla
@@ -224,13 +226,25 @@ def multipliers(P, cond_max=1e6):
         mu = _pencil_eigvals(A, -B) if np.isfinite(A).all() and np.isfinite(B).all() else None
         if _resolved(mu):
             return mu[np.argsort(-np.abs(mu), kind="stable")]
-        K = 2
+        # as many groups as the largest multiplier needs (one pencil still resolves up to ~1e15;
+        # a cyclic attempt that falls short tells by how much), doubled where nothing is known
+        K = _groups_for(mu, 1, 2)
         while K <= Pb.shape[0]:
-            mu = _cyclic_pencil_multipliers(Pb, K)
+            mu, lam_max = _cyclic_pencil_multipliers(Pb, K)
             if mu is not None:
                 return mu[np.argsort(-np.abs(mu), kind="stable")]
-            K *= 2
+            K = _groups_for(lam_max, K, 2 * K)
     return multipliers_lifted(P, cond_max)
+
+
+def _groups_for(lam, K, fallback):
+    """Number of groups that brings the largest of ``lam`` (roots of K groups) below
+    :data:`CYCLIC_ROOT_MAX`, with 10 % to spare; ``fallback`` when ``lam`` is unknown."""
+    big = float(np.abs(lam).max()) if lam is not None and np.size(lam) else math.nan
+    if not (math.isfinite(big) and big > 1.0):
+        return fallback
+    need = math.ceil(1.1 * K * math.log(big) / math.log(CYCLIC_ROOT_MAX))
+    return max(K + 1, need)
 
 
 #: Largest modulus of a multiplier taken from the single pencil: its ``beta`` is then above 1e-6
@@ -238,8 +252,8 @@ def multipliers(P, cond_max=1e6):
 ROOT_MAX = 1e6
 #: Largest modulus of a root taken from the cyclic pencil of K groups. The K-th power multiplies
 #: the root's rounding by K: at 1e3 the largest multipliers of the aircraft's homoclinic-snake
-#: orbits (up to 6e36) agree with the lifted eigenproblem to a median 7e-12 (1e-10 at 1e4, 3e-9 at
-#: 1e6; measured on 299 orbits).
+#: orbits (up to 6e36) agree with the lifted eigenproblem to a median 2.5e-11 (K from the size of
+#: the roots: 1e-10 at 1e4, 3e-9 at 1e6 with K doubled; measured on 299 orbits).
 CYCLIC_ROOT_MAX = 1e3
 
 
@@ -263,7 +277,8 @@ def _group_edges(P, K):
 
 def _cyclic_pencil_multipliers(P, K):
     """Multipliers from the cyclic pencil of ``K`` group pencils (module docstring), or None if
-    its roots are not resolved (:data:`CYCLIC_ROOT_MAX`)."""
+    its roots are not resolved (:data:`CYCLIC_ROOT_MAX`) -> ``(mu, None)`` or ``(None, roots)``
+    (``roots`` None where a group's pencil is not finite)."""
     n = P.shape[1]
     k = krn.get()
     edges = _group_edges(P, K)
@@ -274,16 +289,16 @@ def _cyclic_pencil_multipliers(P, K):
         part = np.ascontiguousarray(P[edges[g]:edges[g + 1]])
         A, B = k.floquet_pencil(part) if k is not None else _pencil(part)
         if not (np.isfinite(A).all() and np.isfinite(B).all()):
-            return None
+            return None, None
         h = ((g + 1) % G) * n
         AA[g * n:(g + 1) * n, g * n:(g + 1) * n] = A
         BB[g * n:(g + 1) * n, h:h + n] = -B
     lam = _pencil_eigvals(AA, BB)
     if not _resolved(lam, CYCLIC_ROOT_MAX):
-        return None
+        return None, lam
     lam = np.asarray(lam, dtype=complex)
     mu = k.cluster_roots(lam, G, n) if k is not None else _cluster_roots(lam, G, n)
-    return np.asarray(mu, dtype=complex)
+    return np.asarray(mu, dtype=complex), None
 
 
 _GGEV_LWORK = {}    # LAPACK's optimal workspace of dggev per matrix order
