@@ -675,9 +675,9 @@ class Driver:
     def _trial(self, A, s, trials):
         """The branch point at arclength ``s`` from ``A``: Newton from the tangent predictor of
         the nearest of ``trials`` (``(s_i, point)``, ``None`` for ``A``; the trial points of a
-        location close in on each other), else from ``A``'s. Only where the zero is a regular point (``c.warm``): at
-        a branch point the Newton matrix is singular, and an iterate started next to it jumps
-        off."""
+        location close in on each other), else from ``A``'s. ``trials`` is empty unless the zero
+        is a regular point (``c.warm``): at a branch point the Newton matrix is singular, and an
+        iterate started next to it jumps off."""
         Z = None
         if len(trials):
             si, Zi = min(trials, key=lambda tr: abs(tr[0] - s))
