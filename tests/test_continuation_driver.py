@@ -336,3 +336,27 @@ def test_location_gives_up_on_a_jump_at_the_step_start():
     psi = lambda Z: 0.5 + 0.1 * Z.z[1]          # positive on the whole step
     Z, val, s = drv.locate(A, B, Crossing("LPC", psi, -1.0, psi(B), warm=True, stall=True))
     assert calls["n"] <= 8 and val > 0.4
+
+
+def test_location_retries_a_failed_trial_at_the_midpoint():
+    """A trial point whose Newton fails (here: the residual raises for 0.03 < p < 0.045, where the
+    first secant step lands) is retried at the bracket's midpoint, and the zero is still found."""
+    from b1ctrl.continuation.driver import Crossing, DenseProblem, Driver
+
+    failed = []
+
+    def res(z):
+        if 0.03 < z[1] < 0.045:
+            failed.append(z[1])
+            raise FloatingPointError("overflow in the model")
+        return np.array([z[0] - 2.0 * z[1]])
+
+    pb = DenseProblem(res, lambda z: np.array([[1.0, -2.0]]), np.ones(2))
+    drv = Driver(pb, ContinuationOptions.build())
+    t = np.array([2.0, 1.0]) / np.sqrt(5.0)
+    A, _ = drv.finish(np.array([0.0, 0.0]), None, t)
+    B, _ = drv.finish(np.array([2.0, 1.0]), None, t)
+    psi = lambda Z: float(Z.z[1] - 0.3) * (1.0 + 10.0 * Z.z[1] ** 2)
+    # the secant between psi(A) = -0.3 and psi(B) = 7.7 lands at p = 0.0375
+    Z, val, s = drv.locate(A, B, Crossing("X", psi, psi(A), psi(B), warm=True))
+    assert failed and abs(Z.z[1] - 0.3) < 1e-9
