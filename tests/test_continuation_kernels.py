@@ -328,3 +328,22 @@ def test_multipliers_beyond_one_pencil_from_the_cyclic_pencil(monkeypatch):
     assert abs(mu[1] - exact[1]) <= 1e-9
     assert np.all(np.abs(mu[2:]) < 1e-12)
     assert int((np.abs(mu) > 1.0 + 1e-6).sum()) == 1
+
+
+def test_multipliers_when_the_growth_sits_in_one_interval():
+    """All the growth (1e40) in one transfer matrix: the cuts of equal growth coincide, so more
+    groups cannot help; at most three cyclic attempts are made before the lifted problem answers,
+    with the largest multiplier right."""
+    rng = np.random.default_rng(3)
+    R = rng.standard_normal((3, 3)) + 3 * np.eye(3)
+    P = np.array([np.eye(3)] * 30)
+    P[7] = R @ np.diag([1e40, -1.0, 1e-40]) @ np.linalg.inv(R)
+    calls = []
+    cyclic = flq._cyclic_pencil_multipliers
+    try:
+        flq._cyclic_pencil_multipliers = lambda *a: calls.append(a[1]) or cyclic(*a)
+        mu = flq.multipliers(P)
+    finally:
+        flq._cyclic_pencil_multipliers = cyclic
+    assert len(calls) <= 3
+    assert abs(mu[0] - 1e40) <= 1e-6 * 1e40

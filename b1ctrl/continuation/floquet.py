@@ -20,8 +20,8 @@ One pencil resolves multipliers up to about ``1/eps``: beyond, ``beta`` is at ro
 homoclinic orbit multipliers reach 1e36. There the chain is cut into ``K`` groups, each reduced
 to its own pencil ``A_g x_g + B_g x_{g+1} = 0``, and the *cyclic pencil*
 ``A_g y_g = lambda (-B_g) y_{g+1}`` (``y_K = y_0``) of order ``nK`` is solved: its eigenvalues are
-the K-th roots of the multipliers, so ``K`` is doubled until the largest root is below
-:data:`CYCLIC_ROOT_MAX` (the periodic-pencil idea of Bojanczyk, Golub & Van Dooren 1992 with a
+the K-th roots of the multipliers, so ``K`` is chosen (from the size of the roots of the previous
+attempt) such that the largest root is below :data:`CYCLIC_ROOT_MAX` (the periodic-pencil idea of Bojanczyk, Golub & Van Dooren 1992 with a
 dense QZ; a periodic QZ would not need the roots). On the 299 orbits of the C2 + SCAS-C0
 closed loop with multipliers above 1e6 (up to 6e36) this gives the lifted problem's unstable
 counts and its largest multiplier to a median 2.5e-11, in 1.7 s; the lifted problem had taken 54 s
@@ -228,12 +228,14 @@ def multipliers(P, cond_max=1e6):
             return mu[np.argsort(-np.abs(mu), kind="stable")]
         # as many groups as the largest multiplier needs (one pencil still resolves up to ~1e15;
         # a cyclic attempt that falls short tells by how much), doubled where nothing is known
-        K = _groups_for(mu, 1, 2)
+        K, G_last = _groups_for(mu, 1, 2), 1
         while K <= Pb.shape[0]:
-            mu, lam_max = _cyclic_pencil_multipliers(Pb, K)
+            mu, roots, G = _cyclic_pencil_multipliers(Pb, K)
             if mu is not None:
                 return mu[np.argsort(-np.abs(mu), kind="stable")]
-            K = _groups_for(lam_max, K, 2 * K)
+            if G <= G_last:
+                break   # the growth sits in too few intervals to be cut further: lifted problem
+            K, G_last = _groups_for(roots, G, 2 * G), G
     return multipliers_lifted(P, cond_max)
 
 
@@ -276,9 +278,10 @@ def _group_edges(P, K):
 
 
 def _cyclic_pencil_multipliers(P, K):
-    """Multipliers from the cyclic pencil of ``K`` group pencils (module docstring), or None if
-    its roots are not resolved (:data:`CYCLIC_ROOT_MAX`) -> ``(mu, None)`` or ``(None, roots)``
-    (``roots`` None where a group's pencil is not finite)."""
+    """Multipliers from the cyclic pencil of about ``K`` group pencils (module docstring) ->
+    ``(mu, None, G)``, or ``(None, roots, G)`` where its roots are not resolved
+    (:data:`CYCLIC_ROOT_MAX`; ``roots`` None where a group's pencil is not finite); ``G`` the
+    number of groups (fewer than ``K`` where the cuts of equal growth coincide)."""
     n = P.shape[1]
     k = krn.get()
     edges = _group_edges(P, K)
@@ -289,16 +292,16 @@ def _cyclic_pencil_multipliers(P, K):
         part = np.ascontiguousarray(P[edges[g]:edges[g + 1]])
         A, B = k.floquet_pencil(part) if k is not None else _pencil(part)
         if not (np.isfinite(A).all() and np.isfinite(B).all()):
-            return None, None
+            return None, None, G
         h = ((g + 1) % G) * n
         AA[g * n:(g + 1) * n, g * n:(g + 1) * n] = A
         BB[g * n:(g + 1) * n, h:h + n] = -B
     lam = _pencil_eigvals(AA, BB)
     if not _resolved(lam, CYCLIC_ROOT_MAX):
-        return None, lam
+        return None, lam, G
     lam = np.asarray(lam, dtype=complex)
     mu = k.cluster_roots(lam, G, n) if k is not None else _cluster_roots(lam, G, n)
-    return np.asarray(mu, dtype=complex), None
+    return np.asarray(mu, dtype=complex), None, G
 
 
 _GGEV_LWORK = {}    # LAPACK's optimal workspace of dggev per matrix order
