@@ -292,11 +292,12 @@ def test_abc_families_with_default_options():
 
 
 # ------------------------------------------------------------------------------ location
-def _line_driver():
-    """A straight branch ``x = 2 p`` (z = (x, p)) and a driver that counts its corrections."""
+def _line_driver(res=None):
+    """A straight branch ``x = 2 p`` (z = (x, p)) and a driver that counts its corrections;
+    ``res`` replaces the residual (the same curve, e.g. one that fails somewhere)."""
     from b1ctrl.continuation.driver import DenseProblem, Driver
 
-    pb = DenseProblem(lambda z: np.array([z[0] - 2.0 * z[1]]),
+    pb = DenseProblem(res or (lambda z: np.array([z[0] - 2.0 * z[1]])),
                       lambda z: np.array([[1.0, -2.0]]), np.ones(2))
     drv = Driver(pb, ContinuationOptions.build())
     calls = {"n": 0}
@@ -341,7 +342,7 @@ def test_location_gives_up_on_a_jump_at_the_step_start():
 def test_location_retries_a_failed_trial_at_the_midpoint():
     """A trial point whose Newton fails (here: the residual raises for 0.03 < p < 0.045, where the
     first secant step lands) is retried at the bracket's midpoint, and the zero is still found."""
-    from b1ctrl.continuation.driver import Crossing, DenseProblem, Driver
+    from b1ctrl.continuation.driver import Crossing
 
     failed = []
 
@@ -351,11 +352,7 @@ def test_location_retries_a_failed_trial_at_the_midpoint():
             raise FloatingPointError("overflow in the model")
         return np.array([z[0] - 2.0 * z[1]])
 
-    pb = DenseProblem(res, lambda z: np.array([[1.0, -2.0]]), np.ones(2))
-    drv = Driver(pb, ContinuationOptions.build())
-    t = np.array([2.0, 1.0]) / np.sqrt(5.0)
-    A, _ = drv.finish(np.array([0.0, 0.0]), None, t)
-    B, _ = drv.finish(np.array([2.0, 1.0]), None, t)
+    drv, A, B, _ = _line_driver(res)
     psi = lambda Z: float(Z.z[1] - 0.3) * (1.0 + 10.0 * Z.z[1] ** 2)
     # the secant between psi(A) = -0.3 and psi(B) = 7.7 lands at p = 0.0375
     Z, val, s = drv.locate(A, B, Crossing("X", psi, psi(A), psi(B), warm=True))

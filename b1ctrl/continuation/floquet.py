@@ -221,9 +221,8 @@ def multipliers(P, cond_max=1e6):
     # dominating the eliminations
     Pb = np.ascontiguousarray(_balanced(P), dtype=float)
     if np.isfinite(Pb).all():
-        k = krn.get()
-        A, B = k.floquet_pencil(Pb) if k is not None else _pencil(Pb)
-        mu = _pencil_eigvals(A, -B) if np.isfinite(A).all() and np.isfinite(B).all() else None
+        AB = _chain_pencil(Pb)
+        mu = None if AB is None else _pencil_eigvals(AB[0], -AB[1])
         if _resolved(mu):
             return mu[np.argsort(-np.abs(mu), kind="stable")]
         # as many groups as the largest multiplier needs (one pencil still resolves up to ~1e15;
@@ -237,6 +236,13 @@ def multipliers(P, cond_max=1e6):
                 break   # the growth sits in too few intervals to be cut further: lifted problem
             K, G_last = _groups_for(roots, G, 2 * G), G
     return multipliers_lifted(P, cond_max)
+
+
+def _chain_pencil(P):
+    """``(A, B)`` of :func:`_pencil` (compiled where numba is on), or None if not finite."""
+    k = krn.get()
+    A, B = k.floquet_pencil(P) if k is not None else _pencil(P)
+    return (A, B) if np.isfinite(A).all() and np.isfinite(B).all() else None
 
 
 def _groups_for(lam, K, fallback):
@@ -289,10 +295,10 @@ def _cyclic_pencil_multipliers(P, K):
     AA = np.zeros((G * n, G * n))
     BB = np.zeros((G * n, G * n))
     for g in range(G):
-        part = np.ascontiguousarray(P[edges[g]:edges[g + 1]])
-        A, B = k.floquet_pencil(part) if k is not None else _pencil(part)
-        if not (np.isfinite(A).all() and np.isfinite(B).all()):
+        AB = _chain_pencil(np.ascontiguousarray(P[edges[g]:edges[g + 1]]))
+        if AB is None:
             return None, None, G
+        A, B = AB
         h = ((g + 1) % G) * n
         AA[g * n:(g + 1) * n, g * n:(g + 1) * n] = A
         BB[g * n:(g + 1) * n, h:h + n] = -B
