@@ -21,7 +21,10 @@ same invocation, and the script prints
   NTST: the discretisation-converged value of every periodic special point, and the distance of
   AUTO's and of b1ctrl's demo-NTST values to it. Where the two codes differ by more than their
   location tolerances, this says which discretisation is closer (on ``tor``'s snake beyond
-  T = 35 both NTST-25 meshes are off by 1e-4);
+  T = 35 both NTST-25 meshes are off by 1e-4). Where AUTO runs, AUTO's periodic branches are
+  recomputed too, on the same finer mesh at the tight tolerances (untimed), and the two codes'
+  converged values are compared (column "converged: AUTO vs b1ctrl"): the comparison free of
+  both codes' demo-NTST discretisation errors;
 * for every periodic special point that b1ctrl reports and AUTO does not, an independent check
   (untimed): the monodromy matrix integrated over one period from b1ctrl's orbit (scipy DOP853,
   rtol 1e-12; :func:`ivp_check`), its closure error and the distance of the multiplier the
@@ -544,6 +547,7 @@ with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.St
     import auto
 TYPES = %(types)r
 EXTRA = %(extra)r
+NTST_F = %(ntst_f)r
 REPEAT = int(sys.argv[2])
 
 def one_pass(record):
@@ -553,6 +557,10 @@ def one_pass(record):
         buf = io.StringIO()
         t0 = time.perf_counter()
         kw = {**kw, **EXTRA}
+        if NTST_F > 1 and kind == "po":
+            # the constants this run would use (its c-file or the solution it starts from)
+            with contextlib.redirect_stdout(io.StringIO()):
+                kw["NTST"] = NTST_F * int(auto.load(*args, **kw).c["NTST"])
         with contextlib.redirect_stdout(buf):
             r = auto.run(*args, **kw)
         wall = time.perf_counter() - t0
@@ -655,7 +663,7 @@ def find_demos(demos_dir, auto_dir):
 AUTO_TIGHT = {"EPSL": 1e-9, "EPSU": 1e-9, "EPSS": 1e-7, "ITNW": 12, "NWTN": 6}
 
 
-def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None):
+def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None, ntst_factor=1):
     d = DEMOS[name]
     with tempfile.TemporaryDirectory(prefix=f"auto_{name}_") as tmp:
         for rel in d["files"]:
@@ -663,7 +671,8 @@ def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None):
                 fh.write(demos_dir.read(rel))
         drv = os.path.join(tmp, "_driver.py")
         with open(drv, "w") as fh:
-            fh.write(_DRIVER % {"types": _TYPES, "code": d["auto"], "extra": dict(extra or {})})
+            fh.write(_DRIVER % {"types": _TYPES, "code": d["auto"], "extra": dict(extra or {}),
+                                "ntst_f": int(ntst_factor)})
         env = dict(os.environ, AUTO_DIR=auto_dir, OMP_NUM_THREADS="1")
         env.pop("PYTHONPATH", None)
         p = subprocess.run([python, drv, os.path.join(auto_dir, "python"), str(repeat)],
@@ -764,8 +773,9 @@ def main(argv=None):
                     help="b1ctrl refines the mesh beyond AUTO's NTST (its default) instead of "
                          "keeping NTST fixed as AUTO does")
     ap.add_argument("--converged", type=int, default=0, metavar="F",
-                    help="also run b1ctrl's periodic branches (untimed) on F times AUTO's NTST: "
-                         "the discretisation-converged reference of the periodic special points")
+                    help="also run b1ctrl's periodic branches, and AUTO's at the tight tolerances, "
+                         "(untimed) on F times AUTO's NTST: the discretisation-converged reference "
+                         "of the periodic special points")
     ap.add_argument("--json", metavar="FILE", help="write the results as JSON")
     ap.add_argument("--markdown", metavar="FILE", help="write the tables as Markdown")
     a = ap.parse_args(argv)
@@ -810,7 +820,7 @@ def main(argv=None):
             for xt, yt in match(au_t["rows"] if au_t else [], b1_rows):
                 if xt is not None and yt is not None:
                     tight[id(yt)] = (xt[3], xt[4])
-        conv = {}
+        conv, conv_auto = {}, {}
         if a.converged > 1:
             # the same branches on a finer mesh, untimed: which demo-NTST value is closer
             _NTST_FACTOR[0] = a.converged
@@ -821,6 +831,20 @@ def main(argv=None):
             for yb, zc in match(b1_rows, c_rows):
                 if yb is not None and zc is not None and yb[0] == "po" and yb[2] != "end":
                     conv[id(yb)] = (zc[3], zc[4])
+                    conv_auto[id(zc)] = yb
+            if with_auto:
+                # AUTO on the same finer mesh at the tight tolerances (untimed): the two codes'
+                # converged values side by side, free of both NTST-25 discretisation errors
+                au_c, _ = run_auto(name, auto_dir, demos_dir, 0, a.python,
+                                   extra={**AUTO_TIGHT, **DEMOS[name]["tight"]},
+                                   ntst_factor=a.converged)
+                by_c = {}
+                for xc, zc in match(au_c["rows"] if au_c else [], c_rows):
+                    if xc is not None and zc is not None and id(zc) in conv_auto:
+                        by_c[id(conv_auto[id(zc)])] = (xc[3], xc[4])
+                conv_auto = by_c
+            else:
+                conv_auto = {}
         t_auto = au["fortran"] if au else None
         t_wall = au["wall"] if au else None
         ratio = t_b1 / t_auto if (t_b1 is not None and t_auto) else None
@@ -849,11 +873,15 @@ def main(argv=None):
                          f"{fmt(qa)} {fmt(qb)} {fmtr(rq)}")
             pt, qt = tight.get(id(y), (None, None)) if y is not None else (None, None)
             pc, qc = conv.get(id(y), (None, None)) if y is not None else (None, None)
+            pac, qac = conv_auto.get(id(y), (None, None)) if y is not None else (None, None)
             if pc is not None:
                 lines.append(f"   {'':24s} {'':4s} converged ({a.converged} NTST): p {fmt(pc).strip()}, "
                              f"T {fmt(qc).strip()}; rel. diff AUTO "
                              f"{fmtr(_rel2(pa, qa, pc, qc)).strip()}, b1ctrl "
-                             f"{fmtr(_rel2(pb, qb, pc, qc)).strip()}")
+                             f"{fmtr(_rel2(pb, qb, pc, qc)).strip()}"
+                             + (f"; AUTO on {a.converged} NTST: p {fmt(pac).strip()}, T "
+                                f"{fmt(qac).strip()}, rel. diff {fmtr(_rel2(pac, qac, pc, qc)).strip()}"
+                                if pac is not None else ""))
             check = None
             if x is None and y is not None and tuple(y[:5]) in _ORBITS:
                 # a point AUTO does not report: the integrated monodromy decides
@@ -869,6 +897,8 @@ def main(argv=None):
                                  "p_converged": pc, "q_converged": qc,
                                  "rel_auto_converged": _rel2(pa, qa, pc, qc),
                                  "rel_b1ctrl_converged": _rel2(pb, qb, pc, qc),
+                                 "p_auto_converged": pac, "q_auto_converged": qac,
+                                 "rel_converged": _rel2(pac, qac, pc, qc),
                                  "ivp_check": check})
         ends = [f"{r[0]} {r[1]}".strip() + ": " + r[5] for r in b1_rows if r[2] == "end"]
         if ends:
@@ -901,8 +931,9 @@ def markdown(md):
     out = [("| demo | AUTO (s) | AUTO wall (s) | b1ctrl (s) | b1ctrl/AUTO | tight AUTO (s, points) "
             "| b1ctrl/tight AUTO | points AUTO / b1ctrl "
            "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO "
-            "| periodic, to converged: AUTO / b1ctrl | b1ctrl only: IVP check |"),
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| periodic, to converged: AUTO / b1ctrl | converged: AUTO vs b1ctrl "
+            "| b1ctrl only: IVP check |"),
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt, nt in md:
         sp = [r for r in rows if r["type"] != "end"]
         both = [r for r in sp if r["p_auto"] is not None and r["p_b1ctrl"] is not None]
@@ -915,6 +946,8 @@ def markdown(md):
         conv = (f"{e(max(r['rel_auto_converged'] for r in bc))} / "
                 f"{e(max(r['rel_b1ctrl_converged'] for r in bc))} ({len(bc)} points)"
                 if bc else "-")
+        ba = [r for r in both if r.get("rel_converged") is not None]
+        conv_ab = f"{e(max(r['rel_converged'] for r in ba))} ({len(ba)} points)" if ba else "-"
         checked = [r["ivp_check"] for r in sp if r.get("ivp_check")]
         # the distance is a check only where the integrated orbit closes (IVP_CLOSURE)
         chk = [c["distance"] for c in checked if c["closure"] <= IVP_CLOSURE]
@@ -923,7 +956,7 @@ def markdown(md):
                    f"{'-' if ratio is None else f'{ratio:.1f}'} | {g(tt, 3)}, {nt} | "
                    f"{'-' if rt is None else f'{rt:.1f}'} | {n_au} / {n_b1} | "
                    f"{len(both)} of {na} AUTO "
-                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | {conv} | "
+                   f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | {conv} | {conv_ab} | "
                    + (f"{only}: {len(chk)} with closure <= {IVP_CLOSURE:g}, multiplier within "
                       f"{e(max(chk))} |" if chk else f"{only}: none checked |"))
     out.append("")
@@ -935,8 +968,8 @@ def markdown(md):
             out.append(f"b1ctrl failed: {bm}  ")
         out += ["| branch | type | p AUTO | p b1ctrl | rel | U(1) or T, AUTO | b1ctrl | rel "
                 "| p, U(1) or T, tight AUTO | rel | p, T converged | rel AUTO | rel b1ctrl "
-                "| IVP check (b1ctrl only) |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                "| p, T converged, AUTO | rel | IVP check (b1ctrl only) |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             tq = r.get("q_auto_tight")
             tr = max(r.get("rel_p_tight") or 0, r.get("rel_q_tight") or 0) if tq is not None else None
@@ -946,6 +979,8 @@ def markdown(md):
                        f"{g(r.get('p_auto_tight'))}, {g(tq)} | {e(tr)} | "
                        f"{g(r.get('p_converged'))}, {g(r.get('q_converged'))} | "
                        f"{e(r.get('rel_auto_converged'))} | {e(r.get('rel_b1ctrl_converged'))} | "
+                       f"{g(r.get('p_auto_converged'))}, {g(r.get('q_auto_converged'))} | "
+                       f"{e(r.get('rel_converged'))} | "
                        + (f"closure {e(r['ivp_check']['closure'])}, multiplier "
                           f"{e(r['ivp_check']['distance'])} |" if r.get("ivp_check") else "- |"))
         if ends:
