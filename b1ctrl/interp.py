@@ -17,6 +17,30 @@ import numpy as np
 
 __all__ = ["PiecewisePolynomial"]
 
+#: Arrays of at least this many points are evaluated by the compiled kernel (numba, when
+#: installed and not switched off by ``B1CTRL_NUMBA=0``): numpy's gather of one coefficient row
+#: per point and column is the cost of the array path on the collocation meshes (e.g. 960
+#: points x 10 columns: 375 us in numpy); below this size the call overheads are comparable.
+_COMPILED_MIN_POINTS = 8
+
+_KERNEL = []
+
+
+def _kernel():
+    """:func:`b1ctrl._interp_nb.horner_columns`, or None without numba (imported once)."""
+    if not _KERNEL:
+        import importlib.util
+        import os
+
+        use = (os.environ.get("B1CTRL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
+               and importlib.util.find_spec("numba") is not None)
+        if use:
+            from b1ctrl._interp_nb import horner_columns
+            _KERNEL.append(horner_columns)
+        else:
+            _KERNEL.append(None)
+    return _KERNEL[0]
+
 
 class PiecewisePolynomial:
     """Piecewise polynomial in the power basis, evaluated fast for scalars and 1-D arrays.
@@ -77,6 +101,13 @@ class PiecewisePolynomial:
         return (self._dcT[i] @ [dx ** j for j in self._dpow]).reshape(self.trailing)
 
     def _array(self, a, c):
+        if a.size >= _COMPILED_MIN_POINTS:
+            k = _kernel()
+            if k is not None:
+                return k(self._xi, self.x, c, a).reshape(a.shape + self.trailing)
+        return self._array_numpy(a, c)
+
+    def _array_numpy(self, a, c):
         i = np.searchsorted(self._xi, a, side="right")
         dx = (a - self.x[i])[:, None]
         cc = c[:, i]

@@ -31,6 +31,22 @@ def test_piecewise_polynomial_equals_scipy(kind):
         pp(0.0, 2)
 
 
+def test_piecewise_polynomial_compiled_path_equals_numpy_path():
+    pytest.importorskip("numba")
+    from b1ctrl import interp
+
+    rng = np.random.default_rng(5)
+    x = np.sort(rng.uniform(-10, 30, 61))
+    pp = PiecewisePolynomial(CubicSpline(x, rng.normal(size=(61, 10)), axis=0))
+    # inside, outside on both sides, on breakpoints and NaN: the same piece and the same
+    # arithmetic, so the same bits
+    pts = np.concatenate([rng.uniform(-15, 35, 200), x, [np.nan]])
+    assert pts.size >= interp._COMPILED_MIN_POINTS and interp._kernel() is not None
+    for nu in (0, 1):
+        c = pp._c if nu == 0 else pp._dc
+        np.testing.assert_array_equal(pp(pts, nu), pp._array_numpy(pts, c).reshape(pts.shape + (10,)))
+
+
 @pytest.mark.parametrize("config", ["C0", "C2"])
 def test_aircraft_point_rhs_equals_columns(config):
     ac = b1ctrl.aircraft(config)
