@@ -401,49 +401,38 @@ class Aircraft:
         self._check_alpha(a)
         v, dv = self.table(a)
         d, dcv = U[0], U[1]
-        ch = self.chat
+        ch, kz, km = self.chat, self.kz, self.km
         dCZ_da = dv[:, 0] + dv[:, 1] * a + v[:, 1] + dv[:, 2] * d + dv[:, 3] * dcv + ch * dv[:, 4] * q
         dCM_da = dv[:, 5] + dv[:, 6] * a + v[:, 6] + dv[:, 7] * d + dv[:, 8] * dcv + ch * dv[:, 9] * q
-        n = self.n
-        A = np.zeros((k, n, n))
-        B = np.zeros((k, n, 2))
-        # alpha_dot row
-        A[:, 0, 0] = self.kz * dCZ_da
-        A[:, 0, 1] = 1.0 + self.kz * ch * v[:, 4]
-        B[:, 0, 0] = self.kz * v[:, 2]
-        B[:, 0, 1] = self.kz * v[:, 3]
-        # q_dot row
-        A[:, 1, 0] = self.km * dCM_da
-        A[:, 1, 1] = self.km * ch * v[:, 9]
-        B[:, 1, 0] = self.km * v[:, 7]
-        B[:, 1, 1] = self.km * v[:, 8]
+        # the constant entries from jacobian_point's templates, then the alpha-dependent ones and
+        # the frequencies (which stiffness studies change in place) as there
+        A0, B0 = getattr(self, "_jt", None) or self._jacobian_templates()
+        A = np.empty((k,) + A0.shape)
+        A[:] = A0
+        B = np.empty((k,) + B0.shape)
+        B[:] = B0
+        A[:, 0, 0] = kz * dCZ_da
+        A[:, 0, 1] = 1.0 + kz * ch * v[:, 4]
+        A[:, 1, 0] = km * dCM_da
+        A[:, 1, 1] = km * ch * v[:, 9]
+        B[:, 0, 0] = kz * v[:, 2]
+        B[:, 0, 1] = kz * v[:, 3]
+        B[:, 1, 0] = km * v[:, 7]
+        B[:, 1, 1] = km * v[:, 8]
         if self.flexible:
-            nm = self.n_modes
-            ie = slice(2, 2 + nm)
-            ied = slice(2 + nm, 2 + 2 * nm)
-            A[:, 0, ie] = self.kz * self.Z_eta
-            A[:, 0, ied] = self.kz * ch * self.Z_etad
-            A[:, 1, ie] = self.km * self.M_eta
-            A[:, 1, ied] = self.km * ch * self.M_etad
-            A[:, ie, ied] = np.eye(nm)
-            dadot_dx = A[:, 0, :]  # (k, n)
-            dadot_du = B[:, 0, :]
-            s = self.s_eta[:, None]
-            # d Ceta / dx: direct terms plus alpha_dot coupling
-            dC = np.zeros((k, nm, n))
-            dC[:, :, 0] = self.ga
-            dC[:, :, 1] = ch * self.gq
-            dC[:, :, ie] = self.G_eta
-            dC[:, :, ied] = ch * self.G_etad
-            dC += ch * self.gad[None, :, None] * dadot_dx[:, None, :]
-            A[:, ied, :] = s[None] * dC
-            A[:, ied, ie] += -np.diag(self.omega ** 2)
-            A[:, ied, ied] += -np.diag(2.0 * self.zeta * self.omega)
-            dCu = np.zeros((k, nm, 2))
-            dCu[:, :, 0] = self.gd
-            dCu[:, :, 1] = self.gcv
-            dCu += ch * self.gad[None, :, None] * dadot_du[:, None, :]
-            B[:, ied, :] = s[None] * dCu
+            ied, c = slice(2 + self.n_modes, 2 + 2 * self.n_modes), self._jt_coupling
+            A[:, ied, 0] += c * A[:, 0, 0][:, None]
+            A[:, ied, 1] += c * A[:, 0, 1][:, None]
+            # the two diagonals as strided views of the flattened blocks (fancy indexing costs
+            # more than the rest of the Jacobian)
+            n, nm = self.n, self.n_modes
+            flat = A.reshape(k, n * n)
+            b_ie = (2 + nm) * n + 2
+            b_ied = (2 + nm) * n + 2 + nm
+            flat[:, b_ie:b_ie + (nm - 1) * (n + 1) + 1:n + 1] -= self.omega ** 2
+            flat[:, b_ied:b_ied + (nm - 1) * (n + 1) + 1:n + 1] -= 2.0 * self.zeta * self.omega
+            B[:, ied, 0] += c * B[:, 0, 0][:, None]
+            B[:, ied, 1] += c * B[:, 0, 1][:, None]
         if single:
             return A[0], B[0]
         return A, B
