@@ -16,7 +16,7 @@ PKG = Path(__file__).resolve().parent.parent / "b1ctrl"
 
 #: Layers from the ground up; a module may import only from its own layer or below.
 LAYERS = [
-    {"errors", "fileio", "version", "interp", "runtime", "dop853"},
+    {"errors", "fileio", "version", "interp", "_interp_nb", "runtime", "dop853"},
     {"continuation"},
     {"aircraft"},
     {"linear"},
