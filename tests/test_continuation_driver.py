@@ -357,3 +357,44 @@ def test_location_retries_a_failed_trial_at_the_midpoint():
     # the secant between psi(A) = -0.3 and psi(B) = 7.7 lands at p = 0.0375
     Z, val, s = drv.locate(A, B, Crossing("X", psi, psi(A), psi(B), warm=True))
     assert failed and abs(Z.z[1] - 0.3) < 1e-9
+
+
+def test_location_trials_start_with_the_previous_trials_factorisation():
+    """On a full-Newton problem (``chord`` False, as periodic orbits) a location's trials after
+    the first take chord iterations with the previous trial's factorisation (same border, a
+    nearby point) and one fresh Jacobian at their solution: the same zero (here p = 0.6 on the
+    unit circle, to the location's tolerance) with fewer Jacobians than full Newton in every
+    trial."""
+    from b1ctrl.continuation.driver import Crossing, DenseProblem, Driver
+
+    def run(chord):
+        pb = DenseProblem(lambda z: np.array([z[0] ** 2 + z[1] ** 2 - 1.0]),
+                          lambda z: np.array([[2.0 * z[0], 2.0 * z[1]]]), np.ones(2))
+        pb.chord = False
+        n = {"jac": 0}
+        jac = pb.jacobian
+
+        def counted(z):
+            n["jac"] += 1
+            return jac(z)
+
+        pb.jacobian = counted
+        drv = Driver(pb, ContinuationOptions.build())
+        if not chord:
+            step = drv.step
+            drv.step = lambda A, ds, near=None, F0=None: step(A, ds, near)
+        pts = []
+        for th in (0.3, 1.2):
+            z = np.array([np.cos(th), np.sin(th)])
+            pts.append(drv.finish(z, None, np.array([-np.sin(th), np.cos(th)]))[0])
+        psi = lambda Z: float(Z.z[1] - 0.6)
+        n["jac"] = 0
+        Z, val, _ = drv.locate(pts[0], pts[1], Crossing("X", psi, psi(pts[0]), psi(pts[1]), warm=True))
+        return Z, n["jac"]
+
+    Zc, jc = run(True)
+    Zn, jn = run(False)
+    for Z in (Zc, Zn):
+        assert abs(Z.z[1] - 0.6) < 1e-8 and abs(Z.z[0] - 0.8) < 1e-8
+        assert abs(Z.z[0] ** 2 + Z.z[1] ** 2 - 1.0) < 1e-12     # on the curve
+    assert jc < jn, (jc, jn)

@@ -40,6 +40,9 @@ _STALL_LEVEL = 1e-4
 #: |test value| below this fraction of its end values ends a location: the zero is then within
 #: about 1e-8 of the step in arclength (the test functions are linear in s near their zeros).
 _VALUE_TOL = 1e-8
+#: At most this many chord iterations with a location's previous factorisation before a
+#: trial's Newton takes fresh Jacobians (Driver.correct, F0).
+_CHORD_MAX = 6
 
 
 # =============================================================================== options
@@ -409,6 +412,7 @@ class Driver:
         self.pb = problem
         self.o = options
         self.events = as_events(events)
+        self._last_factor = None   # the factorisation of the last finish (see locate)
 
     # ---------------------------------------------------------------- linear algebra
     def wdot(self, a, b, w=None):
@@ -420,7 +424,7 @@ class Driver:
         return math.sqrt(max(self.wdot(a, a, w), 0.0))
 
     def correct(self, zp, row, target=0.0, t_ref=None, J0=None, max_newton=None,
-                border_is_tangent=False, z0=None):
+                border_is_tangent=False, z0=None, F0=None):
         """Newton on ``[G(z); row.(z - zp) - target] = 0`` from ``zp``.
 
         Parameters
@@ -443,6 +447,13 @@ class Driver:
         z0 : ndarray, optional
             First iterate (default ``zp``): the equations, hence the solution, are those of
             ``zp``; only the start differs.
+        F0 : optional
+            A factorisation of the bordered matrix with this ``row`` at a nearby point (a
+            problem with full Newton, ``pb.chord`` False): chord iterations with it first, at
+            most ``_CHORD_MAX``, while each update falls to at most half the previous one;
+            then full Newton from the last iterate (from the first one if the chord iterates
+            grew). The converged point gets a fresh Jacobian and factorisation at the solution
+            (:meth:`finish`), so its tangent and test functions are those of full Newton.
 
         Returns
         -------
@@ -456,19 +467,36 @@ class Driver:
         fresh = J is None
         last = np.inf
         F = None    # the factorisation of [J; row], kept while J is (chord iterations)
-        for it in range(1, maxit + 1):
+        # chord iterations with a given factorisation (location trials, full-Newton problems);
+        # they do not count against max_newton
+        chord0 = F0 is not None and not pb.chord
+        if chord0:
+            F, z_start, n_chord = F0, z.copy(), 0
+        it = 0
+        while it < maxit:
             try:
-                if J is None or not pb.chord:
-                    G, J = pb.linearize(z)
-                    fresh = True
-                    F = None
-                else:
+                if chord0:
+                    n_chord += 1
                     G = pb.residual(z)
+                else:
+                    it += 1
+                    if J is None or not pb.chord:
+                        G, J = pb.linearize(z)
+                        fresh = True
+                        F = None
+                    else:
+                        G = pb.residual(z)
             except FloatingPointError as exc:
+                if chord0:      # a chord iterate off the orbit's domain: Newton from the start
+                    chord0, F, J, z, last = False, None, None, z_start, np.inf
+                    continue
                 return None, str(exc)
             # array methods rather than np.all/np.max: the same reductions without numpy's
             # dispatch wrappers, which cost more than the reductions on these small arrays
             if not np.isfinite(G).all():
+                if chord0:
+                    chord0, F, J, z, last = False, None, None, z_start, np.inf
+                    continue
                 return None, "Newton did not converge (non-finite residual)"
             if F is None:
                 # a chord iteration keeps J and the row: its factorisation stays valid
@@ -490,10 +518,23 @@ class Driver:
                 bad = pb.check(z)
                 if bad:
                     return None, bad
+                if chord0:
+                    return self.finish(z, None, t_ref if t_ref is not None else row, n_chord)
                 reuse = border_is_tangent and not pb.chord
                 return self.finish(z, None if pb.chord else J,
                                    t_ref if t_ref is not None else row, it,
                                    factor=F if reuse else None)
+            if chord0:
+                if step > 0.5 * last or n_chord >= _CHORD_MAX:
+                    # too slow for the chord: full Newton from here (from the start if the
+                    # iterates grew)
+                    chord0, F, J = False, None, None
+                    if step > last:
+                        z = z_start
+                    last = np.inf
+                else:
+                    last = step
+                continue
             if step > 0.5 * last:
                 if pb.chord:
                     if not fresh:
@@ -536,6 +577,9 @@ class Driver:
             t = -t
         P = Point(z, t, J, iters)
         pb.finish(P, factor)
+        # the bordered matrix at P with the border [w t_ref]: a location's next trial (same
+        # border) starts its chord iterations with it (locate)
+        self._last_factor = factor
         return P, None
 
     def start(self, z, t_guess, J=None):
@@ -554,13 +598,14 @@ class Driver:
         self.pb.describe(P)
         return P
 
-    def step(self, A, ds, near=None):
+    def step(self, A, ds, near=None, F0=None):
         """Pseudo-arclength step of length ``ds`` from ``A`` (a :class:`Point`).
 
         ``near``: an optional ``(Z, s)``, a point already on the branch at arclength ``s`` from
         ``A`` (along ``A``'s tangent): Newton starts from ``Z``'s tangent predictor instead of
         ``A``'s, for the same equations (the location of special points, whose trial points
-        close in on each other)."""
+        close in on each other). ``F0``: a factorisation for chord iterations first
+        (:meth:`correct`)."""
         # A fresh Jacobian at the predictor: quadratic convergence makes the iteration count a
         # reliable step-size signal, and at a branch point A's Jacobian is singular on the
         # hyperplane of the second branch.
@@ -574,7 +619,7 @@ class Driver:
             if dot > 0.5:
                 z0 = Z.z + ((ds - s) / dot) * Z.t
         return self.correct(A.z + ds * A.t, w * A.t, 0.0, t_ref=A.t, border_is_tangent=True,
-                            z0=z0)
+                            z0=z0, F0=F0)
 
     # ---------------------------------------------------------------- location
     def locate(self, A, B, c, first=False):
@@ -608,6 +653,10 @@ class Driver:
         # next to A started from a point further away can land on another sheet of the curve)
         trials = [(0.0, None), (sb, B)]
         best = None
+        # the factorisation at the last trial point (A's border and phase): the next trial's
+        # chord iterations start with it, so a trial costs one factorisation (at its solution,
+        # for the test function) instead of one per Newton iteration; regular zeros only
+        F_last = None
         # stagnation at the noise floor: a test value already 1e-4 of its end values that no
         # longer falls by half per trial; after _STALL such trials the smallest one is the answer
         # (Brent's steps converge superlinearly on a smooth zero, so stagnation is noise; that
@@ -647,12 +696,13 @@ class Driver:
                 d = e = m
             a, fa = b, fb
             s = b + (d if abs(d) > tol1 else math.copysign(tol1, m))
-            Z = self._trial(A, s, trials if c.warm else ())
+            Z = self._trial(A, s, trials if c.warm else (), F_last if c.warm else None)
             if Z is None and best is None:
                 s = b + m           # one retry at the bracket's midpoint before giving up
                 Z = self._trial(A, s, ())
             if Z is None:
                 break
+            F_last = self._last_factor
             fs = c.psi(Z)
             if not np.isfinite(fs):
                 break
@@ -672,19 +722,20 @@ class Driver:
                 break
         return best
 
-    def _trial(self, A, s, trials):
+    def _trial(self, A, s, trials, F0=None):
         """The branch point at arclength ``s`` from ``A``: Newton from the tangent predictor of
         the nearest of ``trials`` (``(s_i, point)``, ``None`` for ``A``; the trial points of a
         location close in on each other), else from ``A``'s. ``trials`` is empty unless the zero
         is a regular point (``c.warm``): at a branch point the Newton matrix is singular, and an
-        iterate started next to it jumps off."""
+        iterate started next to it jumps off. ``F0``: the previous trial's factorisation, for
+        chord iterations first (:meth:`correct`)."""
         Z = None
         if len(trials):
             si, Zi = min(trials, key=lambda tr: abs(tr[0] - s))
             if Zi is not None:
-                Z, _ = self.step(A, s, near=(Zi, si))
+                Z, _ = self.step(A, s, near=(Zi, si), F0=F0)
         if Z is None:
-            Z, _ = self.step(A, s)
+            Z, _ = self.step(A, s, F0=F0)
         return Z
 
     def _bisect(self, A, B, c, sb):
