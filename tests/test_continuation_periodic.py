@@ -239,6 +239,50 @@ def test_branch_point_in_the_same_step_as_a_fold(ds_max):
     assert abs(po.points.amplitude.iloc[i] - np.sqrt(0.51)) < 1e-6
 
 
+def test_chord_corrector_finds_the_same_exact_points_with_fewer_condensations(monkeypatch):
+    """``newton='chord'``: one condensation at the predictor and one at the solution per step
+    instead of one per iterate; the LPC and the BP next to it are the exact ones all the same,
+    and the step control follows full Newton's count (the same number of steps to 10 %)."""
+    from b1ctrl.continuation import condensation as cnd
+    calls = []
+    orig = cnd.condense
+
+    def counting(*a, **kw):
+        calls.append(1)
+        return orig(*a, **kw)
+
+    monkeypatch.setattr(cnd, "condense", counting)
+    eq = cn.equilibria(quintic_w, [0.0, 0.0, 0.0], -0.5, p_min=-1, p_max=1)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    opts = dict(p_min=-1, p_max=0.5, ntst=30, vectorized=True, ds=0.05, ds_max=0.05)
+    runs = {}
+    for newton in ("full", "chord"):
+        calls.clear()
+        po = cn.periodic(quintic_w, eq, hb, newton=newton, **opts)
+        runs[newton] = (po, len(calls))
+    (full, n_full), (chord, n_chord) = runs["full"], runs["chord"]
+    assert list(chord.special.type) == list(full.special.type) == ["LPC", "BP"]
+    lpc, bp = chord.special.iloc[0], chord.special.iloc[1]
+    assert abs(lpc.p + 0.25) < 1e-8 and abs(lpc.period - 2 * np.pi) < 1e-8
+    assert abs(bp.p - (-0.51 + 0.51 ** 2)) < 1e-8 and bp.residual < 1e-10
+    assert abs(len(chord.points) - len(full.points)) <= 0.1 * len(full.points)
+    assert n_chord < 0.85 * n_full      # 162 against 199 (steps of 2-3 iterations here)
+    with pytest.raises(ContinuationError, match="newton must be 'chord' or 'full'"):
+        cn.periodic(quintic_w, eq, hb, newton="quasi", **opts)
+
+
+def test_newton_count_of_the_chord_follows_quadratic_convergence():
+    """The step control's count from the chord's updates: d1 = C d0^2, then d_k+1 = C d_k^2."""
+    from b1ctrl.continuation.driver import _newton_count
+    # d0 = 1e-2, d1 = 1e-4 (C = 1): Newton's next updates 1e-8, 1e-16 -> 4 updates to 1e-10
+    assert _newton_count([1e-2, 1e-4, 1e-6, 1e-8, 1e-10, 1e-12], 1e-10, 12) == 4
+    assert _newton_count([1e-11], 1e-10, 12) == 1
+    assert _newton_count([1e-3, 1e-11], 1e-10, 12) == 2
+    # C = 5: Newton's 5e-2, 1.25e-2, 7.8e-4, 3.1e-6, 4.8e-11 -> 6; at most max_newton
+    assert _newton_count([1e-1, 5e-2, 2.5e-2, 1e-11], 1e-10, 12) == 6
+    assert _newton_count([1e-1, 5e-2, 2.5e-2, 1e-11], 1e-10, 5) == 5
+
+
 def test_detect_selects_the_special_point_types():
     """``detect`` as a list of types: the others are not searched for (AUTO's ILP/ISP)."""
     eq = cn.equilibria(quintic_w, [0.0, 0.0, 0.0], -0.5, p_min=-1, p_max=1)

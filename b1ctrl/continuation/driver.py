@@ -43,6 +43,9 @@ _VALUE_TOL = 1e-8
 #: At most this many chord iterations with a location's previous factorisation before a
 #: trial's Newton takes fresh Jacobians (Driver.correct, F0).
 _CHORD_MAX = 6
+#: At most this many chord updates in a step's corrector (``newton="chord"``) before it gives the
+#: step to full Newton.
+_CHORD_STEP_MAX = 12
 
 
 # =============================================================================== options
@@ -69,6 +72,17 @@ class ContinuationOptions:
         (guards against jumping between branches).
     max_dist : float
         A step is retried smaller when the corrector moved more than ``max_dist * ds``.
+    newton : {'full', 'chord'}
+        Corrector of the steps of problems whose Jacobian comes with the residual (periodic
+        orbits). 'full' (default): a fresh Jacobian at every iterate. 'chord': one Jacobian
+        at the predictor, chord iterations with its factorisation, a fresh Jacobian at the
+        solution (its tangent and test functions); the step size follows the iteration count
+        full Newton would have needed, estimated from the first two updates, and a chord that
+        contracts by less than half per update gives the step to full Newton. About half the
+        Jacobians per step, but the steps end elsewhere, and on branches whose special points
+        lie closer together than a step (a PD next to a fold) that can change what is found
+        (see README). Problems with dense Jacobians (equilibria, two-parameter curves) always
+        reuse theirs while Newton converges fast.
     """
 
     ds: float = 0.01
@@ -80,6 +94,7 @@ class ContinuationOptions:
     direction: object = "both"
     cos_min: float = 0.9
     max_dist: float = 2.0
+    newton: str = "full"
 
     ALIASES = {"newton_maxiter": "max_newton", "directions": "direction"}
 
@@ -121,6 +136,8 @@ class ContinuationOptions:
         if not (isinstance(o.max_points, (int, np.integer)) and o.max_points >= 1):
             raise ContinuationError(f"max_points must be a positive integer, got {o.max_points!r}")
         o.max_newton = int(o.max_newton)
+        if o.newton not in ("chord", "full"):
+            raise ContinuationError(f"newton must be 'chord' or 'full', got {o.newton!r}")
         resolve_direction(o.direction)
         return o
 
@@ -144,6 +161,29 @@ def resolve_direction(direction):
         raise ContinuationError(
             "direction must be 'both', 'forward', 'backward', +1 or -1 "
             f"(directions= is an alias), got {direction!r}") from None
+
+
+def _newton_count(updates, tol_abs, max_newton):
+    """The iterations full Newton would have taken from the chord's update sizes.
+
+    Newton's second update equals the chord's to leading order, ``d1 = C d0**2``; later ones
+    follow ``d_{k+1} = C d_k**2`` until one is at most ``tol_abs`` (the convergence test of
+    :meth:`Driver.correct`).
+    """
+    if len(updates) < 2:
+        return len(updates)
+    d0, d = updates[0], updates[1]
+    k = 2
+    if d <= tol_abs or d0 <= 0.0:
+        return k
+    C = d / (d0 * d0)
+    while d > tol_abs and k < max_newton:
+        nxt = C * d * d
+        if nxt >= d:        # not in Newton's quadratic regime: the chord's count
+            return max(k, len(updates))
+        d = nxt
+        k += 1
+    return k
 
 
 # =============================================================================== problem
@@ -618,8 +658,64 @@ class Driver:
             dot = float(np.sum(w * A.t * Z.t))
             if dot > 0.5:
                 z0 = Z.z + ((ds - s) / dot) * Z.t
+        if F0 is None and not self.pb.chord and self.o.newton == "chord":
+            return self._correct_chord(A.z + ds * A.t, w * A.t, A.t, z0)
         return self.correct(A.z + ds * A.t, w * A.t, 0.0, t_ref=A.t, border_is_tangent=True,
                             z0=z0, F0=F0)
+
+    def _correct_chord(self, zp, row, t_ref, z0=None):
+        """A step's corrector with one Jacobian: chord iterations with its factorisation at the
+        first iterate, full Newton (:meth:`correct`, from the same start) where they contract by
+        less than half per update or leave the problem's domain.
+
+        The converged point gets a fresh Jacobian (:meth:`finish`). Its ``iters`` is the count
+        full Newton would have needed (:func:`_newton_count`): the chord's first two updates
+        equal Newton's to leading order, and the step control reads that count, so the steps
+        are full Newton's while the Jacobians per step fall from one per iterate to two.
+        """
+        pb = self.pb
+        tol = self.o.newton_tol
+        z = np.array(zp if z0 is None else z0, dtype=float)
+        try:
+            G, J = pb.linearize(z)
+        except FloatingPointError as exc:
+            return None, str(exc)
+        if not np.isfinite(G).all():
+            return None, "Newton did not converge (non-finite residual)"
+        F = pb.factor(J, row)
+        if F is None:
+            return None, "singular Jacobian"
+        updates = []
+        rhs = np.empty(G.size + 1)
+        while True:
+            rhs[:-1] = G
+            rhs[-1] = row @ (z - zp)
+            try:
+                dz = -F.solve(rhs)
+            except (np.linalg.LinAlgError, RuntimeError):
+                return None, "singular Jacobian"
+            if not np.isfinite(dz).all():
+                break
+            z = z + dz
+            d = float(np.abs(dz).max())
+            updates.append(d)
+            tol_abs = tol * (1.0 + float(np.abs(z).max()))
+            if d <= tol_abs:
+                bad = pb.check(z)
+                if bad:
+                    return None, bad
+                return self.finish(z, None, t_ref,
+                                   _newton_count(updates, tol_abs, self.o.max_newton))
+            if len(updates) >= _CHORD_STEP_MAX or (len(updates) > 1 and d > 0.5 * updates[-2]):
+                break
+            try:
+                G = pb.residual(z)
+            except FloatingPointError:
+                break
+            if not np.isfinite(G).all():
+                break
+        # the chord does not contract fast enough: the step is full Newton's, from its start
+        return self.correct(zp, row, 0.0, t_ref=t_ref, border_is_tangent=True, z0=z0)
 
     # ---------------------------------------------------------------- location
     def locate(self, A, B, c, first=False):

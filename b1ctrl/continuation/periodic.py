@@ -665,7 +665,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              state_names=None, newton_tol=1e-9, max_newton=None, newton_maxiter=None,
              vectorized=False, jac=None, direction=None, detect=True, mesh_tol=0.1,
              floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None, ntst_max=None,
-             period_weight=1.0):
+             period_weight=1.0, newton="full"):
     """Continue a branch of periodic orbits of ``dx/dt = f(x, p)``.
 
     Three ways to start:
@@ -756,6 +756,10 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     stop_at_hopf : bool
         Stop with Status.HOPF_REACHED when a branch that grew from a Hopf point shrinks back to
         the starting amplitude (it has reached a Hopf point, e.g. the other end of an LCO bubble).
+    newton : {'full', 'chord'}
+        The steps' corrector (:class:`~.driver.ContinuationOptions`): 'full' Newton, a fresh
+        collocation Jacobian at every iterate, or 'chord', one at the predictor and one at the
+        solution (about half the condensations; the steps end elsewhere).
     period_weight : float
         Weight of the period in the arclength metric (AUTO's THL for the period; 0 lets
         branches whose period grows fast, e.g. towards a homoclinic orbit, take long steps).
@@ -810,7 +814,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         opts = ContinuationOptions.build(
             ds=ds, ds_min=ds_min, ds_max=ds_max, max_points=int(max_points) + 1,
             newton_tol=newton_tol, max_newton=max_newton, direction=direction, cos_min=0.5,
-            max_dist=np.inf)
+            max_dist=np.inf, newton=newton)
         return pb, Driver(pb, opts, events)
 
     # ---------------- starts ------------------------------------------------------
