@@ -239,6 +239,29 @@ def test_branch_point_in_the_same_step_as_a_fold(ds_max):
     assert abs(po.points.amplitude.iloc[i] - np.sqrt(0.51)) < 1e-6
 
 
+@pytest.mark.parametrize("terr_end, found", [(5e-4, True), (4e-3, True), (2e-2, False)])
+def test_pd_is_searched_for_where_the_trivial_multiplier_is_off_by_less_than_ten_tolerances(
+        terr_end, found):
+    """A multiplier crossing -1 between two ends whose trivial multipliers are off by up to
+    10 x floquet_tol is a PD crossing (next to a fold of the aircraft's LCO branch an end at
+    1.1e-3 hid a PD that a 4x finer mesh finds at the same place); beyond it is not searched
+    for (near a homoclinic orbit the multipliers are noise), and no BP is searched for unless
+    both ends are within floquet_tol."""
+    from types import SimpleNamespace
+    from b1ctrl.continuation.periodic import _PeriodicProblem
+
+    def end(mu_pd, terr, det_sign):
+        mu = np.array([1.0 + terr, mu_pd, 0.3 + 0.2j, 0.3 - 0.2j])
+        return SimpleNamespace(t=np.array([0.0, 1.0]), data={"mu": mu, "det_sign": det_sign})
+
+    pb = object.__new__(_PeriodicProblem)
+    pb.o = {"detect": ("LPC", "PD", "NS", "BP"), "fold_tol": 1e-6, "floquet_tol": 1e-3}
+    A, B = end(-0.9, 2e-4, 1), end(-1.1, terr_end, -1)
+    kinds = [c.kind for c in pb.crossings(A, B, False)]
+    assert ("PD" in kinds) is found
+    assert ("BP" in kinds) is (terr_end <= 1e-3)
+
+
 def test_chord_corrector_finds_the_same_exact_points_with_fewer_condensations(monkeypatch):
     """``newton='chord'``: one condensation at the predictor and one at the solution per step
     instead of one per iterate; the LPC and the BP next to it are the exact ones all the same,

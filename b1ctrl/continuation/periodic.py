@@ -388,14 +388,17 @@ class _PeriodicProblem(Problem):
         # Multiplier-based tests only where the multipliers can be trusted: near a homoclinic
         # orbit the discrete monodromy matrix spans 1e+-60 and its middle multipliers are noise
         # (the trivial one shows it), which would give false PD/NS.
-        trust = max(self._test(A, "terr", _trivial_error),
-                    self._test(B, "terr", _trivial_error)) <= self.o["floquet_tol"]
-        if not trust:
+        # PD and NS are searched for up to _FLOQUET_LOOSE x floquet_tol: on the aircraft's LCO
+        # branch, ends at 1e-3..1e-2 hid PDs that a 4x finer mesh (every end below floquet_tol)
+        # finds at the same place; AUTO-07p stops its detection above 5e-2 only.
+        terr = max(self._test(A, "terr", _trivial_error), self._test(B, "terr", _trivial_error))
+        if terr > _FLOQUET_LOOSE * self.o["floquet_tol"]:
             return out
         # det [J; w t] keeps its sign through a fold (the tangent turns with the branch), so a
         # sign change across a step with an LPC is a branch point in that step as well (on a
         # snake towards a homoclinic orbit they come in LPC/BP pairs 1e-6 apart in p)
-        sa, sb = (self._det_sign(A), self._det_sign(B)) if "BP" in det else (None, None)
+        bp = "BP" in det and terr <= self.o["floquet_tol"]
+        sa, sb = (self._det_sign(A), self._det_sign(B)) if bp else (None, None)
         if sa != sb:
             out.append(Crossing("BP", lambda Z: Z.data["det_sign"], sa, sb, tol=1e-9,
                                 sign_only=True))
@@ -515,6 +518,11 @@ def _pattern(N, m, n):
 
 
 # ----------------------------------------------------------------------------------
+#: PD and NS are searched for on steps whose ends have the trivial multiplier within this many
+#: times floquet_tol of 1 (BP: within floquet_tol).
+_FLOQUET_LOOSE = 10.0
+
+
 def _nontrivial(mu):
     k = flq.trivial_index(mu)
     # slicing rather than np.delete (its generality costs more than the copy of n numbers)
@@ -748,8 +756,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
         with ``ntst_max=ntst`` the mesh keeps its number of intervals and is only
         redistributed, as in AUTO-07p.
     floquet_tol : float
-        PD/NS/BP detection is skipped on steps where ``|mu_trivial - 1|`` exceeds this
-        (the multipliers are not reliable there).
+        BP detection is skipped on steps where ``|mu_trivial - 1|`` exceeds this at an end,
+        PD and NS detection where it exceeds 10 x this (the multipliers are not reliable
+        there; near a homoclinic orbit it grows by orders of magnitude).
     fold_tol : float
         Sign changes of the p-component of the unit tangent are taken as LPC only if
         it exceeds this at one end of the step.
