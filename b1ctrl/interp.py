@@ -32,6 +32,8 @@ def _kernel():
         import importlib.util
         import os
 
+        # the switch of b1ctrl.continuation._kernels.AVAILABLE, written again: the engine imports
+        # nothing of b1ctrl but its errors, and this base module nothing above it
         use = (os.environ.get("B1CTRL_NUMBA", "1").strip().lower() not in ("0", "false", "no", "off")
                and importlib.util.find_spec("numba") is not None)
         if use:

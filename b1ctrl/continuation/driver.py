@@ -178,10 +178,7 @@ def _newton_count(updates, tol_abs, max_newton):
         return k
     C = d / (d0 * d0)
     while d > tol_abs and k < max_newton:
-        nxt = C * d * d
-        if nxt >= d:        # not in Newton's quadratic regime: the chord's count
-            return max(k, len(updates))
-        d = nxt
+        d = C * d * d
         k += 1
     return k
 
