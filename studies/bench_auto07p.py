@@ -820,9 +820,10 @@ def main(argv=None):
             for xt, yt in match(au_t["rows"] if au_t else [], b1_rows):
                 if xt is not None and yt is not None:
                     tight[id(yt)] = (xt[3], xt[4])
-        conv, conv_auto = {}, {}
+        conv, conv_auto = {}, {}     # b1ctrl row -> its converged (p, q); AUTO's converged (p, q)
         if a.converged > 1:
             # the same branches on a finer mesh, untimed: which demo-NTST value is closer
+            row_of_conv = {}         # converged row -> the demo-NTST b1ctrl row it matches
             _NTST_FACTOR[0] = a.converged
             try:
                 _, c_rows, _, _ = run_b1ctrl(name, demos_dir, 0, record=False)
@@ -831,20 +832,16 @@ def main(argv=None):
             for yb, zc in match(b1_rows, c_rows):
                 if yb is not None and zc is not None and yb[0] == "po" and yb[2] != "end":
                     conv[id(yb)] = (zc[3], zc[4])
-                    conv_auto[id(zc)] = yb
+                    row_of_conv[id(zc)] = yb
             if with_auto:
                 # AUTO on the same finer mesh at the tight tolerances (untimed): the two codes'
                 # converged values side by side, free of both NTST-25 discretisation errors
                 au_c, _ = run_auto(name, auto_dir, demos_dir, 0, a.python,
                                    extra={**AUTO_TIGHT, **DEMOS[name]["tight"]},
                                    ntst_factor=a.converged)
-                by_c = {}
                 for xc, zc in match(au_c["rows"] if au_c else [], c_rows):
-                    if xc is not None and zc is not None and id(zc) in conv_auto:
-                        by_c[id(conv_auto[id(zc)])] = (xc[3], xc[4])
-                conv_auto = by_c
-            else:
-                conv_auto = {}
+                    if xc is not None and zc is not None and id(zc) in row_of_conv:
+                        conv_auto[id(row_of_conv[id(zc)])] = (xc[3], xc[4])
         t_auto = au["fortran"] if au else None
         t_wall = au["wall"] if au else None
         ratio = t_b1 / t_auto if (t_b1 is not None and t_auto) else None
