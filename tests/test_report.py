@@ -155,6 +155,26 @@ def test_overlap_detector_finds_a_collision():
     plt.close(fig)
 
 
+def test_report_records_the_overlaps_of_the_drawn_png():
+    """Report.figure tests the texts on savefig's own draw: a collision is recorded, a clean
+    figure records none, and the figures agree with a separate draw of the detector."""
+    from b1ctrl.report import Report
+
+    rep = Report("overlaps")
+    fig, ax = plt.subplots()
+    ax.text(0.5, 0.5, "colliding text one")
+    ax.text(0.5, 0.5, "colliding text two")
+    rep.figure(fig, "collision")
+    clean = FIGURES["study"]()
+    rep.figure(clean, "clean")
+    assert rep.text_overlaps() == [("collision", [("colliding text one", "colliding text two")])]
+    again = FIGURES["study"]()
+    try:
+        assert F.overlapping_texts(again) == []
+    finally:
+        plt.close(again)
+
+
 def _fake_study(cp_name="alpha_com"):
     cp = np.linspace(-10, 25, 200)
     alpha = cp + 0.2 * np.sin(cp / 3)
@@ -249,3 +269,4 @@ def test_column_table_lists_each_column_once(tmp_path):
     assert t.set_index("column").loc["alpha [deg]", "files"].startswith("6 files, e.g. branch_0.csv")
     assert t.set_index("column").loc["period [s]", "files"] == "other.csv"
     assert len(dp.dictionary()) == 13  # the full listing keeps every file and column
+

@@ -218,10 +218,20 @@ class Report:
         from b1ctrl.report.figures import overlapping_texts
 
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", bbox_inches="tight", dpi=110)
+        # recorded so tests can check every figure of a whole report for colliding labels; tested
+        # on savefig's own last draw (what the PNG shows) instead of a draw of its own
+        overlaps = []
+        cid = None
+        if self.check_overlaps:
+            def _check(event):
+                overlaps[:] = overlapping_texts(fig, renderer=event.renderer)
+            cid = fig.canvas.mpl_connect("draw_event", _check)
+        try:
+            fig.savefig(buf, format="png", bbox_inches="tight", dpi=110)
+        finally:
+            if cid is not None:
+                fig.canvas.mpl_disconnect(cid)
         w, h = fig.get_size_inches()
-        # recorded so tests can check every figure of a whole report for colliding labels
-        overlaps = overlapping_texts(fig) if self.check_overlaps else []
         plt.close(fig)
         self._cur().items.append(("figure", {"png": buf.getvalue(), "size_in": (float(w), float(h)),
                                              "plotly": interactive, "overlaps": overlaps}, caption))

@@ -293,7 +293,7 @@ def _place_labels(ax, labels):
     fig = ax.figure
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
-    fig.canvas.draw()  # settle the layout so extents are final
+    fig.draw_without_rendering()  # settle the layout so extents are final (no pixels needed)
     r = fig.canvas.get_renderer()
     taken = [t.get_window_extent(r) for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
     for text, x, y in labels:
@@ -395,7 +395,7 @@ def schedule_figure(sched, title=""):
     return fig
 
 
-def overlapping_texts(fig, pad_px=0.0):
+def overlapping_texts(fig, pad_px=0.0, renderer=None):
     """Pairs of visible, non-empty text artists of a figure whose bounding boxes overlap.
 
     Tick labels of one axis are compared with the other texts but not among themselves (matplotlib
@@ -407,6 +407,9 @@ def overlapping_texts(fig, pad_px=0.0):
         A drawn or undrawn figure (it is drawn on an Agg canvas).
     pad_px : float
         Shrink each box by this many pixels before testing (tolerance for touching boxes).
+    renderer : matplotlib.backend_bases.RendererBase, optional
+        The renderer of a draw in progress (a ``draw_event`` handler): the figure is tested as
+        that draw laid it out, without drawing it again.
 
     Returns
     -------
@@ -416,10 +419,12 @@ def overlapping_texts(fig, pad_px=0.0):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.text import Text
 
-    if not isinstance(fig.canvas, FigureCanvasAgg):
-        FigureCanvasAgg(fig)
-    fig.canvas.draw()
-    r = fig.canvas.get_renderer()
+    if renderer is None:
+        if not isinstance(fig.canvas, FigureCanvasAgg):
+            FigureCanvasAgg(fig)
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+    r = renderer
     ticks, stale = set(), set()
     for ax_ in fig.axes:
         for labels, lim in ((ax_.get_xticklabels(), ax_.get_xlim()), (ax_.get_yticklabels(), ax_.get_ylim())):
