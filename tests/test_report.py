@@ -1,5 +1,6 @@
 """The report as a document: PDF (reportlab) tables, TOC, bookmarks, header; HTML (Jinja2 + plotly)
 self-contained; cell formatting; CSV data products; figures without colliding text."""
+import io
 import re
 from types import SimpleNamespace
 
@@ -270,3 +271,20 @@ def test_column_table_lists_each_column_once(tmp_path):
     assert t.set_index("column").loc["period [s]", "files"] == "other.csv"
     assert len(dp.dictionary()) == 13  # the full listing keeps every file and column
 
+
+def test_numeric_tables_are_written_by_arrow_and_read_back_to_the_same_doubles():
+    from b1ctrl.report.dataproducts import csv_text
+
+    rng = np.random.default_rng(3)
+    df = pd.DataFrame({"t [s]": np.arange(3000) * 0.01, "alpha [deg]": rng.normal(size=3000) * 1e-5,
+                       "n [1]": np.arange(3000)})
+    df.loc[7, "alpha [deg]"] = np.nan
+    df.loc[8, "alpha [deg]"] = -np.inf
+    text = csv_text(df)
+    assert text.splitlines()[0] == "t [s],alpha [deg],n [1]"
+    back = pd.read_csv(io.StringIO(text))
+    assert list(back.columns) == list(df.columns)
+    for c in df.columns:
+        assert np.array_equal(back[c].to_numpy(), df[c].to_numpy(), equal_nan=True)
+    flags = df.assign(stable=True)            # a flag column: pandas writes the table
+    assert csv_text(flags) == flags.to_csv(index=False)

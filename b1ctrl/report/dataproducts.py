@@ -15,7 +15,36 @@ import pandas as pd
 
 from b1ctrl.fileio import write_atomic
 
-__all__ = ["COLUMNS", "unit_header", "with_units", "branch_table", "DataProducts", "HEADER_RE"]
+__all__ = ["COLUMNS", "unit_header", "with_units", "branch_table", "DataProducts", "HEADER_RE", "csv_text"]
+
+def csv_text(df: pd.DataFrame) -> str:
+    """``df`` as CSV text without its index, as ``DataFrame.to_csv`` writes it.
+
+    All-numeric tables (the time histories: 28 MB of a paper run) are written by pyarrow's CSV
+    writer, ten times faster than pandas'. Its numbers read back to the same doubles but are
+    spelled differently (``1`` for ``1.0``, ``0.0000940955`` for ``9.40955e-05``); the header
+    is pandas' own. Tables with other columns (flags, words) go through pandas.
+
+    Parameters
+    ----------
+    df : DataFrame
+
+    Returns
+    -------
+    str
+    """
+    if len(df) < 1000 or not all(dt.kind in "fiu" for dt in df.dtypes):
+        return df.to_csv(index=False)
+    import io
+
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    body = io.BytesIO()
+    table = pa.Table.from_pandas(df.set_axis([str(k) for k in range(df.shape[1])], axis=1), preserve_index=False)
+    pacsv.write_csv(table, body, pacsv.WriteOptions(include_header=False, quoting_style="needed"))
+    return df.iloc[:0].to_csv(index=False) + body.getvalue().decode()
+
 
 #: A header cell with its unit: ``name [unit]``.
 HEADER_RE = re.compile(r"^\S.* \[[^\]]+\]$")
@@ -239,7 +268,7 @@ class DataProducts:
             descs[h] = d
         self.files.append({"file": name, "description": description, "rows": len(t),
                            "columns": [(h, descs.get(h, "")) for h in t.columns]})
-        return write_atomic(self.out / name, t.to_csv(index=False))
+        return write_atomic(self.out / name, csv_text(t))
 
     def dictionary(self) -> pd.DataFrame:
         """One row per file and column: file, description, column header, column meaning.
