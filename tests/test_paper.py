@@ -270,12 +270,18 @@ def test_run_time_appendix_lists_every_step(paper):
     out, r = paper
     rt = pd.read_csv(out / "run_time.csv")
     main = rt[rt["step [1]"] > 0]
-    assert len(main) == 10 and (main["wall [s]"] >= 0).all() and (main["main_cpu [s]"] >= 0).all()
+    assert len(main) == 9 and (main["wall [s]"] >= 0).all() and (main["main_cpu [s]"] >= 0).all()
     # the steps cover the job up to the report writing (which follows the table)
     assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
     worker = rt[rt["step [1]"] == 0]
-    # the ramp, the control-law comparison, the efficiency simulations and the fold-back LPC curve
-    assert len(worker) == 4 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()
+    # the ramp, the control-law comparison, the efficiency simulations, the fold-back LPC curve and
+    # the uncertainty sweep
+    assert len(worker) == 5 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()
+    # the sweep computed in the worker keeps its section's place: after the softer C2, before SCAS-C1
+    titles = [s.title for s in r.report.sections]
+    k = next(i for i, t in enumerate(titles) if t.startswith("Uncertainty: Hopf onset"))
+    assert titles[k - 1].startswith("The paper's Table 5 structure in the stiffness family"), titles
+    assert titles[k + 1].startswith("SCAS-C1"), titles
 
 
 def test_fig20_start_inside_the_unstable_lco_returns_to_trim_and_outside_reaches_the_large_lco(paper):

@@ -123,7 +123,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
 
     fleet = Fleet(data)  # the data directory is read and validated once for every study
     rep.provenance = f"b1ctrl {__version__}; {data_provenance(fleet)}"
-    prog = Progress(11)
+    prog = Progress(10)
     r = PaperResults()
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     from b1ctrl.runtime import limit_blas_threads
@@ -151,15 +151,17 @@ def run_paper(out_dir="reports", quick=False, data=None):
 
     st2 = r.scas_c0.studies["C2"]
     fb_future = pool.submit(_timed, fold_back_job, data, quick, st2.periodic[:1], _first_hopf(st2))
+    # the uncertainty sweep queues behind it: the main process wants it only when the report is put
+    # together, and the worker would otherwise idle while the main process finishes the studies
+    from b1ctrl.sweep.study import uncertainty_job, uncertainty_section
+
+    unc_future = pool.submit(_timed, uncertainty_job, data, quick)
     prog.step("flexibility margin: two-parameter Hopf curve in (alpha_com, stiffness)")
     r.margin = flexibility_margin_study(rep, data=fleet, c2=r.scas_c0, fold_back=False)
     prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
     r.softer = softer_c2_study(rep, data=fleet, c2=r.scas_c0, margin=r.margin,
                                   t_end=150.0 if quick else 300.0)
-    prog.step("uncertainty sweep: Hopf onset of C2+SCAS-C0 under model uncertainty (Monte Carlo)")
-    from b1ctrl.sweep.study import uncertainty_study
-
-    r.uncertainty = uncertainty_study(rep, data=data, quick=quick)
+    unc_position = len(rep.sections)  # its section goes here, once the worker has computed it
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
@@ -174,9 +176,12 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("time histories; waiting for the Fig. 19 ramp")
     ramp_result = ramp_future.result()
     r.th = time_history_study(rep, data=fleet, c2=r.scas_c0, quick=quick, ramp_result=ramp_result)
-    prog.step("cross-checks, efficiency, tables; waiting for the efficiency benchmark's simulations")
+    prog.step("cross-checks, efficiency, tables; waiting for the efficiency benchmark's simulations and the "
+              "uncertainty sweep")
     r.efficiency = eff_future.result()
+    r.uncertainty, unc_s = unc_future.result()
     pool.shutdown()
+    uncertainty_section(rep, r.uncertainty, position=unc_position)  # the next section becomes current
     rep.section("Linear prediction vs continuation (cross-check)")
     cross = pd.concat([r.rigid.crosscheck, r.flex.crosscheck, r.scas_c0.crosscheck], ignore_index=True)
     cross = cross.drop_duplicates(subset=["model", "type", "continuation_cp", "linear_cp"], ignore_index=True)
@@ -237,15 +242,17 @@ def run_paper(out_dir="reports", quick=False, data=None):
                              "simulation (worker process, after the comparison)",
          "wall_s": float(r.efficiency.seconds), "main_cpu_s": float("nan")},
         {"step": 0, "study": "fold-back periodic fold of C2+SCAS-C0 in (alpha_com, stiffness) (worker process, "
-                             "from the end of step 3)", "wall_s": float(fb_s), "main_cpu_s": float("nan")}])],
+                             "from the end of step 3)", "wall_s": float(fb_s), "main_cpu_s": float("nan")},
+        {"step": 0, "study": "uncertainty sweep: Hopf onset of C2+SCAS-C0 under model uncertainty, Monte Carlo "
+                             "(worker process, after the fold-back curve)", "wall_s": float(unc_s),
+         "main_cpu_s": float("nan")}])],
         ignore_index=True)
-    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 4)
-                                + [float(ramp_df.attrs.get("cpu_s", float("nan"))), float("nan"), float("nan"),
-                                   float("nan")])
+    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 5)
+                                + [float(ramp_df.attrs.get("cpu_s", float("nan")))] + [float("nan")] * 4)
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
              "the report's subtitle gives the total). The Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
-             "margin), the simulations of the efficiency benchmark and the fold-back LPC curve run in a worker process on the second core while the main process works through the studies; the "
+             "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies; the "
              "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")

@@ -16,7 +16,7 @@ from b1ctrl.sweep.runner import run
 from b1ctrl.sweep.spec import SweepSpec
 from b1ctrl.sweep.summary import add_to_report, summarize
 
-__all__ = ["UNCERTAIN", "uncertainty_study"]
+__all__ = ["UNCERTAIN", "uncertainty_study", "uncertainty_job", "uncertainty_section"]
 
 #: Uncertain quantities of the study: realistic 1-sigma levels for a wind-tunnel based model
 #: (a few % on the static derivatives, 10 % on damping and elastic coupling, 5 % on frequencies).
@@ -65,9 +65,7 @@ class UncertaintyStudyResult:
 def uncertainty_study(report=None, data=None, quick=False, samples=None, seed=1):
     """Monte Carlo sample of C2 + SCAS-C0 equilibrium continuations; a report section with its figures.
 
-    Runs in this process (``workers=0``): a few dozen tasks of a fraction of a second are cheaper
-    than starting worker processes. Continuation over alpha_com = -10..20 deg with ``ds_max = 0.3``
-    (on the samples checked it finds the same Hopf points as the sweep default 0.1, at about 80 % of the cost).
+    :func:`uncertainty_job`, then :func:`uncertainty_section` when ``report`` is given.
 
     Parameters
     ----------
@@ -86,6 +84,29 @@ def uncertainty_study(report=None, data=None, quick=False, samples=None, seed=1)
     -------
     UncertaintyStudyResult
     """
+    res = uncertainty_job(data, quick, samples, seed)
+    if report is not None:
+        uncertainty_section(report, res)
+    return res
+
+
+def uncertainty_job(data=None, quick=False, samples=None, seed=1):
+    """The computation of :func:`uncertainty_study`, without a report (picklable: the main job runs
+    it in its worker process).
+
+    Runs in this process (``workers=0``): a few dozen tasks of a fraction of a second are cheaper
+    than starting worker processes. Continuation over alpha_com = -10..20 deg with ``ds_max = 0.3``
+    (on the samples checked it finds the same Hopf points as the sweep default 0.1, at about 80 % of the cost).
+
+    Parameters
+    ----------
+    data, quick, samples, seed
+        As :func:`uncertainty_study`.
+
+    Returns
+    -------
+    UncertaintyStudyResult
+    """
     n = samples if samples is not None else (8 if quick else 24)
     spec = SweepSpec(config="C2", law="scas-c0", cp="alpha_com", cp_range_deg=(-10.0, 20.0), ds_max=0.3,
                      samples=n, seed=seed, uncertain=UNCERTAIN,
@@ -93,12 +114,26 @@ def uncertainty_study(report=None, data=None, quick=False, samples=None, seed=1)
     t0 = time.perf_counter()
     df = run(spec, workers=0)
     secs = time.perf_counter() - t0
-    summ = summarize(df, spec)
-    if report is not None:
-        note = (f"Robustness of the rigid-body design to model uncertainty (issue 13): {n} Monte Carlo samples "
-                f"(seed {seed}) of the flown C2 model, the gains designed on the nominal C0 as in the paper; "
-                f"computed in {secs:.1f} s. The full-size study is `b1ctrl sweep --spec "
-                "studies/uncertainty_example.json --samples 200 --out DIR` (README, Sweeps).")
-        add_to_report(report, df, spec, summ, title="Uncertainty: Hopf onset of C2 + SCAS-C0 under model "
-                                                    "uncertainty (Monte Carlo sweep)", note=note)
-    return UncertaintyStudyResult(spec, df, summ, secs)
+    return UncertaintyStudyResult(spec, df, summarize(df, spec), secs)
+
+
+def uncertainty_section(report, res, position=None):
+    """The uncertainty study's report section (setup, distributions, Hopf fraction, sensitivities).
+
+    Parameters
+    ----------
+    report : b1ctrl.report.Report
+        Report to add the section to.
+    res : UncertaintyStudyResult
+        From :func:`uncertainty_job`.
+    position : int, optional
+        Insert the section at this index of ``report.sections`` (default: append).
+    """
+    spec = res.spec
+    note = (f"Robustness of the rigid-body design to model uncertainty (issue 13): {spec.samples} Monte Carlo samples "
+            f"(seed {spec.seed}) of the flown C2 model, the gains designed on the nominal C0 as in the paper; "
+            f"computed in {res.seconds:.1f} s. The full-size study is `b1ctrl sweep --spec "
+            "studies/uncertainty_example.json --samples 200 --out DIR` (README, Sweeps).")
+    add_to_report(report, res.results, spec, res.summary, title="Uncertainty: Hopf onset of C2 + SCAS-C0 under model "
+                                                                  "uncertainty (Monte Carlo sweep)", note=note,
+                  position=position)

@@ -262,7 +262,7 @@ def _dist_rows(label, d):
     return {"": label, **{k: d[k] for k in ("n", "mean", "std", "min", "p05", "median", "p95", "max")}}
 
 
-def add_to_report(rep, df, spec, summary, *, title=None, note=""):
+def add_to_report(rep, df, spec, summary, *, title=None, note="", position=None):
     """Add the sweep's section (setup, distributions, fraction, sensitivities, figures) to a Report.
 
     Parameters
@@ -279,9 +279,11 @@ def add_to_report(rep, df, spec, summary, *, title=None, note=""):
         Section title.
     note : str
         Extra sentence(s) at the start of the section.
+    position : int, optional
+        Insert the section at this index of ``rep.sections`` (default: append).
     """
     law = (spec.law or "open loop").upper()
-    rep.section(title or f"Sweep: {spec.config} + {law}, continuation in {spec.cp}")
+    rep.section(title or f"Sweep: {spec.config} + {law}, continuation in {spec.cp}", position=position)
     frac = summary["hopf_fraction"]
     on = summary["hopf_onset_deg"]
     text = (f"{summary['tasks']} tasks ({summary['ok']} ok, {summary['failed']} failed): equilibrium continuation in "
