@@ -281,7 +281,11 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
     max_points_po : int
         Maximum number of orbits per periodic branch.
     ds_max : float, optional
-        Largest equilibrium step (rad of the parameter); default 2 % of the window.
+        Largest equilibrium step: pseudo-arclength in (x, p), the states in their SI units and the
+        parameter in rad. Default 10 % of the parameter window. The states (the modal coordinates
+        above all) move 10-40 times faster than the parameter along these branches, so on the
+        shipped data a step moves the parameter by 0.07-0.4 deg (median over a branch) and by at
+        most 1.5 deg; the step control shortens it at folds.
     period_max : float
         Periodic branches stop beyond this period, s.
     po_p_window_deg : (float, float), optional
@@ -309,7 +313,7 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
     p_span = max(prob.p_max - prob.p_min, 0.1)
     d = cn.diagram(prob.f, prob.x0, prob.p0, p_min=prob.p_min, p_max=prob.p_max, jac=prob.jac, dfdp=prob.dfdp,
                    f_vec=prob.f_vec, jac_vec=prob.jac_vec, state_names=prob.states, ds=0.002 * p_span,
-                   ds_max=ds_max or 0.02 * p_span, periodic=periodic, pd_depth=pd_depth, ntst=ntst, ncol=ncol,
+                   ds_max=ds_max or 0.1 * p_span, periodic=periodic, pd_depth=pd_depth, ntst=ntst, ncol=ncol,
                    max_points_po=max_points_po, period_max=period_max, po_p_window=window, progress=progress,
                    orbit_starts=starts if periodic else ())
     return BifurcationStudy(prob, d.equilibrium, d.periodic, d.seconds)
