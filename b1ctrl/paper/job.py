@@ -161,12 +161,18 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
     r.softer = softer_c2_study(rep, data=fleet, c2=r.scas_c0, margin=r.margin,
                                   t_end=150.0 if quick else 300.0)
-    unc_position = len(rep.sections)  # its section goes here, once the worker has computed it
+    unc_position = len(rep.sections)  # its section goes here, once it is computed
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
               "(computed in the worker process)")
     m0 = r.margin
+    unc_where = "worker process, after the fold-back curve"
+    if not fb_future.done() and unc_future.cancel():
+        # the worker is still on the fold-back curve and has not started the sweep: the main
+        # process would only wait for both, so it runs the sweep itself meanwhile
+        unc_result = _timed(uncertainty_job, data, quick)
+        unc_where = "main process, in step 7, while the worker finished the fold-back curve"
     r.laws, laws_s = laws_future.result()
     merge_known(r.laws, {"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status,
                                      "seconds": m0.seconds}})
@@ -179,7 +185,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("cross-checks, efficiency, tables; waiting for the efficiency benchmark's simulations and the "
               "uncertainty sweep")
     r.efficiency = eff_future.result()
-    r.uncertainty, unc_s = unc_future.result()
+    r.uncertainty, unc_s = unc_future.result() if not unc_future.cancelled() else unc_result
     pool.shutdown()
     uncertainty_section(rep, r.uncertainty, position=unc_position)  # the next section becomes current
     rep.section("Linear prediction vs continuation (cross-check)")
@@ -244,7 +250,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
         {"step": 0, "study": "fold-back periodic fold of C2+SCAS-C0 in (alpha_com, stiffness) (worker process, "
                              "from the end of step 3)", "wall_s": float(fb_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "uncertainty sweep: Hopf onset of C2+SCAS-C0 under model uncertainty, Monte Carlo "
-                             "(worker process, after the fold-back curve)", "wall_s": float(unc_s),
+                             f"({unc_where})", "wall_s": float(unc_s),
          "main_cpu_s": float("nan")}])],
         ignore_index=True)
     run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 5)
@@ -252,7 +258,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
              "the report's subtitle gives the total). The Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
-             "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies; the "
+             "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies (the main process takes the sweep back when it would otherwise wait for the worker); the "
              "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
