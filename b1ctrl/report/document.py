@@ -224,7 +224,10 @@ class Report:
         cid = None
         if self.check_overlaps:
             def _check(event):
-                overlaps[:] = overlapping_texts(fig, renderer=event.renderer)
+                # savefig lays the figure out once with the renderer's draw methods switched off
+                # (instance no-ops shadowing them) and then draws it: test the draw only
+                if "draw_path" not in vars(event.renderer):
+                    overlaps[:] = overlapping_texts(fig, renderer=event.renderer)
             cid = fig.canvas.mpl_connect("draw_event", _check)
         try:
             fig.savefig(buf, format="png", bbox_inches="tight", dpi=110)
