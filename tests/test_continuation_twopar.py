@@ -148,3 +148,33 @@ def test_dav_block_jac_equals_point_jac():
     np.testing.assert_allclose(a, ref, atol=1e-7)
     np.testing.assert_allclose(b, ref, atol=1e-7)
     assert sp._jac_cols is False and calls["n"] > 2 * 2
+
+
+def _hopf_family(sign):
+    """Hopf normal form at x = 0 with mu = sign * p2 + p1^2 - 1: the Hopf curve is
+    p2 = sign * (1 - p1^2), an extremum of p2 (max for sign +1, min for -1) at p1 = 0."""
+    def f2(x, p1, p2):
+        mu = sign * p2 + p1 ** 2 - 1.0
+        r2 = x[0] ** 2 + x[1] ** 2
+        return np.array([mu * x[0] - 2.0 * x[1] - x[0] * r2, 2.0 * x[0] + mu * x[1] - x[1] * r2, -x[2]])
+    return f2
+
+
+@pytest.mark.parametrize("sign, p1_start, kind", [(1.0, 0.5, "P2MAX"), (1.0, -0.6, "P2MAX"),
+                                                  (-1.0, 0.5, "P2MIN"), (-1.0, -0.6, "P2MIN")])
+def test_hopf_curve_locates_the_extremum_of_p2_on_either_side_of_the_start(sign, p1_start, kind):
+    f2 = _hopf_family(sign)
+    p2_start = sign * (1.0 - p1_start ** 2)
+    hc = cn.hopf_curve(f2, (np.zeros(3), p1_start), p2_start, p1_range=(-1.0, 1.0), p2_range=(-2.0, 2.0),
+                       detect=("P2EXT",), lyapunov=False, ds_max=0.05)
+    sp = hc.special
+    assert list(sp["type"]) == [kind]
+    assert abs(sp["p1"].iloc[0]) < 1e-8 and abs(sp["p2"].iloc[0] - sign) < 1e-9  # newton_tol 1e-10
+    assert sp["residual"].iloc[0] < 1e-10 and bool(sp["refined"].iloc[0])
+    # the sampled extremum is coarser than the located one
+    best = hc.points["p2"].max() if kind == "P2MAX" else hc.points["p2"].min()
+    assert (sign * best) <= sign * sp["p2"].iloc[0] + 1e-15
+    # not asked for, not reported
+    plain = cn.hopf_curve(f2, (np.zeros(3), p1_start), p2_start, p1_range=(-1.0, 1.0), p2_range=(-2.0, 2.0),
+                          lyapunov=False, ds_max=0.05)
+    assert len(plain.special) == 0

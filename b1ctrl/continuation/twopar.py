@@ -230,6 +230,37 @@ def _scan(drv, pts, psis, name, residual_fn, n, vals=None, rel_floor=0.0):
     return out
 
 
+def _p2_turns(drv, pts, residual_fn, n):
+    """Locate every extremum of ``p2`` along the curve (the tangent's ``p2`` component changes
+    sign) with the driver: rows ``P2MAX`` / ``P2MIN``.
+
+    The joined points' tangents point along their own run (a backward run's against the array
+    order), so each is signed along the array order first; a location's trial points are
+    oriented like the point it starts from.
+    """
+    k = n + 1
+    if len(pts) < 3:
+        return []
+    sig = []
+    for i, P in enumerate(pts):
+        d = (pts[i + 1].z - P.z) if i + 1 < len(pts) else (P.z - pts[i - 1].z)
+        sig.append(1.0 if float(np.sum(drv.pb.weights(P.z) * P.t * d)) >= 0 else -1.0)
+    vals = np.array([sig[i] * P.t[k] for i, P in enumerate(pts)])
+    out = []
+    for i in range(len(pts) - 1):
+        if not (np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0):
+            continue
+        name = "P2MAX" if vals[i] > 0 else "P2MIN"
+        c = Crossing(name, lambda Z, s=sig[i]: s * float(Z.t[k]), vals[i], vals[i + 1], tol=1e-9, warm=True)
+        loc = drv.locate(pts[i], pts[i + 1], c)
+        if loc is None:
+            continue
+        Z, val, _ = loc
+        out.append(drv.pb.special_point(name, Z, residual=residual_fn(Z.z), test_value=float(val),
+                                        refined=True, index=i))
+    return out
+
+
 # ------------------------------------------------------------------------------ fold curves
 def _start(f2, start, p2_0, p1_range, p2_range, jac, state_names, vectorized, scale):
     """Shared start of fold and Hopf curves: parse, check, build the system, check f and f_x there."""
@@ -398,7 +429,10 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     lyapunov : bool
         Compute the first Lyapunov coefficient at every point (column ``l1``) and locate
         generalised Hopf points where it changes sign.
-    detect : sequence of {'GH'}
+    detect : sequence of {'GH', 'P2EXT'}
+        ``'P2EXT'``: also locate the extrema of ``p2`` along the curve (rows ``P2MAX`` and
+        ``P2MIN``, where the tangent's ``p2`` component vanishes), e.g. the largest stiffness
+        at which a Hopf point exists.
 
     Returns
     -------
@@ -485,12 +519,14 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
             return np.nan
 
     rows = []
+    if "P2EXT" in tuple(d.upper() for d in detect):
+        rows += _p2_turns(drv, pts, residual_fn, n)
     if lyapunov:
         points["l1"] = [l1_at(z) for z in Z]
         if "GH" in tuple(d.upper() for d in detect):
             # beyond the data's tables the aircraft is affine in x (tangent continuation, gains held):
             # l1 vanishes identically there and its rounding noise changes sign at every other point
-            rows = _scan(drv, pts, l1_at, "GH", residual_fn, n, vals=points["l1"].to_numpy(dtype=float),
+            rows += _scan(drv, pts, l1_at, "GH", residual_fn, n, vals=points["l1"].to_numpy(dtype=float),
                          rel_floor=GH_NOISE_FLOOR)
     return _result("HB", rows + events_found, points, statuses, message, order, Z, n, names,
                    omega=om.copy())
