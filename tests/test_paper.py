@@ -221,6 +221,10 @@ def test_flexibility_margin_and_fold_back_structure(paper):
     _, r = paper
     m = r.margin
     assert 0.5 < m.margin_k < 1.0  # C2 (k = 0.5) below the margin, C1 (k = 1) above
+    # located where the Hopf curve turns in k inside the window, not read off a curve point
+    assert m.margin_where == "P2MAX"
+    inside = m.curve[(m.curve["alpha_com_deg"] >= -10.0) & (m.curve["alpha_com_deg"] <= 20.0)]
+    assert inside["stiffness"].max() <= m.margin_k < inside["stiffness"].max() + 1e-3
     so = r.softer
     assert so is not None and so.k < 0.5
     t = so.table

@@ -15,7 +15,8 @@ import numpy as np
 from b1ctrl import continuation as cn
 from b1ctrl.errors import InputError, finite_number, float_or_none
 
-__all__ = ["Problem", "BifurcationStudy", "system_problem", "open_loop_problem", "closed_loop_problem", "run_bifurcation"]
+__all__ = ["Problem", "BifurcationStudy", "system_problem", "open_loop_problem", "closed_loop_problem", "run_bifurcation",
+           "window_events", "largest_p2_in_window"]
 
 
 @dataclass
@@ -317,3 +318,61 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
                    max_points_po=max_points_po, period_max=period_max, po_p_window=window, progress=progress,
                    orbit_starts=starts if periodic else ())
     return BifurcationStudy(prob, d.equilibrium, d.periodic, d.seconds)
+
+
+def window_events(lo_deg, hi_deg, label="alpha_com"):
+    """Events of a two-parameter curve at the edges of a window of its first parameter.
+
+    Parameters
+    ----------
+    lo_deg, hi_deg : float
+        Window of ``p1``, deg (e.g. the data's validity window of alpha_com).
+    label : str
+        Prefix of the event labels (``{label}_window_min`` / ``_max``).
+
+    Returns
+    -------
+    list of dict
+        For ``events=`` of :func:`b1ctrl.continuation.hopf_curve` (``p = (p1, p2)``, rad).
+    """
+    lo, hi = math.radians(lo_deg), math.radians(hi_deg)
+    return [{"label": f"{label}_window_min", "fun": lambda x, p: p[0] - lo, "terminal": False},
+            {"label": f"{label}_window_max", "fun": lambda x, p: p[0] - hi, "terminal": False}]
+
+
+def largest_p2_in_window(curve, lo_deg, hi_deg, label="alpha_com"):
+    """Largest ``p2`` of a two-parameter curve over a window of ``p1``, from located points.
+
+    A maximum over a closed window lies at an interior extremum of ``p2`` (a ``P2MAX`` row,
+    ``detect=("P2EXT",)``), at a window edge (the :func:`window_events` rows) or at an end of the
+    curve (a point of the branch, exact where a range stopped it); the largest of these inside
+    the window is returned, with where it was found. The sampled maximum over the curve's points
+    is a lower bound and a fallback.
+
+    Parameters
+    ----------
+    curve : TwoParameterCurve
+        From :func:`b1ctrl.continuation.hopf_curve` (or ``fold_curve``).
+    lo_deg, hi_deg : float
+        Window of ``p1``, deg.
+    label : str
+        As in :func:`window_events`.
+
+    Returns
+    -------
+    (float, str)
+        ``p2`` (NaN if the curve has no point inside the window) and ``'P2MAX'``, an event label
+        or ``'sampled'``.
+    """
+    lo, hi = math.radians(lo_deg), math.radians(hi_deg)
+    pts = curve.points
+    inside = pts[(pts["p1"] >= lo - 1e-12) & (pts["p1"] <= hi + 1e-12)]
+    best, where = (float(inside["p2"].max()), "sampled") if len(inside) else (math.nan, "sampled")
+    sp = curve.special
+    if len(sp):
+        ok = sp["type"].isin(["P2MAX", f"{label}_window_min", f"{label}_window_max"])
+        ok &= (sp["p1"] >= lo - 1e-9) & (sp["p1"] <= hi + 1e-9)
+        for _, row in sp[ok].iterrows():
+            if not (float(row["p2"]) <= best):     # also replaces a NaN
+                best, where = float(row["p2"]), str(row["type"])
+    return best, where

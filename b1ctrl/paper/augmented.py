@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from b1ctrl.aircraft import as_fleet
-from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
+from b1ctrl.analysis.bifurcation import closed_loop_problem, largest_p2_in_window, run_bifurcation, window_events
 from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
 from b1ctrl.analysis.efficiency import envelope_trend
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
@@ -582,8 +582,12 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
         return cl.jacobian(x, p1)
 
     lo, hi = _closed_loop_window(fleet)
+    v_lo, v_hi = fleet.alpha_valid_deg
+    # the margin is the largest k on the curve inside the validity window: located as the curve's
+    # turning point in k or where it crosses the window's edges (largest_p2_in_window)
     hc = cn.hopf_curve(f2, hb.iloc[0], 0.5, p1_range=(math.radians(lo), math.radians(hi + BEYOND_ENVELOPE_DEG)), p2_range=k_range,
-                       jac=jac2, vectorized=True, ds_max=0.05, state_names=cl.states)
+                       jac=jac2, vectorized=True, ds_max=0.05, state_names=cl.states, detect=("GH", "P2EXT"),
+                       events=window_events(v_lo, v_hi))
     ac.omega = 0.5 * w1
     pts = hc.points.copy()
     pts["alpha_com_deg"] = np.degrees(pts["p1"])
@@ -592,10 +596,9 @@ def flexibility_margin_study(report=None, data=None, c2=None, k_range=(0.2, 1.5)
     if len(gh):
         gh["alpha_com_deg"] = np.degrees(gh["p1"])
         gh["stiffness"] = gh["p2"]
-    v_lo, v_hi = fleet.alpha_valid_deg
-    inside = pts[(pts["alpha_com_deg"] >= v_lo) & (pts["alpha_com_deg"] <= v_hi)]
-    margin = float(inside["stiffness"].max()) if len(inside) else np.nan
-    out = FlexibilityMarginResult(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status))
+    margin, where = largest_p2_in_window(hc, v_lo, v_hi)
+    out = FlexibilityMarginResult(curve=pts, margin_k=margin, gh=gh, seconds=time.perf_counter() - t0, status=str(hc.status),
+                                  margin_where=where)
     if c2 is not None and fold_back:
         st2 = c2.studies["C2"]
         out.fold_back, out.fold_back_status = _fold_back_curve(st2.problem.system, st2.periodic, _first_hopf(st2),

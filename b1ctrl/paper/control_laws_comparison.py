@@ -23,7 +23,7 @@ import pandas as pd
 
 from b1ctrl.aircraft import as_fleet
 from b1ctrl.aircraft.model import aircraft
-from b1ctrl.analysis.bifurcation import closed_loop_problem, run_bifurcation
+from b1ctrl.analysis.bifurcation import closed_loop_problem, largest_p2_in_window, run_bifurcation, window_events
 from b1ctrl.errors import B1ctrlError
 from b1ctrl.laws import closed_loop, design_schedule, get_law
 from b1ctrl.linear.hq import hq_table
@@ -214,11 +214,13 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
 
     curves = []
     status = []
+    env_lo, env_hi = _envelope(data)
+    margins = []   # (k, where) located on each curve (largest_p2_in_window)
     for _, row in hb.iterrows():
         try:
             hc = cn.hopf_curve(f2, row, k_start, p1_range=(math.radians(-15.0), math.radians(30.0)),
                                p2_range=k_range, jac=jac2, vectorized=True, ds_max=ds_max, state_names=cl.states,
-                               lyapunov=lyapunov)
+                               lyapunov=lyapunov, detect=("GH", "P2EXT"), events=window_events(env_lo, env_hi))
         except B1ctrlError as e:
             status.append(f"curve failed: {str(e).splitlines()[0]}")
             continue
@@ -227,16 +229,15 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
         pts["stiffness"] = pts["p2"]
         curves.append(pts[["alpha_com_deg", "stiffness", "l1"] if "l1" in pts else ["alpha_com_deg", "stiffness"]])
         status.append(str(hc.status))
+        margins.append(largest_p2_in_window(hc, env_lo, env_hi))
         # one Hopf point's curve usually passes through the others (they lie on the same curve)
         inside = pts[(pts["alpha_com_deg"] >= _envelope(data)[0]) & (pts["alpha_com_deg"] <= _envelope(data)[1])]
         if len(inside) and float(inside["stiffness"].max()) > k_start:
             break
     set_k(1.0)
     curve = pd.concat(curves, ignore_index=True) if curves else None
-    margin = math.nan
-    if curve is not None:
-        inside = curve[(curve["alpha_com_deg"] >= _envelope(data)[0]) & (curve["alpha_com_deg"] <= _envelope(data)[1])]
-        margin = float(inside["stiffness"].max()) if len(inside) else math.nan
+    found = [m for m, _ in margins if np.isfinite(m)]
+    margin = max(found) if found else math.nan
     out.update(k_margin=margin, k_start=k_start, alpha_start_deg=float(np.degrees(hb.iloc[0]["p"])), curve=curve,
                status="; ".join(status), seconds=time.perf_counter() - t0)
     return out

@@ -182,7 +182,11 @@ class FlexibilityMarginResult:
     curve : DataFrame or None
         Points of the Hopf curve (alpha_com deg, stiffness, l1, ...).
     margin_k : float
-        Lowest stiffness factor with no Hopf point in the envelope (NaN if not found).
+        Lowest stiffness factor with no Hopf point in the envelope (NaN if not found): the largest
+        k of the curve inside the validity window, located (:func:`b1ctrl.analysis.bifurcation.largest_p2_in_window`).
+    margin_where : str
+        Where it was located: ``'P2MAX'`` (the curve's turning point in k), a window-edge event, or
+        ``'sampled'`` (a point of the curve, when neither was found).
     gh : DataFrame
         Generalised-Hopf points on the curve.
     seconds : float
@@ -203,6 +207,7 @@ class FlexibilityMarginResult:
     gh: pd.DataFrame = field(default_factory=pd.DataFrame)
     seconds: float = 0.0
     status: str = ""
+    margin_where: str = ""
     fold_back: object = None
     fold_back_status: str = ""
 
