@@ -231,7 +231,7 @@ def flexibility_margin(law, sched, data=None, *, k_scan=None, k_range=(0.2, 1.5)
         status.append(str(hc.status))
         margins.append(largest_p2_in_window(hc, env_lo, env_hi))
         # one Hopf point's curve usually passes through the others (they lie on the same curve)
-        inside = pts[(pts["alpha_com_deg"] >= _envelope(data)[0]) & (pts["alpha_com_deg"] <= _envelope(data)[1])]
+        inside = pts[(pts["alpha_com_deg"] >= env_lo) & (pts["alpha_com_deg"] <= env_hi)]
         if len(inside) and float(inside["stiffness"].max()) > k_start:
             break
     set_k(1.0)

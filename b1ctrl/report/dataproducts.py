@@ -17,8 +17,9 @@ from b1ctrl.fileio import write_atomic
 
 __all__ = ["COLUMNS", "unit_header", "with_units", "branch_table", "DataProducts", "HEADER_RE", "csv_text"]
 
+
 def csv_text(df: pd.DataFrame) -> str:
-    """``df`` as CSV text without its index, as ``DataFrame.to_csv`` writes it.
+    """``df`` as CSV text without its index: the table ``DataFrame.to_csv(index=False)`` writes.
 
     All-numeric tables (the time histories: 28 MB of a paper run) are written by pyarrow's CSV
     writer, ten times faster than pandas'. Its numbers read back to the same doubles but are
