@@ -519,11 +519,12 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
             return np.nan
 
     rows = []
-    if "P2EXT" in tuple(d.upper() for d in detect):
+    detect = tuple(d.upper() for d in detect)
+    if "P2EXT" in detect:
         rows += _p2_turns(drv, pts, residual_fn, n)
     if lyapunov:
         points["l1"] = [l1_at(z) for z in Z]
-        if "GH" in tuple(d.upper() for d in detect):
+        if "GH" in detect:
             # beyond the data's tables the aircraft is affine in x (tangent continuation, gains held):
             # l1 vanishes identically there and its rounding noise changes sign at every other point
             rows += _scan(drv, pts, l1_at, "GH", residual_fn, n, vals=points["l1"].to_numpy(dtype=float),
