@@ -148,6 +148,22 @@ def test_dav_block_jac_equals_point_jac():
     np.testing.assert_allclose(a, ref, atol=1e-7)
     np.testing.assert_allclose(b, ref, atol=1e-7)
     assert sp._jac_cols is False and calls["n"] > 2 * 2
+    # several vectors at one point: the perturbed Jacobians are shared, the numbers are those of
+    # one dAv per vector (to the last bit), and the point calls are those of a single dAv
+    w = np.array([-0.4, 1.3])
+    calls["n"] = 0
+    one = sp.dAv(x, pr, v), sp.dAv(x, pr, w)
+    n_two = calls["n"]
+    calls["n"] = 0
+    both = sp.dAv_many(x, pr, (v, w))
+    assert calls["n"] == n_two // 2
+    assert all(np.array_equal(p, q) for p, q in zip(one, both))
+    # the state Jacobian alone: the user's, no parameter differences of f
+    sq = System(f, 2, 2, jac=jac_point)
+    assert np.array_equal(sq.jac_x(x, pr), sq.jac(x, pr)[:, :2]) and np.array_equal(sq.jac_x(x, pr), jac_cols(x, *pr))
+    nf = sq.nfev
+    sq.jac_x(x, pr)
+    assert sq.nfev == nf
 
 
 def _hopf_family(sign):

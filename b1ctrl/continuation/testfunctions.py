@@ -253,6 +253,15 @@ class FunctionSystem:
             return np.asarray(self.user_jac(X, *args), dtype=float).reshape(k, n, n)
         return np.stack([np.asarray(self.user_jac(X[:, j], *args), dtype=float).reshape(n, n) for j in range(k)])
 
+    def jac_x(self, x, pr):
+        """State Jacobian ``f_x`` (n, n): the user's ``jac`` when given (no parameter
+        differences, which :meth:`jac` adds), else the first ``n`` columns of :meth:`jac`."""
+        if self.user_jac is None:
+            return self.jac(x, pr)[:, :self.n]
+        x = np.asarray(x, dtype=float)
+        pr = np.asarray(pr, dtype=float)
+        return np.asarray(self.user_jac(x, *pr), dtype=float).reshape(self.n, self.n)
+
     # ------------------------------------------------------------------ second derivatives
     def dAv(self, x, pr, v):
         """Derivative of ``f_x(x, pr) v`` with respect to ``(x, pr)``, shape (n, n + m).
@@ -260,26 +269,46 @@ class FunctionSystem:
         Uses the four-point mixed central difference (error O(h^2)); with a user ``jac`` the
         central difference of ``jac(.) @ v``.
         """
+        return self.dAv_many(x, pr, [v])[0]
+
+    def dAv_many(self, x, pr, vs):
+        """:meth:`dAv` for several vectors ``vs`` at one point -> list of (n, n + m).
+
+        With a user ``jac`` the perturbed Jacobians are evaluated once for all vectors (the
+        Hopf system needs the derivative along ``Re q`` and ``Im q``); each result is the same
+        number, to the last bit, as a separate :meth:`dAv` of that vector.
+        """
         x = np.asarray(x, dtype=float)
-        v = np.asarray(v, dtype=float)
         n, m = self.n, self.m
         u = np.concatenate([x, np.asarray(pr, dtype=float)])
         N = n + m
         h = _H2 * np.maximum(1.0, np.abs(u))
+        vs = [np.asarray(v, dtype=float) for v in vs]
         if self.user_jac is not None:
-            out = np.empty((n, N))
+            outs = [np.empty((n, N)) for _ in vs]
             # the n state directions share the parameters: one block call of a jac that takes
             # columns (probed once), else 2n point calls
             hx = h[:n]
             Xs = np.concatenate([x[:, None] + np.diag(hx), x[:, None] - np.diag(hx)], axis=1)
             Js = self.jac_columns(Xs, u[n:])
-            out[:, :n] = ((Js[:n] - Js[n:]) @ v).T / (2.0 * hx)
+            D = Js[:n] - Js[n:]
+            for out, v in zip(outs, vs):
+                out[:, :n] = (D @ v).T / (2.0 * hx)
             for k in range(n, N):
                 up = u.copy(); up[k] += h[k]
                 um = u.copy(); um[k] -= h[k]
-                out[:, k] = (np.asarray(self.user_jac(up[:n], *up[n:])) @ v
-                             - np.asarray(self.user_jac(um[:n], *um[n:])) @ v) / (2 * h[k])
-            return out
+                Jp = np.asarray(self.user_jac(up[:n], *up[n:]))
+                Jm = np.asarray(self.user_jac(um[:n], *um[n:]))
+                for out, v in zip(outs, vs):
+                    out[:, k] = (Jp @ v - Jm @ v) / (2 * h[k])
+            return outs
+        return [self._dAv_differences(u, h, v) for v in vs]
+
+    def _dAv_differences(self, u, h, v):
+        """:meth:`dAv` without a user ``jac``: the mixed central difference of ``f``."""
+        n, m = self.n, self.m
+        N = n + m
+        x = u[:n]
         nv = np.linalg.norm(v)
         if nv == 0.0:
             return np.zeros((n, N))
@@ -452,11 +481,12 @@ def hopf_system(sys, x, pr, omega, qr, qi, c):
     JG = np.zeros((3 * n + 2, 3 * n + m + 1))
     I = np.eye(n)
     JG[:n, :N] = J
-    JG[n:2 * n, :N] = sys.dAv(x, pr, qr)
+    dqr, dqi = sys.dAv_many(x, pr, (qr, qi))
+    JG[n:2 * n, :N] = dqr
     JG[n:2 * n, N] = qi
     JG[n:2 * n, N + 1:N + 1 + n] = A
     JG[n:2 * n, N + 1 + n:] = omega * I
-    JG[2 * n:3 * n, :N] = sys.dAv(x, pr, qi)
+    JG[2 * n:3 * n, :N] = dqi
     JG[2 * n:3 * n, N] = -qr
     JG[2 * n:3 * n, N + 1:N + 1 + n] = -omega * I
     JG[2 * n:3 * n, N + 1 + n:] = A

@@ -332,7 +332,7 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         raise ContinuationError(f"no fold point found near the start (p2={p2_0:g}, residual {r:.3g})")
 
     def res(z):
-        A = sys.jac(z[:n], z[n:])[:, :n]
+        A = sys.jac_x(z[:n], z[n:])
         _, _, g = fold_bordered(A, bord["b"], bord["c"])
         return np.concatenate([sys.F(z[:n], z[n:]), [g]])
 
@@ -340,7 +340,7 @@ def fold_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
         return fold_system(sys, z[:n], z[n:], bord["b"], bord["c"])[1]
 
     def refresh(z):
-        A = sys.jac(z[:n], z[n:])[:, :n]
+        A = sys.jac_x(z[:n], z[n:])
         v, w, _ = fold_bordered(A, bord["b"], bord["c"])
         bord["b"], bord["c"] = w / np.linalg.norm(w), v / np.linalg.norm(v)
         return z, (bord["b"], bord["c"])
@@ -456,7 +456,7 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
 
     def res(z):
         x, pr, om, qr, qi = unpack(z)
-        A = sys.jac(x, pr)[:, :n]
+        A = sys.jac_x(x, pr)
         c = nrm["c"]
         return np.concatenate([sys.F(x, pr), A @ qr + om * qi, A @ qi - om * qr,
                                [c @ qr - 1.0, c @ qi]])
