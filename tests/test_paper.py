@@ -278,9 +278,10 @@ def test_run_time_appendix_lists_every_step(paper):
     # the steps cover the job up to the report writing (which follows the table)
     assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
     worker = rt[rt["step [1]"] == 0]
-    # the ramp, the control-law comparison, the efficiency simulations, the fold-back LPC curve and
-    # the uncertainty sweep
-    assert len(worker) == 5 and float(worker["worker_cpu [s]"].iloc[0]) > 0 and (worker["wall [s]"] > 0).all()
+    # the schedules, the ramp, the control-law comparison, the efficiency simulations, the fold-back
+    # LPC curve and the uncertainty sweep
+    assert len(worker) == 6 and float(worker["worker_cpu [s]"].iloc[1]) > 0 and (worker["wall [s]"] > 0).all()
+    assert worker["study [-]"].iloc[0].startswith("SCAS-C0 and SCAS-C1 gain schedules")
     # the sweep computed in the worker keeps its section's place: after the softer C2, before SCAS-C1
     titles = [s.title for s in r.report.sections]
     k = next(i for i, t in enumerate(titles) if t.startswith("Uncertainty: Hopf onset"))
@@ -309,3 +310,28 @@ def test_fig19_ramp_jumps_to_large_amplitude_lcos():
     a = df["alpha_deg"].to_numpy()
     n = a.size // 20
     assert a[-n:].max() - a[:n].max() > 3.0
+
+
+def test_studies_take_the_schedules_designed_in_the_worker(paper):
+    """The SCAS studies of the main job use the schedules the worker designed (one design per law
+    and run): the same gains as a design here, and the design time reported is the worker's."""
+    from b1ctrl.aircraft import as_fleet
+    from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_schedule
+
+    _, r = paper
+    fleet = as_fleet(None)
+    for res, design in ((r.scas_c0, scas_c0_schedule), (r.scas_c1, scas_c1_schedule)):
+        ref = design(fleet, quick=True)
+        assert np.array_equal(res.schedule.alpha_com_deg, ref.alpha_com_deg)
+        assert np.array_equal(res.schedule.K, ref.K)
+    assert r.scas_c0.seconds["schedule"] > 0 and r.scas_c1.schedule_seconds > 0
+
+
+def test_designed_schedule_of_the_wrong_law_is_refused():
+    from b1ctrl.aircraft import as_fleet
+    from b1ctrl.errors import InputError
+    from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_study
+
+    fleet = as_fleet(None)
+    with pytest.raises(InputError, match="scas-c1 GainSchedule"):
+        scas_c1_study(None, data=fleet, quick=True, designed=(scas_c0_schedule(fleet, quick=True), 1.0))

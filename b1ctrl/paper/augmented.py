@@ -12,7 +12,8 @@ from b1ctrl.analysis.bifurcation import closed_loop_problem, largest_p2_in_windo
 from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
 from b1ctrl.analysis.efficiency import envelope_trend
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
-from b1ctrl.laws import closed_loop, design_schedule
+from b1ctrl.errors import InputError
+from b1ctrl.laws import GainSchedule, closed_loop, design_schedule
 from b1ctrl.linear import eigenvalue_migration, modes
 from b1ctrl.linear.hq import hq_table
 from b1ctrl.paper.reference import TABLE5, TYPE_NAMES
@@ -63,6 +64,18 @@ def scas_c1_schedule(fleet, quick=False):
     return design_schedule("scas-c1", fleet["C1"], alpha_com_deg=fleet.alpha_grid_deg(1.0 if quick else 0.25))
 
 
+def _designed_or_design(designed, design, fleet, quick):
+    """``(schedule, design seconds)``: ``designed`` checked, or ``design(fleet, quick)`` timed here."""
+    if designed is None:
+        t0 = time.perf_counter()
+        return design(fleet, quick), time.perf_counter() - t0
+    sched, seconds = designed
+    law = design.__name__.replace("_schedule", "").replace("_", "-")
+    if not isinstance(sched, GainSchedule) or sched.law != law:
+        raise InputError(f"designed= must be ({law} GainSchedule, seconds), got {designed!r:.80}")
+    return sched, float(seconds)
+
+
 def _closed_loop_window(fleet):
     lo, hi = fleet.alpha_valid_deg
     return (lo, hi + BEYOND_ENVELOPE_DEG)
@@ -74,17 +87,17 @@ def _gain_figure(sched, title):
 
 @styled
 def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=None, quick=False,
-                  c2_lco_probes=C2_LCO_PROBES):
+                  c2_lco_probes=C2_LCO_PROBES, designed=None):
     """C0/C1/C2 + SCAS-C0 in alpha_com (Figs. 13-16, Table 5).
 
     C2's periodic branches start from its Hopf points and from ``c2_lco_probes`` (see
     :data:`C2_LCO_PROBES`); every period doubling is switched ``pd_depth`` levels deep.
+    ``designed``, optional: ``(GainSchedule, seconds)``, the schedule as :func:`scas_c0_schedule`
+    designed it elsewhere (the main job's worker process) and its design time, s.
     """
     fleet = as_fleet(data)
     cp_range = _closed_loop_window(fleet) if cp_range is None else tuple(cp_range)
-    t0 = time.perf_counter()
-    sched = scas_c0_schedule(fleet, quick)
-    t_sched = time.perf_counter() - t0
+    sched, t_sched = _designed_or_design(designed, scas_c0_schedule, fleet, quick)
     studies = {}
     for cfg in ("C0", "C1", "C2"):
         cl = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
@@ -196,7 +209,7 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
     return out
 
 
-def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15e-6):
+def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15e-6, schedule=None):
     """The Fig. 19 ramp of C2+SCAS-C0 as a self-contained job (picklable: run in a worker process).
 
     The paper ramps 14.8 -> 15.5 deg across its Hopf at 15.05 deg, at 15e-6 deg/s. By default the
@@ -207,10 +220,10 @@ def ramp_job(data=None, quick=False, start_deg=None, end_deg=None, rate_degps=15
     Sec. 11 data's window: 3.7 s, against 54 s for LSODA through Python at rtol 1e-6). Without numba: LSODA (Adams/BDF switching, analytic
     Jacobian) at rtol 1e-6 where an LCO is present (on an LCO Radau needs ~4x more f-evaluations), Radau
     on a steady equilibrium (its long steps win), chosen by the stability at the two ends (``method`` in
-    attrs).
+    attrs). ``schedule``: the SCAS-C0 schedule if already designed (default: :func:`scas_c0_schedule`).
     """
     fleet = as_fleet(data)
-    cl = closed_loop(fleet["C2"], "scas-c0", schedule=scas_c0_schedule(fleet, quick))
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=scas_c0_schedule(fleet, quick) if schedule is None else schedule)
     hopf_lin = None
     if start_deg is None or end_deg is None:
         lo, hi = fleet.alpha_valid_deg
@@ -489,14 +502,16 @@ def simulation_grid(data=None, c2=None, grid_deg=None, t_end=120.0):
 
 
 @styled
-def scas_c1_study(report=None, data=None, quick=False):
-    """C1/C2 + SCAS-C1 (Figs. 21-22): stability over alpha_com, handling qualities vs Table 4 / MIL-F-8785C."""
+def scas_c1_study(report=None, data=None, quick=False, designed=None):
+    """C1/C2 + SCAS-C1 (Figs. 21-22): stability over alpha_com, handling qualities vs Table 4 / MIL-F-8785C.
+
+    ``designed``, optional: ``(GainSchedule, seconds)`` as :func:`scas_c1_schedule` designed it
+    elsewhere, and its design time, s.
+    """
     fleet = as_fleet(data)
     import matplotlib.pyplot as plt
 
-    t0 = time.perf_counter()
-    sched = scas_c1_schedule(fleet, quick)
-    t_sched = time.perf_counter() - t0
+    sched, t_sched = _designed_or_design(designed, scas_c1_schedule, fleet, quick)
     studies, hq = {}, []
     for cfg in ("C1", "C2"):
         ac = fleet[cfg]
@@ -687,15 +702,15 @@ def _fold_back_curve(cl, periodic, hopf_deg, w1, k_range, ref_deg=11.71):
     return df, f"{c.message}; {time.perf_counter() - t0:.1f} s"
 
 
-def fold_back_job(data, quick, periodic, hopf_deg, k_range=(0.2, 1.5)):
+def fold_back_job(data, quick, periodic, hopf_deg, k_range=(0.2, 1.5), schedule=None):
     """:func:`_fold_back_curve` on C2+SCAS-C0 as a self-contained job (picklable: the main job runs it
     in its worker process). ``periodic`` and ``hopf_deg`` come from the SCAS-C0 study's C2 run; the
-    closed loop is rebuilt here with the same schedule (:func:`scas_c0_schedule`)."""
+    closed loop is rebuilt here with the same schedule (``schedule``, or :func:`scas_c0_schedule`)."""
     from b1ctrl.runtime import limit_blas_threads
 
     limit_blas_threads(1)
     fleet = as_fleet(data)
-    cl = closed_loop(fleet["C2"], "scas-c0", schedule=scas_c0_schedule(fleet, quick))
+    cl = closed_loop(fleet["C2"], "scas-c0", schedule=scas_c0_schedule(fleet, quick) if schedule is None else schedule)
     w1 = np.asarray(fleet.data.meta["modes"]["frequency_radps"]["C1"], dtype=float)
     return _fold_back_curve(cl, periodic, hopf_deg, w1, k_range)
 

@@ -265,20 +265,24 @@ def _margins_rows(law, cfg, cl, alphas):
 
 
 @styled
-def control_laws_job(data=None, quick=False, pending=("scas-c0",)):
+def control_laws_job(data=None, quick=False, pending=("scas-c0",), schedules=None):
     """:func:`control_laws_comparison` without a report as a self-contained job (picklable: the main
     job runs it in its worker process, while the main process runs the other studies).
 
-    The SCAS-C0 and SCAS-C1 schedules are designed here exactly as the SCAS studies design theirs;
-    the flexibility margins of ``pending`` are left to :func:`merge_known` (the main process has
-    SCAS-C0's from the flexibility-margin study). Render with :func:`report_comparison`.
+    The SCAS-C0 and SCAS-C1 schedules are ``schedules`` (law -> GainSchedule) where given, else
+    designed here exactly as the SCAS studies design theirs; the flexibility margins of ``pending``
+    are left to :func:`merge_known` (the main process has SCAS-C0's from the flexibility-margin
+    study). Render with :func:`report_comparison`.
     """
     from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_schedule
     from b1ctrl.runtime import limit_blas_threads
 
     limit_blas_threads(1)
     fleet = as_fleet(data)
-    schedules = {"scas-c0": scas_c0_schedule(fleet, quick), "scas-c1": scas_c1_schedule(fleet, quick)}
+    schedules = dict(schedules or {})
+    for law, design in (("scas-c0", scas_c0_schedule), ("scas-c1", scas_c1_schedule)):
+        if law not in schedules:
+            schedules[law] = design(fleet, quick)
     return control_laws_comparison(None, data=fleet, quick=quick, schedules=schedules, pending=pending)
 
 

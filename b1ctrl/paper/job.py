@@ -81,6 +81,58 @@ def _simulation_benchmark(fleet, schedule, quick):
                                   settle_s=200.0, perturb_deg=SIM_PERTURB_DEG)
 
 
+#: The schedules :func:`schedules_job` designed in this process, for the worker's later jobs (the
+#: pool lives for one ``run_paper`` call): (str(data), quick) -> {law: (GainSchedule, seconds)}.
+_DESIGNED = {}
+
+
+def schedules_job(data, quick=False):
+    """The SCAS-C0 and SCAS-C1 schedules designed as the SCAS studies design them, as a job (the
+    worker's first): ``{law: (GainSchedule, design seconds)}``, also kept for this process's later
+    jobs, so that the ramp, the law comparison, the efficiency simulations and the fold-back curve
+    do not design them again, and the main process takes them from the result."""
+    from b1ctrl.aircraft import as_fleet
+    from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_schedule
+    from b1ctrl.runtime import limit_blas_threads
+
+    limit_blas_threads(1)
+    fleet = as_fleet(data)
+    out = {}
+    for law, design in (("scas-c0", scas_c0_schedule), ("scas-c1", scas_c1_schedule)):
+        t0 = time.perf_counter()
+        out[law] = (design(fleet, quick), time.perf_counter() - t0)
+    _DESIGNED[(str(data), bool(quick))] = out
+    return out
+
+
+def _designed(data, quick, law):
+    """The ``law`` schedule :func:`schedules_job` designed in this process (designed now if not)."""
+    got = _DESIGNED.get((str(data), bool(quick)))
+    return (got if got is not None else schedules_job(data, quick))[law][0]
+
+
+def _ramp_in_worker(data, quick):
+    from b1ctrl.paper.augmented import ramp_job
+
+    return ramp_job(data, quick, schedule=_designed(data, quick, "scas-c0"))
+
+
+def _laws_in_worker(data, quick):
+    from b1ctrl.paper.control_laws_comparison import control_laws_job
+
+    return control_laws_job(data, quick, schedules={law: _designed(data, quick, law) for law in ("scas-c0", "scas-c1")})
+
+
+def _efficiency_in_worker(data, quick):
+    return efficiency_job(data, _designed(data, quick, "scas-c0"), quick)
+
+
+def _fold_back_in_worker(data, quick, periodic, hopf_deg):
+    from b1ctrl.paper.augmented import fold_back_job
+
+    return fold_back_job(data, quick, periodic, hopf_deg, schedule=_designed(data, quick, "scas-c0"))
+
+
 def _timed(fn, *args):
     """``(fn(*args), wall seconds)`` (for the worker's jobs)."""
     t0 = time.perf_counter()
@@ -117,7 +169,6 @@ def run_paper(out_dir="reports", quick=False, data=None):
 
     from b1ctrl.paper.augmented import (
         flexibility_margin_study,
-        ramp_job,
         softer_c2_study,
     )
 
@@ -128,29 +179,31 @@ def run_paper(out_dir="reports", quick=False, data=None):
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     from b1ctrl.runtime import limit_blas_threads
 
-    from b1ctrl.paper.control_laws_comparison import control_laws_job, merge_known, report_comparison
+    from b1ctrl.paper.control_laws_comparison import merge_known, report_comparison
 
-    # the worker process takes, in order, the Fig. 19 ramp (46,700 s of flight), the control-law
-    # comparison without SCAS-C0's flexibility margin (the main process computes that one in the
-    # margin study), and the simulation side of the efficiency benchmark; each designs its own
-    # schedules exactly as the studies do, so nothing waits for the main process
+    # the worker process takes, in order, the SCAS-C0 and SCAS-C1 schedules (which its later jobs
+    # reuse, and the SCAS studies take from its result), the Fig. 19 ramp (46,700 s of flight), the
+    # control-law comparison without SCAS-C0's flexibility margin (the main process computes that
+    # one in the margin study), and the simulation side of the efficiency benchmark
     pool = ProcessPoolExecutor(max_workers=1, initializer=limit_blas_threads)
-    ramp_future = pool.submit(ramp_job, data, quick)
-    laws_future = pool.submit(_timed, control_laws_job, data, quick)
-    eff_future = pool.submit(efficiency_job, data, None, quick)
+    sched_future = pool.submit(schedules_job, data, quick)
+    ramp_future = pool.submit(_ramp_in_worker, data, quick)
+    laws_future = pool.submit(_timed, _laws_in_worker, data, quick)
+    eff_future = pool.submit(_efficiency_in_worker, data, quick)
     prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp, control-law comparison and efficiency "
               "simulations started in a worker process")
     r.rigid = rigid_study(rep, data=fleet)
     prog.step("unaugmented C1/C2 (Figs. 8-11)")
     r.flex = flexible_study(rep, data=fleet)
     prog.step("SCAS-C0 on C0/C1/C2, periodic orbits, PD switching (Figs. 13-16, Table 5)")
-    r.scas_c0 = scas_c0_study(rep, data=fleet, quick=quick)
+    designed = sched_future.result()
+    r.scas_c0 = scas_c0_study(rep, data=fleet, quick=quick, designed=designed["scas-c0"])
     # the fold-back LPC curve in (alpha_com, stiffness) starts from the C2 study's LCO branch: the
     # worker runs it once its queue (ramp, comparison, efficiency) is done
-    from b1ctrl.paper.augmented import _first_hopf, fold_back_job, fold_back_section
+    from b1ctrl.paper.augmented import _first_hopf, fold_back_section
 
     st2 = r.scas_c0.studies["C2"]
-    fb_future = pool.submit(_timed, fold_back_job, data, quick, st2.periodic[:1], _first_hopf(st2))
+    fb_future = pool.submit(_timed, _fold_back_in_worker, data, quick, st2.periodic[:1], _first_hopf(st2))
     # the uncertainty sweep queues behind it: the main process wants it only when the report is put
     # together, and the worker would otherwise idle while the main process finishes the studies
     from b1ctrl.sweep.study import uncertainty_job, uncertainty_section
@@ -163,7 +216,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
                                   t_end=150.0 if quick else 300.0)
     unc_position = len(rep.sections)  # its section goes here, once it is computed
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
-    r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick)
+    r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick, designed=designed["scas-c1"])
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
               "(computed in the worker process)")
     m0 = r.margin
@@ -240,6 +293,9 @@ def run_paper(out_dir="reports", quick=False, data=None):
     ramp_df = ramp_result[0]
     run_time = prog.table()
     run_time = pd.concat([run_time, pd.DataFrame([
+        {"step": 0, "study": "SCAS-C0 and SCAS-C1 gain schedules (worker process, first: the SCAS studies and the "
+                             "worker's later jobs take them from it)",
+         "wall_s": float(sum(sec for _, sec in designed.values())), "main_cpu_s": float("nan")},
         {"step": 0, "study": "Fig. 19 ramp (worker process, in parallel with steps 1-9)",
          "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")},
         {"step": 0, "study": "control laws compared, without SCAS-C0's flexibility margin (worker process, "
@@ -257,7 +313,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
                                 + [float(ramp_df.attrs.get("cpu_s", float("nan")))] + [float("nan")] * 4)
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
-             "the report's subtitle gives the total). The Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
+             "the report's subtitle gives the total). The SCAS-C0 and SCAS-C1 gain schedules, the Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
              "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies (the main process takes the sweep back when it would otherwise wait for the worker); the "
              "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
