@@ -288,3 +288,53 @@ def test_numeric_tables_are_written_by_arrow_and_read_back_to_the_same_doubles()
         assert np.array_equal(back[c].to_numpy(), df[c].to_numpy(), equal_nan=True)
     flags = df.assign(stable=True)            # a flag column: pandas writes the table
     assert csv_text(flags) == flags.to_csv(index=False)
+
+
+def test_label_placement_equals_trying_every_offset():
+    """_place_labels measures a label once per alignment and translates the box to the other
+    offsets: the offsets chosen are those of laying the label out at every offset in turn, the
+    labels kept overlap neither each other nor other text, and stay inside the axes."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Annotation, Text
+
+    from b1ctrl.report import figures as F
+
+    rng = np.random.default_rng(5)
+    pts = [(f"{i + 1} LPC", float(x), float(y)) for i, (x, y) in enumerate(rng.uniform(0, 1, (40, 2)) ** 2)]
+
+    def brute(ax, labels):
+        fig = ax.figure
+        fig.draw_without_rendering()
+        r = fig.canvas.get_renderer()
+        taken = [t.get_window_extent(r) for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+        box = ax.get_window_extent(r)
+        for text, x, y in labels:
+            for dx, dy in F._LABEL_OFFSETS:
+                a = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=8,
+                                ha="left" if dx >= 0 else "right")
+                bb = a.get_window_extent(r)
+                if (box.contains(bb.x0, bb.y0) and box.contains(bb.x1, bb.y1)
+                        and not any(bb.overlaps(o) for o in taken)):
+                    taken.append(bb)
+                    break
+                a.remove()
+
+    placed = []
+    for place in (F._place_labels, brute):
+        fig, ax = plt.subplots(figsize=(4, 3))
+        ax.plot([p[1] for p in pts], [p[2] for p in pts], "o")
+        ax.set_title("a title that takes room")
+        place(ax, pts)
+        fig.draw_without_rendering()
+        r = fig.canvas.get_renderer()
+        ann = fig.findobj(Annotation)
+        placed.append([(a.get_text(), tuple(a.xyann), a.get_ha()) for a in ann])
+        boxes = [a.get_window_extent(r) for a in ann]
+        frame = ax.get_window_extent(r)
+        assert all(frame.contains(b.x0, b.y0) and frame.contains(b.x1, b.y1) for b in boxes)
+        assert not any(boxes[i].overlaps(boxes[j]) for i in range(len(boxes)) for j in range(i))
+        plt.close(fig)
+    assert placed[0] == placed[1]
+    assert 5 < len(placed[0]) < len(pts)   # crowded: some labels fit, some are left out

@@ -296,17 +296,31 @@ def _place_labels(ax, labels):
     fig.draw_without_rendering()  # settle the layout so extents are final (no pixels needed)
     r = fig.canvas.get_renderer()
     taken = [t.get_window_extent(r) for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+    box = ax.get_window_extent(r)
+    px_per_pt = fig.dpi / 72.0
     for text, x, y in labels:
+        # a label's box at one offset is its box at another, translated (same text, same
+        # alignment): one layout per alignment instead of one per offset tried
+        ref = {}    # ha -> (annotation, its offset, its box)
+        chosen = None
         for dx, dy in _LABEL_OFFSETS:
-            a = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=8,
-                            ha="left" if dx >= 0 else "right")
-            bb = a.get_window_extent(r)
-            box = ax.get_window_extent(r)
+            ha = "left" if dx >= 0 else "right"
+            if ha not in ref:
+                a = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=8, ha=ha)
+                ref[ha] = (a, (dx, dy), a.get_window_extent(r))
+            a, (rx, ry), rb = ref[ha]
+            bb = rb.translated((dx - rx) * px_per_pt, (dy - ry) * px_per_pt) if (dx, dy) != (rx, ry) else rb
             inside = box.contains(bb.x0, bb.y0) and box.contains(bb.x1, bb.y1)
             if inside and not any(bb.overlaps(o) for o in taken):
                 taken.append(bb)
+                chosen = (ha, dx, dy)
                 break
-            a.remove()
+        for ha, (a, (rx, ry), _) in ref.items():
+            if chosen is None or chosen[0] != ha:
+                a.remove()
+            elif (chosen[1], chosen[2]) != (rx, ry):
+                a.xyann = (chosen[1], chosen[2])   # the kept annotation moved to the offset chosen
+
 
 def branches_for_plot(study, y_key="alpha_deg"):
     eqp = study.equilibrium_points()
