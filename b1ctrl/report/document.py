@@ -392,6 +392,23 @@ def _col_widths(header, rows, total, font_size):
     return [fl + spare * e / sum(extra) for fl, e in zip(floor, extra)]
 
 
+def _fits_one_line(header, rows, widths, font_size, pad):
+    """Whether every cell (header in the bold font) fits its column on one line, ``pad`` points of
+    cell padding taken off each width (a paragraph there would not wrap)."""
+    from reportlab.pdfbase.pdfmetrics import stringWidth
+
+    for j, w in enumerate(widths):
+        room = w - pad
+        h = header[j]
+        if "\n" in h or stringWidth(h, _FONT_BOLD, font_size) > room:
+            return False
+        for r in rows:
+            c = r[j]
+            if "\n" in c or stringWidth(c, _FONT, font_size) > room:
+                return False
+    return True
+
+
 def _build_pdf(rep: Report):
     from reportlab.lib import colors
     from reportlab.lib.pagesizes import A4
@@ -475,12 +492,22 @@ def _build_pdf(rep: Report):
                 cs = ParagraphStyle(f"cell{fs}", parent=body, fontSize=fs, leading=fs + 2, spaceAfter=0)
                 hs = ParagraphStyle(f"head{fs}", parent=cs, fontName=_FONT_BOLD)
                 widths = _col_widths(header, rows, frame_w, fs)
-                data = [[Paragraph(_esc(h), hs) for h in header]]
-                data += [[Paragraph(_esc(c), cs) for c in r] for r in rows]
+                # a table whose every cell fits its column on one line is laid out as plain strings
+                # in the cell font: the same rows and heights as paragraphs, without a line-breaking
+                # pass per cell and build pass (most of the PDF's time, in the numeric tables)
+                plain = bool(rows) and _fits_one_line(header, rows, widths, fs, 4.0)
+                if plain:
+                    data = [list(header)] + [list(r) for r in rows]
+                else:
+                    data = [[Paragraph(_esc(h), hs) for h in header]]
+                    data += [[Paragraph(_esc(c), cs) for c in r] for r in rows]
                 if not rows:
                     data.append([Paragraph("(no rows)", cs)] + [Paragraph("", cs)] * (n - 1))
                 t = LongTable(data, colWidths=widths, repeatRows=1, hAlign="LEFT")
-                t.setStyle(TableStyle([
+                t.setStyle(TableStyle(([
+                    ("FONTNAME", (0, 0), (-1, 0), _FONT_BOLD), ("FONTNAME", (0, 1), (-1, -1), _FONT),
+                    ("FONTSIZE", (0, 0), (-1, -1), fs), ("LEADING", (0, 0), (-1, -1), fs + 2),
+                ] if plain else []) + [
                     ("GRID", (0, 0), (-1, -1), 0.3, colors.HexColor("#999999")),
                     ("BACKGROUND", (0, 0), (-1, 0), colors.HexColor("#e8e8e8")),
                     ("VALIGN", (0, 0), (-1, -1), "TOP"),
