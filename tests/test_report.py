@@ -338,3 +338,22 @@ def test_label_placement_equals_trying_every_offset():
         plt.close(fig)
     assert placed[0] == placed[1]
     assert 5 < len(placed[0]) < len(pts)   # crowded: some labels fit, some are left out
+
+
+def test_pdf_tables_without_wrapping_cells_take_the_string_path():
+    """_fits_one_line: a cell wider than its column (less the padding) or holding a line break
+    keeps the table on paragraphs (which wrap); the header is measured in the bold font."""
+    from reportlab.pdfbase.pdfmetrics import stringWidth
+
+    from b1ctrl.report import document as D
+
+    D._register_fonts()
+    header, rows = ["a", "b"], [["1.25", "x"], ["-3", "yy"]]
+    w = stringWidth("1.25", D._FONT, 7) + 4.0
+    assert D._fits_one_line(header, rows, [w, 50.0], 7, 4.0)
+    assert not D._fits_one_line(header, rows, [w - 0.5, 50.0], 7, 4.0)
+    assert not D._fits_one_line(header, [["1", "two\nlines"]], [50.0, 50.0], 7, 4.0)
+    wide = "a header"
+    wb = stringWidth(wide, D._FONT_BOLD, 7) + 4.0
+    assert stringWidth(wide, D._FONT, 7) + 4.0 < wb    # bold is wider: measured as bold
+    assert not D._fits_one_line([wide, "b"], rows, [wb - 0.1, 50.0], 7, 4.0)
