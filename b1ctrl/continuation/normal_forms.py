@@ -153,7 +153,7 @@ def lyapunov_from_system(sys, x0, pr, A=None, omega=None, q=None):
     x0 = np.asarray(x0, dtype=float)
     pr = np.asarray(pr, dtype=float)
     if A is None:
-        A = sys.jac(x0, pr)[:, :n]
+        A = sys.jac_x(x0, pr)
     if omega is None or q is None:
         lam, V = np.linalg.eig(A)
         k = critical_pair(lam, 1e-10 * max(1.0, np.linalg.norm(A, np.inf)))
