@@ -85,6 +85,7 @@ def test_bautin_point_on_hopf_curve():
     assert np.allclose(P["l1"], 2 * P["p2"], atol=1e-5)
     gh = hc.special
     assert gh["type"].tolist() == ["GH"] and abs(gh["p2"].iloc[0]) < 1e-6
+    assert gh["residual"].iloc[0] < 1e-10 and (P["residual"] < 1e-10).all()
 
 
 def test_no_gh_where_l1_vanishes_identically():

@@ -92,11 +92,12 @@ def test_flexibility_margin(paper):
 
 
 def test_gh_point(paper):
-    """GH points are refined on the curve (residual < 1e-4 of the extended system); the stiffness is good to
-    better than 1e-4."""
+    """GH points are refined on the curve: |f| and |A q - i omega q| / |q| below 1e-8 at every one (the
+    residual without the eigenvector's normalisation rows, a gauge: with the point's own normalising
+    vector in them it read 2e-6 to 6e-6); the stiffness is good to better than 1e-4."""
     _, r = paper
     gh = r.margin.gh
-    assert (gh["residual"] < 1e-4).all()
+    assert len(gh) and (gh["residual"] < 1e-8).all(), gh["residual"].tolist()
     assert r.softer.k_gh == pytest.approx(EXPECTED["gh_k_used"], abs=1e-4)
     assert r.softer.k_gh in set(gh["stiffness"])  # one k value for the GH point everywhere
 

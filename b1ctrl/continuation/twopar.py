@@ -16,6 +16,7 @@ Govaerts, W. (2000). *Numerical Methods for Bifurcations of Dynamical Equilibria
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -41,7 +42,8 @@ class TwoParameterCurve(BranchResult):
         'LP' or 'HB'.
     points : pandas.DataFrame
         ``p1``, ``p2``, the states, ``arclength``, ``residual`` (max-norm of the defining
-        system); Hopf curves add ``omega``, ``period`` and ``l1``.
+        system; on Hopf curves of ``f`` and of ``A q - i omega q`` per unit ``|q|``, without the
+        eigenvector's normalisation rows); Hopf curves add ``omega``, ``period`` and ``l1``.
     special : pandas.DataFrame
         Codimension-two points: ``type`` ('CP', 'BT' on fold curves, 'GH' on Hopf curves),
         ``p1``, ``p2``, ``x``, ``residual``, ``test_value``, ``index``.
@@ -498,9 +500,13 @@ def hopf_curve(f2, start, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, n
     Z = np.array([P.z for P in pts])
 
     def residual_fn(z):
-        qr = z[n + 3:2 * n + 3]
-        nrm["c"] = qr / (qr @ qr)  # normalisation local to the point
-        return float(np.max(np.abs(res(z))))
+        # |f| and the eigen-equation residual per unit |q|: the normalisation rows are a gauge
+        # (the normalising vector in force when the point was found), not part of the answer
+        x, pr, om, qr, qi = unpack(z)
+        A = sys.jac_x(x, pr)
+        s = 1.0 / math.sqrt(float(qr @ qr + qi @ qi))
+        return max(float(np.max(np.abs(sys.F(x, pr)))), s * float(np.max(np.abs(A @ qr + om * qi))),
+                   s * float(np.max(np.abs(A @ qi - om * qr))))
 
     om = Z[:, n + 2]
     points = pd.DataFrame({"p1": Z[:, n], "p2": Z[:, n + 1]})
