@@ -24,7 +24,7 @@ from b1ctrl.report.interactive import migration_plotly, schedule_plotly, study_p
 from b1ctrl.report.formatting import fmt_number, fmt_range
 
 __all__ = ["scas_c0_study", "time_history_study", "scas_c1_study", "ramp_job", "simulation_grid", "softer_c2_study",
-           "flexibility_margin_study", "TABLE5", "scas_c0_schedule", "scas_c1_schedule", "fold_back_job",
+           "flexibility_margin_study", "TABLE5", "scas_c0_schedule", "scas_c1_schedule", "STUDY_SCHEDULES", "fold_back_job",
            "fold_back_section"]
 
 
@@ -64,13 +64,17 @@ def scas_c1_schedule(fleet, quick=False):
     return design_schedule("scas-c1", fleet["C1"], alpha_com_deg=fleet.alpha_grid_deg(1.0 if quick else 0.25))
 
 
-def _designed_or_design(designed, design, fleet, quick):
-    """``(schedule, design seconds)``: ``designed`` checked, or ``design(fleet, quick)`` timed here."""
+#: The SCAS studies' schedule designs by law name (the main job's worker designs them once per run).
+STUDY_SCHEDULES = {"scas-c0": scas_c0_schedule, "scas-c1": scas_c1_schedule}
+
+
+def _designed_or_design(designed, law, fleet, quick):
+    """``(schedule, design seconds)``: ``designed`` checked, or the ``law``'s study schedule
+    (:data:`STUDY_SCHEDULES`) designed and timed here."""
     if designed is None:
         t0 = time.perf_counter()
-        return design(fleet, quick), time.perf_counter() - t0
+        return STUDY_SCHEDULES[law](fleet, quick), time.perf_counter() - t0
     sched, seconds = designed
-    law = design.__name__.replace("_schedule", "").replace("_", "-")
     if not isinstance(sched, GainSchedule) or sched.law != law:
         raise InputError(f"designed= must be ({law} GainSchedule, seconds), got {designed!r:.80}")
     return sched, float(seconds)
@@ -97,7 +101,7 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
     """
     fleet = as_fleet(data)
     cp_range = _closed_loop_window(fleet) if cp_range is None else tuple(cp_range)
-    sched, t_sched = _designed_or_design(designed, scas_c0_schedule, fleet, quick)
+    sched, t_sched = _designed_or_design(designed, "scas-c0", fleet, quick)
     studies = {}
     for cfg in ("C0", "C1", "C2"):
         cl = closed_loop(fleet[cfg], "scas-c0", schedule=sched)
@@ -511,7 +515,7 @@ def scas_c1_study(report=None, data=None, quick=False, designed=None):
     fleet = as_fleet(data)
     import matplotlib.pyplot as plt
 
-    sched, t_sched = _designed_or_design(designed, scas_c1_schedule, fleet, quick)
+    sched, t_sched = _designed_or_design(designed, "scas-c1", fleet, quick)
     studies, hq = {}, []
     for cfg in ("C1", "C2"):
         ac = fleet[cfg]

@@ -274,13 +274,13 @@ def control_laws_job(data=None, quick=False, pending=("scas-c0",), schedules=Non
     are left to :func:`merge_known` (the main process has SCAS-C0's from the flexibility-margin
     study). Render with :func:`report_comparison`.
     """
-    from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_schedule
+    from b1ctrl.paper.augmented import STUDY_SCHEDULES
     from b1ctrl.runtime import limit_blas_threads
 
     limit_blas_threads(1)
     fleet = as_fleet(data)
     schedules = dict(schedules or {})
-    for law, design in (("scas-c0", scas_c0_schedule), ("scas-c1", scas_c1_schedule)):
+    for law, design in STUDY_SCHEDULES.items():
         if law not in schedules:
             schedules[law] = design(fleet, quick)
     return control_laws_comparison(None, data=fleet, quick=quick, schedules=schedules, pending=pending)

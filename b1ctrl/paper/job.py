@@ -92,13 +92,13 @@ def schedules_job(data, quick=False):
     jobs, so that the ramp, the law comparison, the efficiency simulations and the fold-back curve
     do not design them again, and the main process takes them from the result."""
     from b1ctrl.aircraft import as_fleet
-    from b1ctrl.paper.augmented import scas_c0_schedule, scas_c1_schedule
+    from b1ctrl.paper.augmented import STUDY_SCHEDULES
     from b1ctrl.runtime import limit_blas_threads
 
     limit_blas_threads(1)
     fleet = as_fleet(data)
     out = {}
-    for law, design in (("scas-c0", scas_c0_schedule), ("scas-c1", scas_c1_schedule)):
+    for law, design in STUDY_SCHEDULES.items():
         t0 = time.perf_counter()
         out[law] = (design(fleet, quick), time.perf_counter() - t0)
     _DESIGNED[(str(data), bool(quick))] = out
@@ -120,7 +120,9 @@ def _ramp_in_worker(data, quick):
 def _laws_in_worker(data, quick):
     from b1ctrl.paper.control_laws_comparison import control_laws_job
 
-    return control_laws_job(data, quick, schedules={law: _designed(data, quick, law) for law in ("scas-c0", "scas-c1")})
+    from b1ctrl.paper.augmented import STUDY_SCHEDULES
+
+    return control_laws_job(data, quick, schedules={law: _designed(data, quick, law) for law in STUDY_SCHEDULES})
 
 
 def _efficiency_in_worker(data, quick):

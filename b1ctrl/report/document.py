@@ -493,8 +493,8 @@ def _build_pdf(rep: Report):
                 hs = ParagraphStyle(f"head{fs}", parent=cs, fontName=_FONT_BOLD)
                 widths = _col_widths(header, rows, frame_w, fs)
                 # a table whose every cell fits its column on one line is laid out as plain strings
-                # in the cell font: the same rows and heights as paragraphs, without a line-breaking
-                # pass per cell and build pass (most of the PDF's time, in the numeric tables)
+                # in the cell font: the same rows and heights as paragraphs, without line-breaking
+                # every cell in every build pass (most of the PDF's time, in the numeric tables)
                 plain = bool(rows) and _fits_one_line(header, rows, widths, fs, 4.0)
                 if plain:
                     data = [list(header)] + [list(r) for r in rows]

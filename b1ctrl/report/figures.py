@@ -309,7 +309,7 @@ def _place_labels(ax, labels):
                 a = ax.annotate(text, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=8, ha=ha)
                 ref[ha] = (a, (dx, dy), a.get_window_extent(r))
             a, (rx, ry), rb = ref[ha]
-            bb = rb.translated((dx - rx) * px_per_pt, (dy - ry) * px_per_pt) if (dx, dy) != (rx, ry) else rb
+            bb = rb.translated((dx - rx) * px_per_pt, (dy - ry) * px_per_pt)
             inside = box.contains(bb.x0, bb.y0) and box.contains(bb.x1, bb.y1)
             if inside and not any(bb.overlaps(o) for o in taken):
                 taken.append(bb)
