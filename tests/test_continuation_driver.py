@@ -339,6 +339,19 @@ def test_location_gives_up_on_a_jump_at_the_step_start():
     assert calls["n"] <= 8 and val > 0.4
 
 
+def test_location_gives_up_on_a_jump_next_to_a_smaller_end_value():
+    """The same jump where the step's start has the smaller |psi| (here -0.1 against about 0.5
+    inside): Brent's swap makes the start the best point, the bracket's far end is then ``a``,
+    not ``cc``, and the location still ends after the stall trials (the bug this guards
+    against: 17 trials on the C2+SCAS-C0 period-2 snake, 13 corrections here)."""
+    from b1ctrl.continuation.driver import Crossing
+
+    drv, A, B, calls = _line_driver()
+    psi = lambda Z: 0.5 + 0.1 * Z.z[1]
+    Z, val, s = drv.locate(A, B, Crossing("LPC", psi, -0.1, psi(B), warm=True, stall=True))
+    assert calls["n"] <= 8 and val > 0.4
+
+
 def test_location_retries_a_failed_trial_at_the_midpoint():
     """A trial point whose Newton fails (here: the residual raises for 0.03 < p < 0.045, where the
     first secant step lands) is retried at the bracket's midpoint, and the zero is still found."""

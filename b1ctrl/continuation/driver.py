@@ -808,8 +808,11 @@ class Driver:
                 fmin = min(fmin, abs(fs))
                 # ... or a jump at an end of the step: the trials close in on it from one side
                 # (the bracket still ends there) and the test value does not fall (a periodic
-                # LPC near a homoclinic orbit, whose dp/ds flips with the phase reference)
-                if stall >= _STALL and (fmin <= _STALL_LEVEL * fend or cc in (0.0, sb)):
+                # LPC near a homoclinic orbit, whose dp/ds flips with the phase reference).
+                # The bracket's other end is cc, or a where Brent's swap made the end of
+                # smaller |psi| (the step's end at a jump) the best point b before this trial.
+                far = cc if fb * fc < 0.0 else a
+                if stall >= _STALL and (fmin <= _STALL_LEVEL * fend or far in (0.0, sb)):
                     break
             if fs == 0.0 or abs(fs) <= _VALUE_TOL * fend:
                 break
