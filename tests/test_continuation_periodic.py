@@ -391,6 +391,32 @@ def test_lorenz_homoclinic():
     assert "max_z" in P
 
 
+def test_homoclinic_end_of_the_lorenz_family():
+    """With ``homoclinic_tol`` the same Lorenz family ends as a homoclinic orbit once its period
+    has grown by half within a band of rho (here 1e-3 relative): before the period limit, with
+    the band's midpoint within the band of rho = 13.9266 (Sparrow 1982); without it the period
+    limit ends it (test_lorenz_homoclinic), and bad values are refused."""
+    rho0 = 20.0
+    xe = np.sqrt(8.0 / 3.0 * (rho0 - 1))
+    eq = cn.equilibria(lorenz, [xe, xe, rho0 - 1], rho0, p_min=1.5, p_max=30)
+    hb = eq.special[eq.special.type == "HB"].iloc[0]
+    po = cn.periodic(lorenz, eq, hb, p_min=5, p_max=30, ntst=80, vectorized=True, ds=0.1,
+                     ds_max=2.0, period_max=25.0, homoclinic_tol=1e-3)
+    assert po.status == Status.HOMOCLINIC, po.message
+    T = po.points.period.to_numpy()
+    assert T[-1] < 25.0
+    # the trailing orbits whose period grew by half lie in the band the message gives
+    lo, hi = [float(v) for v in po.message.split("p in [")[1].split("]")[0].split(",")]
+    tail = po.points.p.to_numpy()[T >= T[-1] / 1.5 - 1e-12]
+    assert hi - lo <= 1e-3 * 13.93 and lo <= tail.min() and tail.max() <= hi
+    assert abs(0.5 * (lo + hi) - 13.9266) < 1e-3 * 13.93
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ContinuationError, match="homoclinic_tol"):
+            cn.periodic(lorenz, eq, hb, p_min=5, p_max=30, homoclinic_tol=bad)
+    with pytest.raises(ContinuationError, match="homoclinic_growth"):
+        cn.periodic(lorenz, eq, hb, p_min=5, p_max=30, homoclinic_tol=1e-3, homoclinic_growth=1.0)
+
+
 def test_rossler_period_doubling(rossler_po):
     """Rossler (a = b = 0.2) in c: first PD near c = 2.83, on the doubled branch the next
     PD near c = 3.84 (period-doubling cascade c = 2.83, 3.84, ...; Strogatz, Nonlinear

@@ -31,6 +31,7 @@ class Status(str, enum.Enum):
     POINT_LIMIT = "point limit"
     LOOP_CLOSED = "branch closed on itself"
     PERIOD_LIMIT = "period limit (homoclinic approach)"
+    HOMOCLINIC = "homoclinic orbit (period growing at a fixed parameter)"
     HOPF_REACHED = "reached a Hopf point (amplitude collapsed)"
     TERMINAL_EVENT = "terminal event"
 

@@ -474,6 +474,9 @@ class _PeriodicProblem(Problem):
         if T > tmax:
             return Status.PERIOD_LIMIT, (f"period {T:.6g} > period_max={tmax:g} at "
                                          f"p={p:.10g}: approaching a homoclinic orbit")
+        hom = self._homoclinic_end(T, p, pts)
+        if hom is not None:
+            return Status.HOMOCLINIC, hom
         est = Q.data["row"][-2]
         if est > o["mesh_tol"] and self.can_refine():
             self._refine = True  # go on with a finer mesh (adapt() before the next step)
@@ -482,6 +485,34 @@ class _PeriodicProblem(Problem):
                 f"estimated discretisation error {est:.1e} > mesh_tol={o['mesh_tol']:g} at "
                 f"p={p:.8g} (T={T:.6g}) with ntst={self.mesh.size - 1} = ntst_max: increase ntst "
                 "or ntst_max")
+        return None
+
+    def _homoclinic_end(self, T, p, pts):
+        """The stop message if the period has grown by ``homoclinic_growth`` over the trailing
+        points while ``p`` stayed in a band of ``homoclinic_tol * max(1, |p|)``, else None.
+
+        A family that ends at a homoclinic orbit (a saddle-focus one: Shilnikov) snakes there,
+        with a fold per extra turn near the saddle, all at about the same parameter, and only
+        the period limit ends it. Where the folds have closed in on one parameter the end is
+        known: the band's midpoint, to the band's width.
+        """
+        tol = self.o.get("homoclinic_tol")
+        if tol is None:
+            return None
+        band = tol * max(1.0, abs(p))
+        lo = hi = p
+        t_low = T / self.o["homoclinic_growth"]
+        nx = self.nx
+        for k in range(len(pts) - 1, -1, -1):
+            z = pts[k].z
+            pk = z[-1]
+            lo, hi = min(lo, pk), max(hi, pk)
+            if hi - lo > band:
+                return None
+            if z[nx] <= t_low:
+                return (f"period {z[nx]:.6g} -> {T:.6g} with p in [{lo:.10g}, {hi:.10g}] "
+                        f"(band {hi - lo:.2g} <= homoclinic_tol x max(1, |p|) = {band:.2g}): "
+                        f"a homoclinic orbit at p = {0.5 * (lo + hi):.10g} +- {0.5 * (hi - lo):.2g}")
         return None
 
     def failure(self, P, reason):
@@ -664,6 +695,11 @@ def _check_opts(o):
         raise ContinuationError("period_weight must be >= 0")
     if not (o["amplitude"] > 0):
         raise ContinuationError("amplitude must be positive")
+    tol = o.get("homoclinic_tol")
+    if tol is not None and not (math.isfinite(tol) and tol > 0):
+        raise ContinuationError(f"homoclinic_tol must be a positive number or None, got {tol!r}")
+    if not (math.isfinite(o.get("homoclinic_growth", 1.5)) and o.get("homoclinic_growth", 1.5) > 1.0):
+        raise ContinuationError(f"homoclinic_growth must be > 1, got {o.get('homoclinic_growth')!r}")
 
 
 
@@ -673,7 +709,7 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              state_names=None, newton_tol=1e-9, max_newton=None, newton_maxiter=None,
              vectorized=False, jac=None, direction=None, detect=True, mesh_tol=0.1,
              floquet_tol=1e-3, fold_tol=1e-6, stop_at_hopf=True, events=None, ntst_max=None,
-             period_weight=1.0, newton="full"):
+             period_weight=1.0, newton="full", homoclinic_tol=None, homoclinic_growth=1.5):
     """Continue a branch of periodic orbits of ``dx/dt = f(x, p)``.
 
     Three ways to start:
@@ -718,6 +754,14 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
     period_max : float, optional
         Stop when the period exceeds this (Status.PERIOD_LIMIT: homoclinic approach); default
         100 times the period of the first orbit (``np.inf``: no limit).
+    homoclinic_tol : float, optional
+        End the branch at a homoclinic orbit (Status.HOMOCLINIC) once its period has grown by
+        the factor ``homoclinic_growth`` (> 1) while ``p`` stayed within a band of width
+        ``homoclinic_tol * max(1, |p|)``: the snake of folds in which a family ends at a
+        saddle-focus homoclinic orbit, cut where its folds have closed in on one parameter (the
+        message gives the band). Default None: only ``period_max`` ends it, as in AUTO-07p.
+    homoclinic_growth : float
+        See ``homoclinic_tol``.
     adapt_mesh : bool
         Re-equidistribute the mesh every ``adapt_every`` steps.
     adapt_every : int
@@ -792,7 +836,9 @@ def periodic(f, eq=None, hopf=None, *, orbit=None, p0=None, p_min=-np.inf, p_max
              adapt_mesh=bool(adapt_mesh), adapt_every=adapt_every,
              newton_tol=float(newton_tol), detect=_detect_types(detect), mesh_tol=float(mesh_tol),
              floquet_tol=float(floquet_tol), fold_tol=float(fold_tol),
-             period_weight=float(period_weight))
+             period_weight=float(period_weight),
+             homoclinic_tol=None if homoclinic_tol is None else float(homoclinic_tol),
+             homoclinic_growth=float(homoclinic_growth))
     if not callable(f):
         raise ContinuationError("f must be callable f(x, p)")
     if max_newton is None:
