@@ -264,9 +264,16 @@ def lco_probe(prob: Problem, alpha_com_deg, kick_deg, t_s=300.0):
                                        f"alpha {math.degrees(lc['min']):.2f}..{math.degrees(lc['max']):.2f} deg")
 
 
+#: Band of the parameter (rad, 0.0057 deg) within which a periodic branch whose period grows by half
+#: is taken to end at a homoclinic orbit. C2+SCAS-C0's period-2 families end so at alpha_com 16.894 deg:
+#: past the band their folds (one per extra turn, 40 of them up to the period limit) lie within
+#: 3.5e-4 deg of each other, which is the collocation mesh's resolution of the homoclinic orbit.
+HOMOCLINIC_TOL = 1e-4
+
+
 def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=4, max_points_po=200,
                     ds_max=None, period_max=200.0, po_p_window_deg=None, progress=None, lco_probes=(),
-                    probe_t_s=300.0):
+                    probe_t_s=300.0, homoclinic_tol=HOMOCLINIC_TOL):
     """Bifurcation diagram of an aircraft problem: equilibria, periodic branches from every HB, PD switching.
 
     Parameters
@@ -289,6 +296,10 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
         most 1.5 deg; the step control shortens it at folds.
     period_max : float
         Periodic branches stop beyond this period, s.
+    homoclinic_tol : float or None
+        Periodic branches end at a homoclinic orbit where their period grows by half while the
+        parameter stays within ``homoclinic_tol`` rad (:data:`HOMOCLINIC_TOL`; None: only
+        ``period_max`` ends them).
     po_p_window_deg : (float, float), optional
         Parameter window for periodic branches, deg (default: the equilibrium window).
     progress : callable, optional
@@ -316,7 +327,7 @@ def run_bifurcation(prob: Problem, *, periodic=False, pd_depth=1, ntst=40, ncol=
                    f_vec=prob.f_vec, jac_vec=prob.jac_vec, state_names=prob.states, ds=0.002 * p_span,
                    ds_max=ds_max or 0.1 * p_span, periodic=periodic, pd_depth=pd_depth, ntst=ntst, ncol=ncol,
                    max_points_po=max_points_po, period_max=period_max, po_p_window=window, progress=progress,
-                   orbit_starts=starts if periodic else ())
+                   orbit_starts=starts if periodic else (), homoclinic_tol=homoclinic_tol)
     return BifurcationStudy(prob, d.equilibrium, d.periodic, d.seconds)
 
 

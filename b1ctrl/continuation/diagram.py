@@ -85,7 +85,8 @@ def _cut_at_hopf(po, tol_amp=4.0):
 
 def diagram(f, x0, p0, *, p_min, p_max, jac=None, dfdp=None, f_vec=None, jac_vec=None, state_names=None,
             ds=None, ds_max=None, max_points=4000, periodic=False, pd_depth=1, ntst=40, ncol=4,
-            max_points_po=200, period_max=200.0, po_p_window=None, progress=None, orbit_starts=()) -> Diagram:
+            max_points_po=200, period_max=200.0, po_p_window=None, progress=None, orbit_starts=(),
+            homoclinic_tol=None) -> Diagram:
     """Equilibrium branch, periodic branches from every Hopf point, and PD switching.
 
     Parameters
@@ -119,6 +120,9 @@ def diagram(f, x0, p0, *, p_min, p_max, jac=None, dfdp=None, f_vec=None, jac_vec
         Maximum number of orbits per periodic branch.
     period_max : float
         Periodic branches stop beyond this period (doubled on PD branches).
+    homoclinic_tol : float, optional
+        Periodic branches also end where their period grows at a fixed parameter (a homoclinic
+        orbit; see :func:`~b1ctrl.continuation.periodic.periodic`).
     po_p_window : (float, float), optional
         Parameter window of the periodic branches (default ``(p_min, p_max)``).
     progress : callable, optional
@@ -155,7 +159,7 @@ def diagram(f, x0, p0, *, p_min, p_max, jac=None, dfdp=None, f_vec=None, jac_vec
     lo, hi = (p_min, p_max) if po_p_window is None else po_p_window
     fv, vec = (f_vec, True) if f_vec is not None else (f, False)
     common = dict(p_min=lo, p_max=hi, ncol=ncol, vectorized=vec, jac=jac_vec if vec else jac,
-                  max_points=max_points_po, state_names=state_names)
+                  max_points=max_points_po, state_names=state_names, homoclinic_tol=homoclinic_tol)
     t1 = time.perf_counter()
     hbs = eq.special[eq.special["type"] == "HB"]
     reached = []  # Hopf parameters where an earlier periodic branch ended

@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 
 from b1ctrl.aircraft import as_fleet
-from b1ctrl.analysis.bifurcation import closed_loop_problem, largest_p2_in_window, run_bifurcation, window_events
+from b1ctrl.analysis.bifurcation import (HOMOCLINIC_TOL, closed_loop_problem, largest_p2_in_window, run_bifurcation,
+                                         window_events)
 from b1ctrl.analysis.crosscheck import DEFAULT_GRID_STEP_DEG, crosscheck, linear_prediction
 from b1ctrl.analysis.efficiency import envelope_trend
 from b1ctrl.analysis.simulation import Ramp, lco_from_history, simulate
@@ -44,6 +45,7 @@ C2_LCO_PROBES = ((14.0, 8.0),)
 
 #: Periodic branches of the Table 5 study stop beyond this period, s (five times the natural 6-s period:
 #: the Hopf branch of C2 snakes towards a homoclinic orbit above 16.7 deg, with a fold per extra cycle).
+#: A family whose folds have closed in on one alpha_com ends there first (HOMOCLINIC_TOL).
 PERIOD_MAX_S = 30.0
 
 #: Integrator tolerance of the Fig. 19 ramp (see ramp_job): compiled DOP853, and LSODA where numba is off.
@@ -90,6 +92,28 @@ def _gain_figure(sched, title):
 
 
 @styled
+def periodic_ends(study):
+    """One row per periodic family of a :class:`BifurcationStudy`: its extent and why it ended.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``family``, ``orbits``, ``alpha_com_min_deg``/``_max_deg``, ``period_min_s``/``_max_s``,
+        ``end`` (the status of each direction run) and ``end_alpha_com_deg`` / ``end_period_s``
+        (the last orbit).
+    """
+    rows = []
+    for label, po, _ in study.periodic:
+        pts = po.points
+        cp = np.degrees(pts["p"].to_numpy(dtype=float))
+        T = pts["period"].to_numpy(dtype=float)
+        rows.append({"family": label, "orbits": len(pts), "alpha_com_min_deg": cp.min(), "alpha_com_max_deg": cp.max(),
+                     "period_min_s": T.min(), "period_max_s": T.max(),
+                     "end": " / ".join(str(st) for st in po.statuses.values()) or str(po.status),
+                     "end_alpha_com_deg": cp[-1], "end_period_s": T[-1]})
+    return pd.DataFrame(rows)
+
+
 def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=None, quick=False,
                   c2_lco_probes=C2_LCO_PROBES, designed=None):
     """C0/C1/C2 + SCAS-C0 in alpha_com (Figs. 13-16, Table 5).
@@ -208,6 +232,11 @@ def scas_c0_study(report=None, data=None, periodic=True, pd_depth=1, cp_range=No
                 report.table(mt, f"Modes of {cfg}+SCAS-C0 at alpha_com = {a:g} deg (design: short period -1.5 +- 1.5i)")
         report.table(t5, "Table 5 analogue: every special point of the SCAS-C0 closed loops (alpha of periodic "
                          "points = orbit maximum)")
+        if len(studies["C2"].periodic):
+            report.table(periodic_ends(studies["C2"]),
+                         "How each periodic family of C2+SCAS-C0 ends (a homoclinic orbit: the period grew by "
+                         f"half while alpha_com stayed within {math.degrees(HOMOCLINIC_TOL):.2g} deg; its "
+                         "folds would go on, one per extra turn, up to the period limit)")
         report.table(pd.DataFrame(TABLE5, columns=["label", "alpha_com_deg", "alpha_deg", "type"]),
                      "Paper Table 5 (for comparison)")
     return out
