@@ -272,6 +272,21 @@ def test_uncertainty_study_section_and_the_shipped_example_agree():
     assert f"{100 * summ['hopf_fraction']:.0f} % of the successful samples have a Hopf point" in html
 
 
+def test_uncertainty_chunks_in_any_order_give_the_job_result():
+    """The main job's split of the sweep: chunk jobs run in any order and merged give the rows and the
+    summary of one uncertainty_job, and a missing chunk is an error, not a shorter table."""
+    from b1ctrl.sweep.study import uncertainty_chunk_job, uncertainty_from_records, uncertainty_job
+
+    ref = uncertainty_job(samples=5)
+    recs = [rec for k in (2, 0, 1) for rec in uncertainty_chunk_job(samples=5, chunk=(k, 3))]
+    got = uncertainty_from_records(recs, 1.0, samples=5)
+    keep = [c for c in ref.results.columns if c not in ("run_time_s", "cpu_time_s", "worker")]
+    pd.testing.assert_frame_equal(got.results[keep], ref.results[keep])
+    assert repr(got.summary) == repr(ref.summary)
+    with pytest.raises(ValueError, match="no record for tasks"):
+        uncertainty_from_records(recs[1:], 1.0, samples=5)
+
+
 @pytest.mark.slow
 def test_margin_and_periodic_fold_agree_with_the_paper_studies():
     # flexibility margin: README / paper.augmented.flexibility_margin_study give k <= 0.891 on the C1 frequencies;

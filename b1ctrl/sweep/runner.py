@@ -88,6 +88,31 @@ def _lost_record(task, exc):
     return rec
 
 
+def records_frame(spec, tasks, records):
+    """The results table of a sweep run in memory: one row per task of ``tasks`` that has a record.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    tasks : list of dict
+        Tasks of ``spec.tasks()``, in task order.
+    records : dict
+        Task key -> record (:func:`b1ctrl.sweep.task.run_task`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Record columns of :mod:`b1ctrl.sweep.store`, in task order.
+    """
+    import pyarrow as pa
+
+    from b1ctrl.sweep.store import record_schema
+
+    schema = record_schema(spec.parameter_names)
+    rows = [records[t["key"]] for t in tasks if t["key"] in records]
+    return pa.Table.from_pylist(rows, schema=schema).to_pandas() if rows else schema.empty_table().to_pandas()
+
+
 def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progress=False):
     """Run every task of a sweep that has no result yet; return all the sweep's task results.
 
@@ -198,10 +223,7 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
             df = pd.concat([df, lost], ignore_index=True).sort_values("index", kind="stable").reset_index(drop=True)
         store.write_results(df)
     else:
-        import pyarrow as pa
-
-        rows = [records[t["key"]] for t in tasks if t["key"] in records]
-        df = pa.Table.from_pylist(rows, schema=schema).to_pandas() if rows else schema.empty_table().to_pandas()
+        df = records_frame(spec, tasks, records)
     df.attrs.update(computed=len(todo), reused=n_reused, failed=int((df["status"] != "ok").sum()),
                     seconds=time.perf_counter() - t0, workers=n_workers,
                     task_seconds=(t_last - t_ready) if t_ready is not None and t_last is not None else 0.0)

@@ -12,11 +12,12 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from b1ctrl.sweep.runner import run
+from b1ctrl.sweep.runner import records_frame, run
 from b1ctrl.sweep.spec import SweepSpec
 from b1ctrl.sweep.summary import add_to_report, summarize
 
-__all__ = ["UNCERTAIN", "uncertainty_study", "uncertainty_job", "uncertainty_section"]
+__all__ = ["UNCERTAIN", "uncertainty_study", "uncertainty_job", "uncertainty_chunk_job", "uncertainty_from_records",
+           "uncertainty_section"]
 
 #: Uncertain quantities of the study: realistic 1-sigma levels for a wind-tunnel based model
 #: (a few % on the static derivatives, 10 % on damping and elastic coupling, 5 % on frequencies).
@@ -107,14 +108,57 @@ def uncertainty_job(data=None, quick=False, samples=None, seed=1):
     -------
     UncertaintyStudyResult
     """
-    n = samples if samples is not None else (8 if quick else 24)
-    spec = SweepSpec(config="C2", law="scas-c0", cp="alpha_com", cp_range_deg=(-10.0, 20.0), ds_max=0.3,
-                     samples=n, seed=seed, uncertain=UNCERTAIN,
-                     data=None if data is None else str(getattr(data, "data_dir", data)))
+    spec = _spec(data, quick, samples, seed)
     t0 = time.perf_counter()
     df = run(spec, workers=0)
     secs = time.perf_counter() - t0
     return UncertaintyStudyResult(spec, df, summarize(df, spec), secs)
+
+
+def _spec(data, quick, samples, seed):
+    n = samples if samples is not None else (8 if quick else 24)
+    return SweepSpec(config="C2", law="scas-c0", cp="alpha_com", cp_range_deg=(-10.0, 20.0), ds_max=0.3,
+                     samples=n, seed=seed, uncertain=UNCERTAIN,
+                     data=None if data is None else str(getattr(data, "data_dir", data)))
+
+
+def uncertainty_chunk_job(data=None, quick=False, chunk=(0, 1), samples=None, seed=1):
+    """Every ``chunk[1]``-th task of :func:`uncertainty_job`'s sweep from task ``chunk[0]`` on, run
+    in this process (picklable): the main job splits the sweep so that its two processes share it.
+
+    Returns
+    -------
+    list of dict
+        The tasks' records (:func:`b1ctrl.sweep.task.run_task`).
+    """
+    from b1ctrl.sweep.task import run_task
+
+    k, m = (int(v) for v in chunk)
+    return [run_task(t) for t in _spec(data, quick, samples, seed).tasks()[k::m]]
+
+
+def uncertainty_from_records(records, seconds, data=None, quick=False, samples=None, seed=1):
+    """The :class:`UncertaintyStudyResult` of the records of :func:`uncertainty_chunk_job` calls that
+    together cover the sweep (rows in task order, as :func:`uncertainty_job` gives them).
+
+    Parameters
+    ----------
+    records : iterable of dict
+    seconds : float
+        Wall-clock time of the sweep, s.
+    data, quick, samples, seed
+        As given to the chunk jobs.
+    """
+    spec = _spec(data, quick, samples, seed)
+    tasks = spec.tasks()
+    recs = {r["key"]: r for r in records}
+    missing = [t["index"] for t in tasks if t["key"] not in recs]
+    if missing:
+        raise ValueError(f"uncertainty sweep: no record for tasks {missing}")
+    df = records_frame(spec, tasks, recs)
+    df.attrs.update(computed=len(tasks), reused=0, failed=int((df["status"] != "ok").sum()), seconds=seconds,
+                    workers=len({r["worker"] for r in recs.values()}), task_seconds=seconds)
+    return UncertaintyStudyResult(spec, df, summarize(df, spec), seconds)
 
 
 def uncertainty_section(report, res, position=None):
