@@ -246,6 +246,8 @@ def test_control_laws_comparison_in_main_job(paper):
     # the full-state laws designed soft are Hopf-free over the whole family; SCAS-C1 only above ~0.33
     assert fl.loc["scas-c1", "k_margin"] < 0.4
     assert fl.loc["scas-rb", "status"] == "no instability"
+    # the margins computed as jobs of their own replaced every pending row
+    assert "pending" not in set(fl["status"]) and c.seconds["flexibility"] > 0
     assert "Control laws compared" in (out / "b1ctrl_report.html").read_text()
     # every law x configuration has margins and HQ rows
     assert len(c.margins_summary) == len(c.hq_summary) == 9
@@ -278,10 +280,16 @@ def test_run_time_appendix_lists_every_step(paper):
     # the steps cover the job up to the report writing (which follows the table)
     assert 0.5 * r.seconds < main["wall [s]"].sum() <= r.seconds
     worker = rt[rt["step [1]"] == 0]
-    # the schedules, the ramp, the control-law comparison, the efficiency simulations, the fold-back
-    # LPC curve and the uncertainty sweep
-    assert len(worker) == 6 and float(worker["worker_cpu [s]"].iloc[1]) > 0 and (worker["wall [s]"] > 0).all()
+    # the schedules, the ramp, the control-law comparison, its flexibility margins, the efficiency
+    # simulations, the fold-back LPC curve and the uncertainty sweep
+    assert len(worker) == 7 and float(worker["worker_cpu [s]"].iloc[1]) > 0 and (worker["wall [s]"] > 0).all()
     assert worker["study [-]"].iloc[0].startswith("SCAS-C0 and SCAS-C1 gain schedules")
+    # the jobs the main process may take back say where they ran, and every one ran somewhere
+    for what, n in (("flexibility margins of SCAS-C1, SCAS-C2, SCAS-RB", 3), ("uncertainty sweep", 8)):
+        row = worker[worker["study [-]"].str.startswith(what)]["study [-]"]
+        assert len(row) == 1, what
+        m = re.search(r"(\d+) in the worker process, (\d+) in the main process", row.iloc[0])
+        assert m and int(m.group(1)) + int(m.group(2)) == n, row.iloc[0]
     # the sweep computed in the worker keeps its section's place: after the softer C2, before SCAS-C1
     titles = [s.title for s in r.report.sections]
     k = next(i for i, t in enumerate(titles) if t.startswith("Uncertainty: Hopf onset"))
@@ -335,3 +343,59 @@ def test_designed_schedule_of_the_wrong_law_is_refused():
     fleet = as_fleet(None)
     with pytest.raises(InputError, match="scas-c1 GainSchedule"):
         scas_c1_study(None, data=fleet, quick=True, designed=(scas_c0_schedule(fleet, quick=True), 1.0))
+
+
+def test_worker_queue_tail_is_overtaken_and_taken_back_from_the_end():
+    """The main job's queue helpers on a one-thread pool: a job submitted with _requeue_behind runs
+    before the tail jobs the worker has not started (they run after it, in their order), and
+    _steal runs tail jobs here from the end of the queue, stopping at the first the worker has."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from b1ctrl.paper.job import _Job, _requeue_behind, _steal
+
+    order, gate = [], threading.Event()
+
+    def work(name):
+        if name == "busy":
+            gate.wait(10)
+        order.append(name)
+        return name
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        busy = pool.submit(work, "busy")
+        tail = [_Job(pool, "t", k, work, f"t{k}") for k in range(4)]
+        first = _requeue_behind(pool, tail, lambda: pool.submit(work, "first"))
+        here = []
+        _steal(tail, lambda job: here.append(job.arg) or ("here", 0.0), lambda: len(here) < 2)
+        assert here == [3, 2]          # from the end, while keep_going()
+        gate.set()
+        assert busy.result() == "busy" and first.result() == "first"
+        assert [j.result() for j in tail] == ["t0", "t1", ("here", 0.0), ("here", 0.0)]
+    assert order == ["busy", "first", "t0", "t1"]
+    # a job the worker has already started ends the stealing
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        gate.clear()
+        tail = [_Job(pool, "t", 0, work, "busy")]
+        while not tail[0].future.running():
+            pass
+        _steal(tail, lambda job: pytest.fail("a running job was taken back"))
+        gate.set()
+        assert tail[0].result() == "busy"
+
+
+def test_periodic_families_say_how_they_end(paper):
+    """The report's table of C2+SCAS-C0's periodic families: one row per family, its orbit count and
+    the status of every direction run (e.g. a homoclinic end, HOMOCLINIC_TOL)."""
+    from b1ctrl.continuation import Status
+    from b1ctrl.paper.augmented import periodic_ends
+
+    out, r = paper
+    st = r.scas_c0.studies["C2"]
+    ends = periodic_ends(st)
+    assert len(ends) == len(st.periodic) > 0
+    assert list(ends["orbits"]) == [len(po.points) for _, po, _ in st.periodic]
+    values = {s.value for s in Status}
+    assert all(part in values for e in ends["end"] for part in e.split(" / "))
+    assert (ends["alpha_com_min_deg"] <= ends["end_alpha_com_deg"]).all()
+    assert "How each periodic family of C2+SCAS-C0 ends" in (out / "b1ctrl_report.html").read_text()

@@ -31,7 +31,8 @@ from b1ctrl.linear.margins import MIL_F_9490D_GAIN_DB, MIL_F_9490D_PHASE_DEG, lo
 from b1ctrl.report.control_figures import margins_figure
 from b1ctrl.report.figures import plot_branch, styled
 
-__all__ = ["LAW_NAMES", "ComparisonResult", "law_schedules", "flexibility_margin", "control_laws_comparison",
+__all__ = ["LAW_NAMES", "ComparisonResult", "law_schedules", "flexibility_margin", "flexibility_job", "merge_flexibility",
+           "control_laws_comparison",
            "control_laws_job", "merge_known", "report_comparison"]
 
 LAW_NAMES = ("scas-c0", "scas-c1", "scas-c2", "scas-rb")
@@ -286,6 +287,40 @@ def control_laws_job(data=None, quick=False, pending=("scas-c0",), schedules=Non
     return control_laws_comparison(None, data=fleet, quick=quick, schedules=schedules, pending=pending)
 
 
+def flexibility_options(quick=False):
+    """The comparison's ``k_scan`` and ``k_check`` of :func:`flexibility_margin` (``quick``: coarser)."""
+    return {"k_scan": np.round(np.arange(1.0, 0.1999, -0.1 if quick else -0.05), 4),
+            "k_check": (0.4, 1.0) if quick else (0.4, 0.55, 0.7, 0.85, 1.0)}
+
+
+def flexibility_job(data=None, quick=False, law="scas-c1", schedule=None):
+    """One law's flexibility margin exactly as :func:`control_laws_comparison` computes it, as a job
+    (picklable: the main job runs each law's as a job of its own; merge with :func:`merge_flexibility`).
+
+    ``schedule``: the law's GainSchedule (default: designed here as :func:`law_schedules` does).
+    """
+    fleet = as_fleet(data)
+    if schedule is None:
+        schedule = law_schedules(fleet, laws=(law,))[law]
+    return flexibility_margin(law, schedule, fleet, **flexibility_options(quick))
+
+
+def merge_flexibility(res, law, fm):
+    """Put a law's :func:`flexibility_job` result into a comparison result whose row for it is pending,
+    in place (the ``flexibility`` seconds grow by the job's); returns it."""
+    fm = dict(fm)
+    res.hopf_curves[law] = fm.pop("curve")
+    rows = res.flexibility
+    i = rows.index[rows["law"] == law]
+    if len(i):
+        for k, v in fm.items():
+            rows.at[i[0], k] = v
+    else:
+        rows.loc[len(rows)] = fm
+    res.seconds["flexibility"] = res.seconds.get("flexibility", 0.0) + float(fm.get("seconds", 0.0))
+    return res
+
+
 def merge_known(res, known):
     """Put flexibility margins computed elsewhere (law -> dict as ``known`` of
     :func:`control_laws_comparison`) into a comparison result, in place; returns it."""
@@ -402,9 +437,7 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
         elif law in pending:
             fm = {**_known_row(law, {"status": "pending"}), "note": "supplied by the flexibility-margin study"}
         else:
-            fm = flexibility_margin(law, sch[law], data,
-                                    k_scan=np.round(np.arange(1.0, 0.1999, -0.1 if quick else -0.05), 4),
-                                    k_check=(0.4, 1.0) if quick else (0.4, 0.55, 0.7, 0.85, 1.0))
+            fm = flexibility_margin(law, sch[law], data, **flexibility_options(quick))
         curves[law] = fm.pop("curve")
         frows.append(fm)
     sec["flexibility"] = time.perf_counter() - t0

@@ -106,9 +106,17 @@ def schedules_job(data, quick=False):
 
 
 def _designed(data, quick, law):
-    """The ``law`` schedule :func:`schedules_job` designed in this process (designed now if not)."""
+    """The ``law`` schedule :func:`schedules_job` (or, for the comparison's other laws, the
+    comparison job) designed in this process; designed now if not."""
     got = _DESIGNED.get((str(data), bool(quick)))
-    return (got if got is not None else schedules_job(data, quick))[law][0]
+    if got is None:
+        got = schedules_job(data, quick)
+    if law not in got:
+        from b1ctrl.paper.control_laws_comparison import law_schedules
+
+        t0 = time.perf_counter()
+        got[law] = (law_schedules(data, laws=(law,))[law], time.perf_counter() - t0)
+    return got[law][0]
 
 
 def _ramp_in_worker(data, quick):
@@ -118,11 +126,24 @@ def _ramp_in_worker(data, quick):
 
 
 def _laws_in_worker(data, quick):
-    from b1ctrl.paper.control_laws_comparison import control_laws_job
-
+    """The law comparison without any flexibility margin (each is a job of its own: :func:`_flexibility`);
+    the schedules it designs stay in this process for those jobs."""
     from b1ctrl.paper.augmented import STUDY_SCHEDULES
+    from b1ctrl.paper.control_laws_comparison import LAW_NAMES, control_laws_job
 
-    return control_laws_job(data, quick, schedules={law: _designed(data, quick, law) for law in STUDY_SCHEDULES})
+    res = control_laws_job(data, quick, schedules={law: _designed(data, quick, law) for law in STUDY_SCHEDULES},
+                           pending=LAW_NAMES)
+    got = _DESIGNED.setdefault((str(data), bool(quick)), {})
+    for law, sched in res.schedules.items():
+        got.setdefault(law, (sched, res.seconds.get("schedules", 0.0)))
+    return res
+
+
+def _flexibility(data, quick, law, schedule=None):
+    """One law's flexibility margin (:func:`flexibility_job`), with this process's schedule by default."""
+    from b1ctrl.paper.control_laws_comparison import flexibility_job
+
+    return flexibility_job(data, quick, law, schedule=_designed(data, quick, law) if schedule is None else schedule)
 
 
 def _efficiency_in_worker(data, quick):
@@ -133,6 +154,60 @@ def _fold_back_in_worker(data, quick, periodic, hopf_deg):
     from b1ctrl.paper.augmented import fold_back_job
 
     return fold_back_job(data, quick, periodic, hopf_deg, schedule=_designed(data, quick, "scas-c0"))
+
+
+#: The uncertainty sweep's tasks are queued for the worker in this many chunks (a task: about 0.2 s).
+UNCERTAINTY_CHUNKS = 8
+
+
+class _Job:
+    """A job ``fn(*args)`` of the worker's queue that the main process may run instead (:func:`_steal`)."""
+
+    def __init__(self, pool, kind, arg, fn, *args):
+        self.kind, self.arg, self.fn, self.args = kind, arg, fn, args
+        self.here = None      # (result, seconds) where the main process ran it
+        self.submit(pool)
+
+    def submit(self, pool):
+        self.future = pool.submit(self.fn, *self.args)
+
+    def result(self):
+        return self.here if self.here is not None else self.future.result()
+
+
+def _steal(jobs, run_here, keep_going=lambda: True):
+    """Run queued jobs in this process instead, from the back of the queue while ``keep_going()``.
+
+    ``jobs`` (:class:`_Job`) are the last of a single worker's queue, in queue order; ``run_here(job)``
+    computes a job here. The worker takes jobs from the front, so the first job that cannot be
+    cancelled (running, done, or already handed to the worker) ends the stealing.
+    """
+    for job in reversed(jobs):
+        if job.here is not None:
+            continue
+        if not keep_going() or not job.future.cancel():
+            return
+        job.here = run_here(job)
+
+
+def _requeue_behind(pool, jobs, submit):
+    """``submit()`` a job ahead of ``jobs`` (the end of the worker's queue): the ones the worker has
+    not started are cancelled and submitted again behind it, in order. Returns its future."""
+    back = []
+    for job in reversed(jobs):
+        if not job.future.cancel():
+            break
+        back.append(job)
+    fut = submit()
+    for job in reversed(back):
+        job.submit(pool)
+    return fut
+
+
+def _where(jobs, kind):
+    """Where the ``kind`` jobs ran: "n in the worker process, m in the main process"."""
+    here = sum(j.here is not None for j in jobs if j.kind == kind)
+    return f"{sum(j.kind == kind for j in jobs) - here} in the worker process, {here} in the main process"
 
 
 def _timed(fn, *args):
@@ -181,17 +256,22 @@ def run_paper(out_dir="reports", quick=False, data=None):
     # the 46,700 s Fig. 19 ramp is the longest single task: run it on the second core meanwhile
     from b1ctrl.runtime import limit_blas_threads
 
-    from b1ctrl.paper.control_laws_comparison import merge_known, report_comparison
+    from b1ctrl.paper.control_laws_comparison import LAW_NAMES, merge_flexibility, merge_known, report_comparison
 
     # the worker process takes, in order, the SCAS-C0 and SCAS-C1 schedules (which its later jobs
     # reuse, and the SCAS studies take from its result), the Fig. 19 ramp (46,700 s of flight), the
-    # control-law comparison without SCAS-C0's flexibility margin (the main process computes that
-    # one in the margin study), and the simulation side of the efficiency benchmark
+    # control-law comparison without the flexibility margins, and the simulation side of the
+    # efficiency benchmark; then the "tail": jobs only the report needs, which the fold-back curve
+    # overtakes once step 3 has given its start (_requeue_behind) and which the main process takes
+    # back from the end of the queue where it would otherwise wait for the worker (_steal): the
+    # comparison's flexibility margins (SCAS-C0's is the margin study's) and the uncertainty sweep
     pool = ProcessPoolExecutor(max_workers=1, initializer=limit_blas_threads)
     sched_future = pool.submit(schedules_job, data, quick)
     ramp_future = pool.submit(_ramp_in_worker, data, quick)
     laws_future = pool.submit(_timed, _laws_in_worker, data, quick)
     eff_future = pool.submit(_efficiency_in_worker, data, quick)
+    flex_laws = [law for law in LAW_NAMES if law != "scas-c0"]
+    tail = [_Job(pool, "flexibility", law, _timed, _flexibility, data, quick, law) for law in flex_laws]
     prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp, control-law comparison and efficiency "
               "simulations started in a worker process")
     r.rigid = rigid_study(rep, data=fleet)
@@ -205,12 +285,22 @@ def run_paper(out_dir="reports", quick=False, data=None):
     from b1ctrl.paper.augmented import _first_hopf, fold_back_section
 
     st2 = r.scas_c0.studies["C2"]
-    fb_future = pool.submit(_timed, _fold_back_in_worker, data, quick, st2.periodic[:1], _first_hopf(st2))
-    # the uncertainty sweep queues behind it: the main process wants it only when the report is put
-    # together, and the worker would otherwise idle while the main process finishes the studies
-    from b1ctrl.sweep.study import uncertainty_job, uncertainty_section
+    fb_future = _requeue_behind(pool, tail, lambda: pool.submit(_timed, _fold_back_in_worker, data, quick,
+                                                                st2.periodic[:1], _first_hopf(st2)))
+    # the uncertainty sweep queues behind it in chunks: the main process wants it only when the
+    # report is put together, the worker would otherwise idle while the main process finishes the
+    # studies, and the main process takes chunks back from the end of the queue where it would
+    # otherwise wait for the worker (_steal)
+    from b1ctrl.sweep.study import uncertainty_chunk_job, uncertainty_from_records, uncertainty_section
 
-    unc_future = pool.submit(_timed, uncertainty_job, data, quick)
+    tail += [_Job(pool, "uncertainty", k, _timed, uncertainty_chunk_job, data, quick, (k, UNCERTAINTY_CHUNKS))
+             for k in range(UNCERTAINTY_CHUNKS)]
+
+    def run_here(job):
+        if job.kind == "flexibility":   # the schedules of SCAS-C2 and SCAS-RB come from the comparison
+            sched = laws_future.result()[0].schedules[job.arg]
+            return _timed(_flexibility, data, quick, job.arg, sched)
+        return _timed(uncertainty_chunk_job, data, quick, (job.arg, UNCERTAINTY_CHUNKS))
     prog.step("flexibility margin: two-parameter Hopf curve in (alpha_com, stiffness)")
     r.margin = flexibility_margin_study(rep, data=fleet, c2=r.scas_c0, fold_back=False)
     prog.step("Table 5 structure near the generalised-Hopf point of the stiffness family")
@@ -222,13 +312,16 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
               "(computed in the worker process)")
     m0 = r.margin
-    unc_where = "worker process, after the fold-back curve"
-    if not fb_future.done() and unc_future.cancel():
-        # the worker is still on the fold-back curve and has not started the sweep: the main
-        # process would only wait for both, so it runs the sweep itself meanwhile
-        unc_result = _timed(uncertainty_job, data, quick)
-        unc_where = "main process, in step 7, while the worker finished the fold-back curve"
+    # tail jobs instead of waiting for the comparison, its flexibility margins and the fold-back curve
+    needed = [laws_future, fb_future] + [j.future for j in tail if j.kind == "flexibility"]
+    _steal(tail, run_here, lambda: not all(f.done() for f in needed))
     r.laws, laws_s = laws_future.result()
+    flex_s = 0.0
+    for job in tail:
+        if job.kind == "flexibility":
+            fm, sec = job.result()
+            merge_flexibility(r.laws, job.arg, fm)
+            flex_s += sec
     merge_known(r.laws, {"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status,
                                      "seconds": m0.seconds}})
     report_comparison(rep, r.laws)
@@ -240,7 +333,11 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("cross-checks, efficiency, tables; waiting for the efficiency benchmark's simulations and the "
               "uncertainty sweep")
     r.efficiency = eff_future.result()
-    r.uncertainty, unc_s = unc_future.result() if not unc_future.cancelled() else unc_result
+    _steal(tail, run_here)     # the rest of the sweep, shared with the worker
+    unc_jobs = [j for j in tail if j.kind == "uncertainty"]
+    unc_parts = [j.result() for j in unc_jobs]
+    unc_s = sum(sec for _, sec in unc_parts)
+    r.uncertainty = uncertainty_from_records([rec for recs, _ in unc_parts for rec in recs], unc_s, data, quick)
     pool.shutdown()
     uncertainty_section(rep, r.uncertainty, position=unc_position)  # the next section becomes current
     rep.section("Linear prediction vs continuation (cross-check)")
@@ -300,23 +397,28 @@ def run_paper(out_dir="reports", quick=False, data=None):
          "wall_s": float(sum(sec for _, sec in designed.values())), "main_cpu_s": float("nan")},
         {"step": 0, "study": "Fig. 19 ramp (worker process, in parallel with steps 1-9)",
          "wall_s": float(ramp_result[1]), "main_cpu_s": float("nan")},
-        {"step": 0, "study": "control laws compared, without SCAS-C0's flexibility margin (worker process, "
+        {"step": 0, "study": "control laws compared, without the flexibility margins (worker process, "
                              "after the ramp)", "wall_s": float(laws_s), "main_cpu_s": float("nan")},
+        {"step": 0, "study": "flexibility margins of " + ", ".join(v.upper() for v in flex_laws)
+                             + f" for the comparison ({_where(tail, 'flexibility')}; seconds summed)",
+         "wall_s": float(flex_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by "
                              "simulation (worker process, after the comparison)",
          "wall_s": float(r.efficiency.seconds), "main_cpu_s": float("nan")},
         {"step": 0, "study": "fold-back periodic fold of C2+SCAS-C0 in (alpha_com, stiffness) (worker process, "
                              "from the end of step 3)", "wall_s": float(fb_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "uncertainty sweep: Hopf onset of C2+SCAS-C0 under model uncertainty, Monte Carlo "
-                             f"({unc_where})", "wall_s": float(unc_s),
+                             f"({UNCERTAINTY_CHUNKS} chunks: {_where(tail, 'uncertainty')}; seconds summed)",
+         "wall_s": float(unc_s),
          "main_cpu_s": float("nan")}])],
         ignore_index=True)
-    run_time["worker_cpu_s"] = ([float("nan")] * (len(run_time) - 5)
-                                + [float(ramp_df.attrs.get("cpu_s", float("nan")))] + [float("nan")] * 4)
+    run_time["worker_cpu_s"] = float("nan")
+    run_time.loc[run_time["study"].str.startswith("Fig. 19 ramp"), "worker_cpu_s"] = float(
+        ramp_df.attrs.get("cpu_s", float("nan")))
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
              "the report's subtitle gives the total). The SCAS-C0 and SCAS-C1 gain schedules, the Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
-             "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies (the main process takes the sweep back when it would otherwise wait for the worker); the "
+             "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies (the main process takes chunks of the sweep back from the end of the worker's queue where it would otherwise wait for the worker); the "
              "job's length is the longer of the two.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
