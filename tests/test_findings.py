@@ -13,6 +13,7 @@ from b1ctrl.paper.findings import (
     efficiency_comparison,
     hopf_mode,
     paper_vs_workbench,
+    ratio_text,
 )
 from b1ctrl.report.formatting import fmt_number, fmt_range
 
@@ -176,7 +177,7 @@ def test_efficiency_states_both_procedures_and_times(paper, fs):
     assert f.sentence == fs["efficiency"].sentence
     t_cont = sum(r.scas_c0.studies["C2"].seconds.values())
     assert fmt_number(r.efficiency.seconds, 1) + " s" in f.sentence and fmt_number(t_cont, 1) + " s" in f.sentence
-    assert f"a ratio of {fmt_number(r.efficiency.seconds / t_cont, 1)}" in f.sentence
+    assert f"a ratio of {ratio_text(r.efficiency.seconds / t_cont)}" in f.sentence
     assert list(tab["fact"])[:3] == ["Hopf onset, alpha_com deg", "criticality",
                                      "bistable window (a large cycle coexisting with a stable trim below the onset)"]
     runs = r.efficiency.runs

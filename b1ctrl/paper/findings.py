@@ -26,6 +26,7 @@ __all__ = [
     "findings",
     "hopf_mode",
     "paper_vs_workbench",
+    "ratio_text",
 ]
 
 #: Stiffness factor of C2 on the C1 frequencies (Table 2: C2 = C1 / 2 to within 0.2 %).
@@ -66,6 +67,17 @@ class Finding:
     holds: bool | None
     source: str
     values: dict = field(default_factory=dict)
+
+
+def ratio_text(ratio):
+    """A ratio to two significant digits (0.032, 3.2, 32, 320), as a whole number from 10 on.
+
+    >>> ratio_text(0.4 / 12.4), ratio_text(3.21), ratio_text(123.4)
+    ('0.032', '3.2', '123')
+    """
+    if not (np.isfinite(ratio) and ratio > 0):
+        return fmt_number(ratio, 1)
+    return f"{ratio:.0f}" if ratio >= 10 else f"{ratio:.2g}"
 
 
 def criticality_word(l1):
@@ -481,7 +493,7 @@ def efficiency_comparison(r):
     sent = (f"Efficiency (C2+SCAS-C0, wall clock measured in this run): the simulation procedure took "
             f"{fmt_number(sim.seconds, 1)} s ({n_sim} runs) to locate the Hopf onset to {fmt_number(sim.tol_deg, 3)} deg, "
             f"decide its criticality and test for bistability; the continuation took {fmt_number(t_cont, 1)} s, "
-            f"a ratio of {fmt_number(ratio, 1)}: the paper's claim that continuation is the cheaper way "
+            f"a ratio of {ratio_text(ratio)}: the paper's claim that continuation is the cheaper way "
             + ("holds" if ratio > 1.0 else "does NOT hold") + " in this run. The two procedures "
             + ("agree on all three facts" if agree else "do NOT agree on every fact (see the efficiency table)")
             + "; only the continuation also gives the unstable solutions." + why)
