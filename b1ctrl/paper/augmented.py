@@ -754,11 +754,13 @@ def _plot_fold_back(ax, fb):
                 label="fold-back periodic fold (lower end of the bistable region)")
 
 
-def fold_back_section(report, margin, fleet):
-    """Report section of the fold-back LPC curve next to the flexibility-margin Hopf curve."""
+def fold_back_section(report, margin, fleet, position=None):
+    """Report section of the fold-back LPC curve next to the flexibility-margin Hopf curve (appended, or
+    inserted as section ``position``)."""
     import matplotlib.pyplot as plt
 
-    report.section("Bistable region against stiffness: the fold-back periodic fold in (alpha_com, stiffness)")
+    report.section("Bistable region against stiffness: the fold-back periodic fold in (alpha_com, stiffness)",
+                   position=position)
     report.text("Two-parameter continuation of a fold of cycles (b1ctrl.continuation.lpc_curve): the periodic fold "
                 "where C2+SCAS-C0's LCO branch folds back below the Hopf, continued as the modal frequencies change "
                 "(the same stiffness factor k as the Hopf curve; the curve turns in k where the two parameters "

@@ -337,11 +337,12 @@ def merge_known(res, known):
     return res
 
 
-def report_comparison(report, res):
-    """The "Control laws compared" section of a comparison result."""
+def report_comparison(report, res, position=None):
+    """The "Control laws compared" section of a comparison result (appended, or inserted as section
+    ``position`` of the report)."""
     import matplotlib.pyplot as plt
 
-    _report(report, res, plt)
+    _report(report, res, plt, position)
 
 
 def _known_row(law, kn):
@@ -462,8 +463,9 @@ def control_laws_comparison(report=None, data=None, quick=False, schedules=None,
     return res
 
 
-def _report(report, res, plt):
-    report.section("Control laws compared: SCAS-C0, SCAS-C1, SCAS-C2, SCAS-RB (margins, HQ, flexibility margin)")
+def _report(report, res, plt, position=None):
+    report.section("Control laws compared: SCAS-C0, SCAS-C1, SCAS-C2, SCAS-RB (margins, HQ, flexibility margin)",
+                   position=position)
     fl = res.flexibility
     txt = []
     for _, r in fl.iterrows():

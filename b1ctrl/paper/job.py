@@ -49,6 +49,42 @@ def _findings(rep, r):
     return fs
 
 
+def _crosscheck_section(rep, r):
+    """The linear-prediction cross-check section; returns its table."""
+    rep.section("Linear prediction vs continuation (cross-check)")
+    cross = pd.concat([r.rigid.crosscheck, r.flex.crosscheck, r.scas_c0.crosscheck], ignore_index=True)
+    cross = cross.drop_duplicates(subset=["model", "type", "continuation_cp", "linear_cp"], ignore_index=True)
+    steps = ", ".join(f"{m} {fmt_number(g, 2)} deg" for m, g in cross.groupby("model", sort=False)["grid_step"].first().items())
+    rep.text("A classical linear analysis: trims on a grid (open loop: alpha; closed loop: alpha_com), each linearized "
+             "into a StateSpace model; a fold is predicted where a real eigenvalue crosses zero and a Hopf point where "
+             "a complex pair crosses the imaginary axis, located by linear interpolation between grid points. These "
+             "trims and eigenvalues do not come from the continuation. Grid step: " + steps + ". The continuation's "
+             "refined point, the linear prediction and their difference (deg) are listed per point (open loop in "
+             "delta_sht, closed loop in alpha_com). Linear analysis does not predict: "
+             + "; ".join(NOT_PREDICTED) + "; the last column gives what the nonlinear analysis adds.")
+    rep.table(cross, "Cross-check: linear prediction on a trim grid vs continuation (deg)")
+    return cross
+
+
+def _efficiency_section(rep, r):
+    """The efficiency benchmark's section (continuation against simulation)."""
+    rep.section("Efficiency: continuation vs simulation (Sec. V.C, Conclusions)")
+    eff_tab, eff_f = efficiency_comparison(r)
+    sim = r.efficiency
+    rep.text("The same three facts about C2+SCAS-C0 established twice, both timed in this run (wall clock: "
+             "the simulations in the worker process, the continuation in the main process, side by side). Simulation: a scan of constant-alpha_com "
+             "responses from the trim plus a " + fmt_number(SIM_PERTURB_DEG, 1) + "-deg alpha perturbation until one "
+             "grows, then bisection on growth or decay of the envelope to a bracket of " + fmt_number(sim.tol_deg, 2)
+             + " deg, the integrator tolerance chosen as the loosest of a ladder whose growth rate agrees with the next "
+             "tighter to 5 %, the final bracket re-decided at twice the horizon and ten times tighter rtol; criticality "
+             "from the settled amplitudes at two distances outside and a start 1.5 times the cycle inside; bistability "
+             "from the settled cycle started below the onset. Continuation: the C2+SCAS-C0 run of the SCAS-C0 study "
+             "(equilibria with Hopf detection, l1, periodic branch with fold and period-doubling detection). "
+             + eff_f.sentence)
+    rep.table(eff_tab, "What each procedure found, and its cost")
+    rep.table(sim.runs, "Every simulation of the benchmark")
+
+
 #: Initial alpha perturbation of the benchmark's onset simulations, deg.
 SIM_PERTURB_DEG = 0.2
 
@@ -309,8 +345,19 @@ def run_paper(out_dir="reports", quick=False, data=None):
     unc_position = len(rep.sections)  # its section goes here, once it is computed
     prog.step("SCAS-C1 on C1/C2 (Figs. 21-22, handling qualities)")
     r.scas_c1 = scas_c1_study(rep, data=fleet, quick=quick, designed=designed["scas-c1"])
+    # the studies that need nothing more from the worker come first (the Fig. 19 ramp and the
+    # efficiency simulations are done by now): the comparison's and the fold-back curve's sections
+    # are put in their place when they arrive
+    laws_position = len(rep.sections)
+    prog.step("time histories, cross-checks, efficiency (the Fig. 19 ramp and the efficiency simulations from "
+              "the worker process)")
+    ramp_result = ramp_future.result()
+    r.th = time_history_study(rep, data=fleet, c2=r.scas_c0, quick=quick, ramp_result=ramp_result)
+    cross = _crosscheck_section(rep, r)
+    r.efficiency = eff_future.result()
+    _efficiency_section(rep, r)
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
-              "(computed in the worker process)")
+              "(the comparison and the fold-back curve from the worker process)")
     m0 = r.margin
     # tail jobs instead of waiting for the comparison, its flexibility margins and the fold-back curve
     needed = [laws_future, fb_future] + [j.future for j in tail if j.kind == "flexibility"]
@@ -324,49 +371,17 @@ def run_paper(out_dir="reports", quick=False, data=None):
             flex_s += sec
     merge_known(r.laws, {"scas-c0": {"k_margin": m0.margin_k, "curve": m0.curve, "status": m0.status,
                                      "seconds": m0.seconds}})
-    report_comparison(rep, r.laws)
+    report_comparison(rep, r.laws, position=laws_position)
     (r.margin.fold_back, r.margin.fold_back_status), fb_s = fb_future.result()
-    fold_back_section(rep, r.margin, fleet)
-    prog.step("time histories; waiting for the Fig. 19 ramp")
-    ramp_result = ramp_future.result()
-    r.th = time_history_study(rep, data=fleet, c2=r.scas_c0, quick=quick, ramp_result=ramp_result)
-    prog.step("cross-checks, efficiency, tables; waiting for the efficiency benchmark's simulations and the "
-              "uncertainty sweep")
-    r.efficiency = eff_future.result()
+    fold_back_section(rep, r.margin, fleet, position=laws_position + 1)
+    prog.step("findings, tables (the rest of the uncertainty sweep shared with the worker process)")
     _steal(tail, run_here)     # the rest of the sweep, shared with the worker
     unc_jobs = [j for j in tail if j.kind == "uncertainty"]
     unc_parts = [j.result() for j in unc_jobs]
     unc_s = sum(sec for _, sec in unc_parts)
     r.uncertainty = uncertainty_from_records([rec for recs, _ in unc_parts for rec in recs], unc_s, data, quick)
     pool.shutdown()
-    uncertainty_section(rep, r.uncertainty, position=unc_position)  # the next section becomes current
-    rep.section("Linear prediction vs continuation (cross-check)")
-    cross = pd.concat([r.rigid.crosscheck, r.flex.crosscheck, r.scas_c0.crosscheck], ignore_index=True)
-    cross = cross.drop_duplicates(subset=["model", "type", "continuation_cp", "linear_cp"], ignore_index=True)
-    steps = ", ".join(f"{m} {fmt_number(g, 2)} deg" for m, g in cross.groupby("model", sort=False)["grid_step"].first().items())
-    rep.text("A classical linear analysis: trims on a grid (open loop: alpha; closed loop: alpha_com), each linearized "
-             "into a StateSpace model; a fold is predicted where a real eigenvalue crosses zero and a Hopf point where "
-             "a complex pair crosses the imaginary axis, located by linear interpolation between grid points. These "
-             "trims and eigenvalues do not come from the continuation. Grid step: " + steps + ". The continuation's "
-             "refined point, the linear prediction and their difference (deg) are listed per point (open loop in "
-             "delta_sht, closed loop in alpha_com). Linear analysis does not predict: "
-             + "; ".join(NOT_PREDICTED) + "; the last column gives what the nonlinear analysis adds.")
-    rep.table(cross, "Cross-check: linear prediction on a trim grid vs continuation (deg)")
-    rep.section("Efficiency: continuation vs simulation (Sec. V.C, Conclusions)")
-    eff_tab, eff_f = efficiency_comparison(r)
-    sim = r.efficiency
-    rep.text("The same three facts about C2+SCAS-C0 established twice, both timed in this run (wall clock: "
-             "the simulations in the worker process, the continuation in the main process, side by side). Simulation: a scan of constant-alpha_com "
-             "responses from the trim plus a " + fmt_number(SIM_PERTURB_DEG, 1) + "-deg alpha perturbation until one "
-             "grows, then bisection on growth or decay of the envelope to a bracket of " + fmt_number(sim.tol_deg, 2)
-             + " deg, the integrator tolerance chosen as the loosest of a ladder whose growth rate agrees with the next "
-             "tighter to 5 %, the final bracket re-decided at twice the horizon and ten times tighter rtol; criticality "
-             "from the settled amplitudes at two distances outside and a start 1.5 times the cycle inside; bistability "
-             "from the settled cycle started below the onset. Continuation: the C2+SCAS-C0 run of the SCAS-C0 study "
-             "(equilibria with Hopf detection, l1, periodic branch with fold and period-doubling detection). "
-             + eff_f.sentence)
-    rep.table(eff_tab, "What each procedure found, and its cost")
-    rep.table(sim.runs, "Every simulation of the benchmark")
+    uncertainty_section(rep, r.uncertainty, position=unc_position)
     r.findings = _findings(rep, r)
     rep.section("Paper vs workbench")
     rep.text("Every number of Tables 3-5 beside the workbench's, with a reason in every row; 'calibration target' marks "
