@@ -210,3 +210,16 @@ def test_bifurcate_period_max_reaches_the_continuation(monkeypatch, capsys):
     assert main(base) == 0
     assert seen == [12.5, 200.0]
     capsys.readouterr()
+
+
+def test_bifurcate_homoclinic_tol_is_degrees_with_zero_for_off():
+    """``--homoclinic-tol`` (deg) reaches run_bifurcation in rad; 0 switches the homoclinic end off and
+    leaving it out keeps the library's default."""
+    import math
+
+    from b1ctrl.analysis.bifurcation import HOMOCLINIC_TOL
+    from b1ctrl.cli.analysis import _homoclinic_tol_rad
+
+    assert _homoclinic_tol_rad(None) == HOMOCLINIC_TOL
+    assert _homoclinic_tol_rad(0.0) is None
+    assert _homoclinic_tol_rad(0.01) == math.radians(0.01)

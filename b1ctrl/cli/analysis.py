@@ -1,6 +1,7 @@
 """CLI subcommands of the analysis layer: ``bifurcate`` and ``simulate``."""
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -9,6 +10,14 @@ from b1ctrl.fileio import json_dumps
 
 __all__ = ["register"]
 
+
+def _homoclinic_tol_rad(deg):
+    """``--homoclinic-tol`` (deg; None: the default, 0: off) as run_bifurcation's ``homoclinic_tol`` (rad)."""
+    from b1ctrl.analysis.bifurcation import HOMOCLINIC_TOL
+
+    if deg is None:
+        return HOMOCLINIC_TOL
+    return math.radians(deg) if deg > 0 else None
 
 def _say(msg):
     sys.stderr.write(f"  {msg}\n")
@@ -40,7 +49,7 @@ def cmd_bifurcate(args):
         prob = closed_loop_problem(cl, cp_range_deg=(args.cp_min, cp_max), label=f"{ac.config}+{args.law.upper()}")
     win = None if args.law is None else (args.cp_min, cp_max + 5.0)
     study = run_bifurcation(prob, periodic=args.periodic, pd_depth=args.pd_depth, ntst=args.ntst,
-                            period_max=args.period_max,
+                            period_max=args.period_max, homoclinic_tol=_homoclinic_tol_rad(args.homoclinic_tol),
                             progress=None if args.json else _say, po_p_window_deg=win,
                             lco_probes=args.lco_probe or ())
     d = study.to_json()
@@ -163,6 +172,10 @@ def register(sub, add_model_args, finite_float, positive_float):
     s.add_argument("--period-max", type=bounded_float("period_max"), default=None, metavar="S",
                    help="periodic branches stop beyond this period, s (with --periodic; default 200: branches "
                         "snaking towards a homoclinic orbit fold again with every extra cycle; the paper job uses 30)")
+    s.add_argument("--homoclinic-tol", type=bounded_float("homoclinic_tol"), default=None, metavar="DEG",
+                   help="a periodic branch whose period grows by half while the parameter stays within this band "
+                        "ends at a homoclinic orbit, deg (with --periodic; default 0.0057 = 1e-4 rad; 0: off, only "
+                        "--period-max ends it)")
     s.add_argument("--lco-probe", type=probe_spec, action="append", default=None, metavar="ALPHA[:KICK]",
                    help="simulate the closed loop at alpha_com ALPHA from the trim plus an alpha kick (deg, default "
                         "8) for 300 s and continue the cycle it settles on (families no Hopf point leads to, "

@@ -26,6 +26,7 @@ RANGES = {
     "ntst": (4, 400, False, "collocation intervals"),
     "pd_depth": (0, 4, False, "levels"),
     "period_max": (0.0, 1e4, True, "s"),
+    "homoclinic_tol": (0.0, 10.0, False, "deg (0: off)"),
     "t_end": (0.0, 1e6, True, "s"),
     "rtol": (1e-13, 1e-2, False, ""),
     "atol": (1e-16, 1e-2, False, ""),
@@ -215,7 +216,7 @@ def check(args):
         if getattr(args, "lco_probe", None) and not _given(args, "law"):
             _refuse("--lco-probe simulates a closed loop: add --law (and --cp alpha_com)")
         if not args.periodic:
-            for opt in ("pd_depth", "ntst", "lco_probe", "period_max"):
+            for opt in ("pd_depth", "ntst", "lco_probe", "period_max", "homoclinic_tol"):
                 if _given(args, opt):
                     _refuse(f"--{opt.replace('_', '-')} applies only to periodic branches (add --periodic)")
     if cmd == "rlocus" and not args.k_min < args.k_max:
