@@ -345,43 +345,49 @@ def test_designed_schedule_of_the_wrong_law_is_refused():
         scas_c1_study(None, data=fleet, quick=True, designed=(scas_c0_schedule(fleet, quick=True), 1.0))
 
 
-def test_worker_queue_tail_is_overtaken_and_taken_back_from_the_end():
-    """The main job's queue helpers on a one-thread pool: a job submitted with _requeue_behind runs
-    before the tail jobs the worker has not started (they run after it, in their order), and
-    _steal runs tail jobs here from the end of the queue, stopping at the first the worker has."""
+def test_worker_queue_hands_out_one_job_at_a_time_and_gives_waiting_ones_back():
+    """The main job's WorkerQueue on a one-thread pool: nothing is handed to the worker before it is
+    free, so a job pushed at position 0 runs next even though others were queued first, a job pushed
+    ``before`` a kind goes ahead of the first waiting one of it, and steal() runs waiting jobs of the
+    given kinds here, the last queued first, while keep_going() says so; errors reach the reader."""
     import threading
+    import time
     from concurrent.futures import ThreadPoolExecutor
 
-    from b1ctrl.paper.job import _Job, _requeue_behind, _steal
+    from b1ctrl.paper.job import WorkerQueue
 
     order, gate = [], threading.Event()
 
     def work(name):
         if name == "busy":
             gate.wait(10)
+        if name == "bad":
+            raise ValueError("bad job")
         order.append(name)
         return name
 
     with ThreadPoolExecutor(max_workers=1) as pool:
-        busy = pool.submit(work, "busy")
-        tail = [_Job(pool, "t", k, work, f"t{k}") for k in range(4)]
-        first = _requeue_behind(pool, tail, lambda: pool.submit(work, "first"))
+        wq = WorkerQueue(pool)
+        busy = wq.push(work, "busy")
+        t0 = time.monotonic()
+        while wq._pending and time.monotonic() - t0 < 10:
+            time.sleep(0.001)       # until the feeder has handed "busy" over
+        a = wq.push(work, "a")
+        t = [wq.push(work, f"t{k}", kind="t", arg=k) for k in range(3)]
+        first = wq.push(work, "first", position=0)
+        u = wq.push(work, "u", kind="u", before="t")
+        bad = wq.push(work, "bad")
         here = []
-        _steal(tail, lambda job: here.append(job.arg) or ("here", 0.0), lambda: len(here) < 2)
-        assert here == [3, 2]          # from the end, while keep_going()
+        wq.steal(lambda job: here.append(job.arg) or f"here{job.arg}", ("t",), lambda: len(here) < 2)
+        assert here == [2, 1]
         gate.set()
-        assert busy.result() == "busy" and first.result() == "first"
-        assert [j.result() for j in tail] == ["t0", "t1", ("here", 0.0), ("here", 0.0)]
-    assert order == ["busy", "first", "t0", "t1"]
-    # a job the worker has already started ends the stealing
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        gate.clear()
-        tail = [_Job(pool, "t", 0, work, "busy")]
-        while not tail[0].future.running():
-            pass
-        _steal(tail, lambda job: pytest.fail("a running job was taken back"))
-        gate.set()
-        assert tail[0].result() == "busy"
+        wq.close()
+        assert [j.result() for j in t] == ["t0", "here1", "here2"]
+        assert first.result() == "first" and u.result() == "u" and a.result() == "a"
+        with pytest.raises(ValueError, match="bad job"):
+            bad.result()
+        assert [j.here for j in t] == [False, True, True]
+    assert order == ["busy", "first", "a", "u", "t0"]
 
 
 def test_periodic_families_say_how_they_end(paper):

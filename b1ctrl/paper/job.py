@@ -1,8 +1,11 @@
 """The main job, ``b1ctrl paper``: every study on the bundled data, HTML + PDF reports and CSVs."""
 from __future__ import annotations
 
+import collections
 import sys
+import threading
 import time
+from concurrent.futures import Future
 from pathlib import Path
 
 import numpy as np
@@ -197,52 +200,96 @@ UNCERTAINTY_CHUNKS = 8
 
 
 class _Job:
-    """A job ``fn(*args)`` of the worker's queue that the main process may run instead (:func:`_steal`)."""
+    """A job ``fn(*args)`` for the worker process; ``future`` holds its result wherever it ran
+    (``here``: the main process ran it instead, :meth:`WorkerQueue.steal`)."""
 
-    def __init__(self, pool, kind, arg, fn, *args):
+    def __init__(self, kind, arg, fn, args):
         self.kind, self.arg, self.fn, self.args = kind, arg, fn, args
-        self.here = None      # (result, seconds) where the main process ran it
-        self.submit(pool)
-
-    def submit(self, pool):
-        self.future = pool.submit(self.fn, *self.args)
+        self.future = Future()
+        self.here = False
 
     def result(self):
-        return self.here if self.here is not None else self.future.result()
+        return self.future.result()
 
 
-def _steal(jobs, run_here, keep_going=lambda: True):
-    """Run queued jobs in this process instead, from the back of the queue while ``keep_going()``.
+class WorkerQueue:
+    """The worker process's jobs, handed to it one at a time by a feeder thread.
 
-    ``jobs`` (:class:`_Job`) are the last of a single worker's queue, in queue order; ``run_here(job)``
-    computes a job here. The worker takes jobs from the front, so the first job that cannot be
-    cancelled (running, done, or already handed to the worker) ends the stealing.
+    ``concurrent.futures`` hands a process pool its next job before the running one ends, and a job
+    handed over can no longer be cancelled; here the job the worker runs next is chosen when it is
+    free, so that a job pushed at position 0 (the fold-back curve, once step 3 has given its start)
+    overtakes every waiting job, and the main process can take any waiting job back (:meth:`steal`).
     """
-    for job in reversed(jobs):
-        if job.here is not None:
-            continue
-        if not keep_going() or not job.future.cancel():
-            return
-        job.here = run_here(job)
 
+    def __init__(self, pool):
+        self._pool = pool
+        # the pool forks its worker at its first job: from this thread, before the feeder exists (a
+        # fork from the feeder thread copies locks other threads hold, e.g. an import lock the
+        # main thread holds at that moment, into a worker that then waits on them forever)
+        pool.submit(int).result()
+        self._cv = threading.Condition()
+        self._pending = collections.deque()
+        self._closed = False
+        self.jobs = []
+        self._thread = threading.Thread(target=self._feed, name="b1ctrl-worker-feed", daemon=True)
+        self._thread.start()
 
-def _requeue_behind(pool, jobs, submit):
-    """``submit()`` a job ahead of ``jobs`` (the end of the worker's queue): the ones the worker has
-    not started are cancelled and submitted again behind it, in order. Returns its future."""
-    back = []
-    for job in reversed(jobs):
-        if not job.future.cancel():
-            break
-        back.append(job)
-    fut = submit()
-    for job in reversed(back):
-        job.submit(pool)
-    return fut
+    def push(self, fn, *args, kind="", arg=None, position=None, before=None):
+        """Queue ``fn(*args)`` for the worker: last, ``position``-th of the waiting jobs (0: next), or
+        ahead of the first waiting job of kind ``before``; returns its :class:`_Job`. ``kind`` and
+        ``arg`` say what it is (:meth:`steal`)."""
+        job = _Job(kind, arg, fn, args)
+        with self._cv:
+            if before is not None:
+                position = next((i for i, j in enumerate(self._pending) if j.kind == before), None)
+            if position is None:
+                self._pending.append(job)
+            else:
+                self._pending.insert(min(int(position), len(self._pending)), job)
+            self.jobs.append(job)
+            self._cv.notify()
+        return job
+
+    def _feed(self):
+        while True:
+            with self._cv:
+                while not self._pending and not self._closed:
+                    self._cv.wait()
+                if not self._pending:
+                    return
+                job = self._pending.popleft()
+            try:
+                res = self._pool.submit(job.fn, *job.args).result()
+            except BaseException as exc:  # noqa: BLE001 - handed to whoever waits for the job
+                job.future.set_exception(exc)
+            else:
+                job.future.set_result(res)
+
+    def steal(self, run_here, kinds, keep_going=lambda: True):
+        """Run waiting jobs of ``kinds`` in this process, the last queued first, while ``keep_going()``."""
+        while keep_going():
+            with self._cv:
+                job = next((j for j in reversed(self._pending) if j.kind in kinds), None)
+                if job is None:
+                    return
+                self._pending.remove(job)
+            job.here = True
+            try:
+                job.future.set_result(run_here(job))
+            except Exception as exc:  # noqa: BLE001 - raised where the result is read
+                job.future.set_exception(exc)
+
+    def close(self):
+        """Let the feeder finish the queued jobs and end."""
+        with self._cv:
+            self._closed = True
+            self._cv.notify()
+        self._thread.join()
 
 
 def _where(jobs, kind):
     """Where the ``kind`` jobs ran: "n in the worker process, m in the main process"."""
-    here = sum(j.here is not None for j in jobs if j.kind == kind)
+    here = sum(j.here for j in jobs if j.kind == kind)
     return f"{sum(j.kind == kind for j in jobs) - here} in the worker process, {here} in the main process"
 
 
@@ -297,17 +344,21 @@ def run_paper(out_dir="reports", quick=False, data=None):
     # the worker process takes, in order, the SCAS-C0 and SCAS-C1 schedules (which its later jobs
     # reuse, and the SCAS studies take from its result), the Fig. 19 ramp (46,700 s of flight), the
     # control-law comparison without the flexibility margins, and the simulation side of the
-    # efficiency benchmark; then the "tail": jobs only the report needs, which the fold-back curve
-    # overtakes once step 3 has given its start (_requeue_behind) and which the main process takes
-    # back from the end of the queue where it would otherwise wait for the worker (_steal): the
-    # comparison's flexibility margins (SCAS-C0's is the margin study's) and the uncertainty sweep
+    # efficiency benchmark; then jobs only the report needs, which the fold-back curve overtakes once
+    # step 3 has given its start and which the main process takes back from the end of the queue
+    # where it would otherwise wait for the worker (WorkerQueue): the comparison's flexibility margins
+    # (SCAS-C0's is the margin study's) and the uncertainty sweep
     pool = ProcessPoolExecutor(max_workers=1, initializer=limit_blas_threads)
-    sched_future = pool.submit(schedules_job, data, quick)
-    ramp_future = pool.submit(_ramp_in_worker, data, quick)
-    laws_future = pool.submit(_timed, _laws_in_worker, data, quick)
-    eff_future = pool.submit(_efficiency_in_worker, data, quick)
+    wq = WorkerQueue(pool)
+    sched_future = wq.push(schedules_job, data, quick).future
+    ramp_future = wq.push(_ramp_in_worker, data, quick).future
+    laws_future = wq.push(_timed, _laws_in_worker, data, quick).future
+    eff_future = wq.push(_efficiency_in_worker, data, quick).future
+    # the flexibility margins cheapest first (SCAS-C2, SCAS-RB: about 3 s; SCAS-C1, with its Hopf curve:
+    # about 9 s): the worker takes them from the front, the main process from the back
     flex_laws = [law for law in LAW_NAMES if law != "scas-c0"]
-    tail = [_Job(pool, "flexibility", law, _timed, _flexibility, data, quick, law) for law in flex_laws]
+    for law in ("scas-c2", "scas-rb", "scas-c1"):
+        wq.push(_timed, _flexibility, data, quick, law, kind="flexibility", arg=law)
     prog.step("unaugmented C0 (Table 3, Figs. 6-7); Fig. 19 ramp, control-law comparison and efficiency "
               "simulations started in a worker process")
     r.rigid = rigid_study(rep, data=fleet)
@@ -321,16 +372,17 @@ def run_paper(out_dir="reports", quick=False, data=None):
     from b1ctrl.paper.augmented import _first_hopf, fold_back_section
 
     st2 = r.scas_c0.studies["C2"]
-    fb_future = _requeue_behind(pool, tail, lambda: pool.submit(_timed, _fold_back_in_worker, data, quick,
-                                                                st2.periodic[:1], _first_hopf(st2)))
-    # the uncertainty sweep queues behind it in chunks: the main process wants it only when the
-    # report is put together, the worker would otherwise idle while the main process finishes the
-    # studies, and the main process takes chunks back from the end of the queue where it would
-    # otherwise wait for the worker (_steal)
+    fb_future = wq.push(_timed, _fold_back_in_worker, data, quick, st2.periodic[:1], _first_hopf(st2),
+                        position=0).future
+    # the uncertainty sweep in chunks right behind it, ahead of the flexibility margins still waiting:
+    # the main process wants the sweep only when the report is put together, and where it would
+    # otherwise wait for the worker it takes the large jobs from the end of the queue first, which
+    # leaves the worker the small ones to finish on (WorkerQueue.steal)
     from b1ctrl.sweep.study import uncertainty_chunk_job, uncertainty_from_records, uncertainty_section
 
-    tail += [_Job(pool, "uncertainty", k, _timed, uncertainty_chunk_job, data, quick, (k, UNCERTAINTY_CHUNKS))
-             for k in range(UNCERTAINTY_CHUNKS)]
+    for k in range(UNCERTAINTY_CHUNKS):
+        wq.push(_timed, uncertainty_chunk_job, data, quick, (k, UNCERTAINTY_CHUNKS), kind="uncertainty", arg=k,
+                before="flexibility")
 
     def run_here(job):
         if job.kind == "flexibility":   # the schedules of SCAS-C2 and SCAS-RB come from the comparison
@@ -359,12 +411,12 @@ def run_paper(out_dir="reports", quick=False, data=None):
     prog.step("control laws compared: SCAS-C0/C1/C2/RB margins, handling qualities, flexibility margin "
               "(the comparison and the fold-back curve from the worker process)")
     m0 = r.margin
-    # tail jobs instead of waiting for the comparison, its flexibility margins and the fold-back curve
-    needed = [laws_future, fb_future] + [j.future for j in tail if j.kind == "flexibility"]
-    _steal(tail, run_here, lambda: not all(f.done() for f in needed))
+    # queued jobs instead of waiting for the comparison, its flexibility margins and the fold-back curve
+    needed = [laws_future, fb_future] + [j.future for j in wq.jobs if j.kind == "flexibility"]
+    wq.steal(run_here, ("flexibility", "uncertainty"), lambda: not all(f.done() for f in needed))
     r.laws, laws_s = laws_future.result()
     flex_s = 0.0
-    for job in tail:
+    for job in wq.jobs:
         if job.kind == "flexibility":
             fm, sec = job.result()
             merge_flexibility(r.laws, job.arg, fm)
@@ -375,11 +427,12 @@ def run_paper(out_dir="reports", quick=False, data=None):
     (r.margin.fold_back, r.margin.fold_back_status), fb_s = fb_future.result()
     fold_back_section(rep, r.margin, fleet, position=laws_position + 1)
     prog.step("findings, tables (the rest of the uncertainty sweep shared with the worker process)")
-    _steal(tail, run_here)     # the rest of the sweep, shared with the worker
-    unc_jobs = [j for j in tail if j.kind == "uncertainty"]
+    wq.steal(run_here, ("uncertainty",))     # the rest of the sweep, shared with the worker
+    unc_jobs = [j for j in wq.jobs if j.kind == "uncertainty"]
     unc_parts = [j.result() for j in unc_jobs]
     unc_s = sum(sec for _, sec in unc_parts)
     r.uncertainty = uncertainty_from_records([rec for recs, _ in unc_parts for rec in recs], unc_s, data, quick)
+    wq.close()
     pool.shutdown()
     uncertainty_section(rep, r.uncertainty, position=unc_position)
     r.findings = _findings(rep, r)
@@ -415,7 +468,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
         {"step": 0, "study": "control laws compared, without the flexibility margins (worker process, "
                              "after the ramp)", "wall_s": float(laws_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "flexibility margins of " + ", ".join(v.upper() for v in flex_laws)
-                             + f" for the comparison ({_where(tail, 'flexibility')}; seconds summed)",
+                             + f" for the comparison ({_where(wq.jobs, 'flexibility')}; seconds summed)",
          "wall_s": float(flex_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "efficiency benchmark: Hopf onset, criticality and bistability of C2+SCAS-C0 by "
                              "simulation (worker process, after the comparison)",
@@ -423,7 +476,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
         {"step": 0, "study": "fold-back periodic fold of C2+SCAS-C0 in (alpha_com, stiffness) (worker process, "
                              "from the end of step 3)", "wall_s": float(fb_s), "main_cpu_s": float("nan")},
         {"step": 0, "study": "uncertainty sweep: Hopf onset of C2+SCAS-C0 under model uncertainty, Monte Carlo "
-                             f"({UNCERTAINTY_CHUNKS} chunks: {_where(tail, 'uncertainty')}; seconds summed)",
+                             f"({UNCERTAINTY_CHUNKS} chunks: {_where(wq.jobs, 'uncertainty')}; seconds summed)",
          "wall_s": float(unc_s),
          "main_cpu_s": float("nan")}])],
         ignore_index=True)
