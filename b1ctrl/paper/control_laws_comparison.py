@@ -309,6 +309,22 @@ def merge_flexibility(res, law, fm):
     """Put a law's :func:`flexibility_job` result into a comparison result whose row for it is pending,
     in place (the ``flexibility`` seconds grow by the job's); returns it."""
     fm = dict(fm)
+    _set_flexibility_row(res, law, fm)
+    res.seconds["flexibility"] = res.seconds.get("flexibility", 0.0) + float(fm.get("seconds", 0.0))
+    return res
+
+
+def merge_known(res, known):
+    """Put flexibility margins computed elsewhere (law -> dict as ``known`` of
+    :func:`control_laws_comparison`) into a comparison result, in place; returns it."""
+    for law, kn in known.items():
+        _set_flexibility_row(res, law, _known_row(law, kn))
+    return res
+
+
+def _set_flexibility_row(res, law, fm):
+    """The law's row of ``res.flexibility`` (added if missing) set from ``fm``, whose curve goes to
+    ``res.hopf_curves`` (popped from ``fm``)."""
     res.hopf_curves[law] = fm.pop("curve")
     rows = res.flexibility
     i = rows.index[rows["law"] == law]
@@ -317,24 +333,6 @@ def merge_flexibility(res, law, fm):
             rows.at[i[0], k] = v
     else:
         rows.loc[len(rows)] = fm
-    res.seconds["flexibility"] = res.seconds.get("flexibility", 0.0) + float(fm.get("seconds", 0.0))
-    return res
-
-
-def merge_known(res, known):
-    """Put flexibility margins computed elsewhere (law -> dict as ``known`` of
-    :func:`control_laws_comparison`) into a comparison result, in place; returns it."""
-    rows = res.flexibility
-    for law, kn in known.items():
-        fm = _known_row(law, kn)
-        res.hopf_curves[law] = fm.pop("curve")
-        i = rows.index[rows["law"] == law]
-        if len(i):
-            for k, v in fm.items():
-                rows.at[i[0], k] = v
-        else:
-            rows.loc[len(rows)] = fm
-    return res
 
 
 def report_comparison(report, res, position=None):
