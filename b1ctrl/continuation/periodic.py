@@ -698,8 +698,9 @@ def _check_opts(o):
     tol = o.get("homoclinic_tol")
     if tol is not None and not (math.isfinite(tol) and tol > 0):
         raise ContinuationError(f"homoclinic_tol must be a positive number or None, got {tol!r}")
-    if not (math.isfinite(o.get("homoclinic_growth", 1.5)) and o.get("homoclinic_growth", 1.5) > 1.0):
-        raise ContinuationError(f"homoclinic_growth must be > 1, got {o.get('homoclinic_growth')!r}")
+    growth = o.get("homoclinic_growth", 1.5)
+    if not (math.isfinite(growth) and growth > 1.0):
+        raise ContinuationError(f"homoclinic_growth must be > 1, got {growth!r}")
 
 
 

@@ -485,9 +485,11 @@ def run_paper(out_dir="reports", quick=False, data=None):
         ramp_df.attrs.get("cpu_s", float("nan")))
     rep.section("Appendix: run time")
     rep.text("Wall-clock and CPU seconds of every step of this run up to this table (writing the reports follows; "
-             "the report's subtitle gives the total). The SCAS-C0 and SCAS-C1 gain schedules, the Fig. 19 ramp, the control-law comparison (without SCAS-C0's flexibility "
-             "margin), the simulations of the efficiency benchmark, the fold-back LPC curve and the uncertainty sweep run in a worker process on the second core while the main process works through the studies (the main process takes chunks of the sweep back from the end of the worker's queue where it would otherwise wait for the worker); the "
-             "job's length is the longer of the two.")
+             "the report's subtitle gives the total). The SCAS-C0 and SCAS-C1 gain schedules, the Fig. 19 ramp, the control-law comparison (without its flexibility "
+             "margins), the simulations of the efficiency benchmark, the fold-back LPC curve, the flexibility margins of SCAS-C1, SCAS-C2 and SCAS-RB and the uncertainty "
+             "sweep (in chunks) are queued for a worker process on the second core while the main process works through the studies; where the main process would "
+             "otherwise wait for the worker it runs queued margins and sweep chunks itself, and the rows above say where each ran. The "
+             "job's length is the longer of the two processes' shares.")
     rep.table(run_time, "Where the time went")
     dp.write("run_time.csv", run_time, "wall and CPU seconds of every step of this run")
     rep.section("Appendix: data dictionary")
