@@ -213,13 +213,13 @@ def run(spec, client=None, *, out_dir=None, workers=None, scheduler=None, progre
                 t_last = time.perf_counter()
     finally:
         bar.close()
-    schema = record_schema(spec.parameter_names)
     if store is not None:
         df = store.collect(tasks)
         if records:
             import pyarrow as pa
 
-            lost = pa.Table.from_pylist(list(records.values()), schema=schema).to_pandas()
+            lost = pa.Table.from_pylist(list(records.values()),
+                                        schema=record_schema(spec.parameter_names)).to_pandas()
             df = pd.concat([df, lost], ignore_index=True).sort_values("index", kind="stable").reset_index(drop=True)
         store.write_results(df)
     else:
