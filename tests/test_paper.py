@@ -161,6 +161,7 @@ def test_crosscheck_has_no_duplicate_rows(paper):
 def test_report_figures_have_no_colliding_text(paper):
     _, r = paper
     assert r.report.text_overlaps() == []
+    assert r.report.clipped_texts() == []     # constrained figures are saved without a tight box
 
 
 def test_pdf_has_expected_pages(paper):

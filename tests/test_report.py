@@ -176,6 +176,26 @@ def test_report_records_the_overlaps_of_the_drawn_png():
         plt.close(again)
 
 
+def test_report_records_texts_beyond_the_canvas():
+    """A constrained-layout figure is saved without a tight box (bbox_for), so a text the layout does
+    not manage can be cut off: the report records it; a constrained figure whose texts fit records none."""
+    from b1ctrl.report import Report
+
+    rep = Report("clipping")
+    fig, ax = plt.subplots(layout="constrained")
+    fig.text(0.98, 0.5, "text beyond the right edge")
+    assert F.bbox_for(fig) is None
+    rep.figure(fig, "clipped")
+    fig, ax = plt.subplots(layout="constrained")
+    ax.set_title("a title that fits")
+    rep.figure(fig, "fits")
+    loose, _ = plt.subplots()
+    assert F.bbox_for(loose) == "tight"      # without a layout engine the tight box does the fitting
+    loose.text(0.98, 0.5, "text the tight box takes in")
+    rep.figure(loose, "tight")
+    assert rep.clipped_texts() == [("clipped", ["text beyond the right edge"])]
+
+
 def _fake_study(cp_name="alpha_com"):
     cp = np.linspace(-10, 25, 200)
     alpha = cp + 0.2 * np.sin(cp / 3)

@@ -120,7 +120,8 @@ class Report:
     provenance : str
         Running header of every PDF page and line under the HTML title (see :func:`data_provenance`).
     check_overlaps : bool
-        Record colliding text artists of every figure (:meth:`text_overlaps`).
+        Record colliding text artists of every figure (:meth:`text_overlaps`) and texts beyond its
+        canvas (:meth:`clipped_texts`).
 
     Examples
     --------
@@ -215,29 +216,34 @@ class Report:
         """
         import matplotlib.pyplot as plt
 
-        from b1ctrl.report.figures import overlapping_texts
+        from b1ctrl.report.figures import SAVE_DPI, bbox_for, overlapping_texts
 
         buf = io.BytesIO()
         # recorded so tests can check every figure of a whole report for colliding labels; tested
         # on savefig's own last draw (what the PNG shows) instead of a draw of its own
-        overlaps = []
+        overlaps, outside = [], []
         cid = None
         if self.check_overlaps:
             def _check(event):
                 # savefig lays the figure out once with the renderer's draw methods switched off
                 # (instance no-ops shadowing them) and then draws it: test the draw only
                 if "draw_path" not in vars(event.renderer):
-                    overlaps[:] = overlapping_texts(fig, renderer=event.renderer)
+                    outside.clear()
+                    overlaps[:] = overlapping_texts(fig, renderer=event.renderer, outside=outside)
             cid = fig.canvas.mpl_connect("draw_event", _check)
         try:
-            fig.savefig(buf, format="png", bbox_inches="tight", dpi=110)
+            # zlib level 1: on the paper's 21 figures 0.7 s less CPU than the default 6 for 15 %
+            # more bytes, in the HTML only (the PDF re-compresses the decoded pixels anyway)
+            fig.savefig(buf, format="png", bbox_inches=bbox_for(fig), dpi=SAVE_DPI,
+                        pil_kwargs={"compress_level": 1})
         finally:
             if cid is not None:
                 fig.canvas.mpl_disconnect(cid)
         w, h = fig.get_size_inches()
         plt.close(fig)
         self._cur().items.append(("figure", {"png": buf.getvalue(), "size_in": (float(w), float(h)),
-                                             "plotly": interactive, "overlaps": overlaps}, caption))
+                                             "plotly": interactive, "overlaps": overlaps,
+                                             "outside": outside}, caption))
 
     def text_overlaps(self) -> list:
         """Figures whose text artists overlap: list of (caption, [(text, text), ...]).
@@ -248,6 +254,16 @@ class Report:
         """
         return [(cap, p["overlaps"]) for s in self.sections for kind, p, cap in s.items
                 if kind == "figure" and p.get("overlaps")]
+
+    def clipped_texts(self) -> list:
+        """Figures with texts beyond their canvas (cut off in the image): list of (caption, [text, ...]).
+
+        Returns
+        -------
+        list
+        """
+        return [(cap, p["outside"]) for s in self.sections for kind, p, cap in s.items
+                if kind == "figure" and p.get("outside")]
 
     def interactive(self, pfig, caption: str = ""):
         """Add an HTML-only interactive figure (the PDF carries its static counterpart elsewhere).

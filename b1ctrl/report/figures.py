@@ -16,7 +16,7 @@ import numpy as np
 from b1ctrl.errors import InputError
 from b1ctrl.fileio import write_atomic
 
-__all__ = ["save_figure", "figure_png_bytes", "bode_figure", "root_locus_figure", "migration_figure",
+__all__ = ["save_figure", "figure_png_bytes", "bbox_for", "bode_figure", "root_locus_figure", "migration_figure",
            "plot_branch", "bifurcation_figure", "study_figure", "branches_for_plot", "styled", "STYLE",
            "schedule_figure", "overlapping_texts", "shade_validity", "number_special_points"]
 
@@ -44,7 +44,7 @@ def save_figure(fig, path):
     if fmt not in ("png", "pdf", "svg"):
         raise InputError(f"figure file {path}: unsupported suffix '.{fmt}' (use .png, .pdf or .svg)")
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, bbox_inches="tight", dpi=SAVE_DPI)
+    fig.savefig(buf, format=fmt, bbox_inches=bbox_for(fig), dpi=SAVE_DPI)
     plt.close(fig)
     write_atomic(path, buf.getvalue())
     return path
@@ -52,8 +52,22 @@ def save_figure(fig, path):
 
 def figure_png_bytes(fig):
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight", dpi=SAVE_DPI)
+    fig.savefig(buf, format="png", bbox_inches=bbox_for(fig), dpi=SAVE_DPI)
     return buf.getvalue()
+
+
+def bbox_for(fig):
+    """``bbox_inches`` for saving ``fig``: None for a constrained-layout figure, else "tight".
+
+    Constrained layout already keeps everything it manages a padding (3/72 in) inside the canvas,
+    and a tight box costs savefig a second layout-and-draw pass (about 40 % of the time of the
+    report's figures). Texts it does not manage are checked: :func:`overlapping_texts` with
+    ``outside=`` lists those beyond the canvas, and the report records them
+    (:meth:`b1ctrl.report.document.Report.clipped_texts`).
+    """
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    return None if isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine) else "tight"
 
 
 @styled
@@ -409,7 +423,7 @@ def schedule_figure(sched, title=""):
     return fig
 
 
-def overlapping_texts(fig, pad_px=0.0, renderer=None):
+def overlapping_texts(fig, pad_px=0.0, renderer=None, outside=None):
     """Pairs of visible, non-empty text artists of a figure whose bounding boxes overlap.
 
     Tick labels of one axis are compared with the other texts but not among themselves (matplotlib
@@ -424,6 +438,9 @@ def overlapping_texts(fig, pad_px=0.0, renderer=None):
     renderer : matplotlib.backend_bases.RendererBase, optional
         The renderer of a draw in progress (a ``draw_event`` handler): the figure is tested as
         that draw laid it out, without drawing it again.
+    outside : list, optional
+        Filled with the texts that reach more than a pixel beyond the figure's canvas (clipped in
+        the image): what a figure saved without ``bbox_inches="tight"`` must not have.
 
     Returns
     -------
@@ -441,12 +458,21 @@ def overlapping_texts(fig, pad_px=0.0, renderer=None):
     r = renderer
     ticks, stale = set(), set()
     for ax_ in fig.axes:
-        for labels, lim in ((ax_.get_xticklabels(), ax_.get_xlim()), (ax_.get_yticklabels(), ax_.get_ylim())):
+        # each axis's labels fetched once: get_*ticklabels updates the ticks, and calling it per label
+        # made this check quadratic in the number of ticks
+        for k, labels, lim in ((0, ax_.get_xticklabels(), ax_.get_xlim()), (1, ax_.get_yticklabels(), ax_.get_ylim())):
             lo, hi = min(lim), max(lim)
             for t in labels:
-                pos = t.get_position()[0 if labels is not None and t in ax_.get_xticklabels() else 1]
+                pos = t.get_position()[k]
                 # labels of ticks outside the view interval are kept by matplotlib but never drawn
                 (ticks if lo - 1e-9 * (hi - lo) <= pos <= hi + 1e-9 * (hi - lo) else stale).add(id(t))
+    legend_of = {}
+    for ax_ in fig.axes:
+        lg = ax_.get_legend()
+        if lg is not None:
+            for t in lg.get_texts() + [lg.get_title()]:
+                legend_of.setdefault(id(t), id(lg))
+    canvas = fig.bbox
     items = []
     for t in fig.findobj(Text):
         if not t.get_visible() or not t.get_text().strip() or id(t) in stale:
@@ -456,11 +482,10 @@ def overlapping_texts(fig, pad_px=0.0, renderer=None):
             continue
         parent = t.axes
         group = "tick" if id(t) in ticks else "text"
-        leg = None
-        for ax_ in fig.axes:
-            lg = ax_.get_legend()
-            if lg is not None and t in lg.get_texts() + [lg.get_title()]:
-                leg = id(lg)
+        leg = legend_of.get(id(t))
+        if outside is not None and not (bb.x0 >= canvas.x0 - 1 and bb.y0 >= canvas.y0 - 1
+                                        and bb.x1 <= canvas.x1 + 1 and bb.y1 <= canvas.y1 + 1):
+            outside.append(t.get_text())
         items.append((t.get_text(), bb.expanded(1, 1).padded(-pad_px), group, id(parent), leg))
     out = []
     for i in range(len(items)):
