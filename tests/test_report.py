@@ -58,6 +58,17 @@ def pdf(tmp_path_factory):
     return n, reader, [p.extract_text() for p in reader.pages]
 
 
+def test_pdf_draws_everything_in_its_last_pass(pdf):
+    """The first layout pass draws nothing (document._build_pdf): the saved pass has the figure, the
+    bullets, the paragraphs and the filled contents."""
+    n, reader, texts = pdf
+    assert sum(len(p.images) for p in reader.pages) == 1
+    joined = "\n".join(texts)
+    for s in ("finding two", "A second one.", "A figure caption below the image", "1. First section"):
+        assert s in joined
+    assert "Placeholder for table of contents" not in joined
+
+
 def test_pdf_tables_keep_every_column_and_repeat_the_header(pdf):
     n, reader, texts = pdf
     assert n == len(reader.pages) >= 4

@@ -430,8 +430,11 @@ def _build_pdf(rep: Report):
     from reportlab.lib.pagesizes import A4
     from reportlab.lib.styles import ParagraphStyle, getSampleStyleSheet
     from reportlab.lib.units import mm
-    from reportlab.platypus import (Image, KeepTogether, ListFlowable, ListItem, LongTable, PageBreak, Paragraph,
-                                    Spacer, TableStyle)
+    from reportlab.platypus import Image as _Image
+    from reportlab.platypus import KeepTogether, ListItem, PageBreak, Spacer, TableStyle
+    from reportlab.platypus import ListFlowable as _ListFlowable
+    from reportlab.platypus import LongTable as _LongTable
+    from reportlab.platypus import Paragraph as _Paragraph
     from reportlab.platypus.doctemplate import BaseDocTemplate, Frame, PageTemplate
     from reportlab.platypus.tableofcontents import TableOfContents
 
@@ -448,7 +451,29 @@ def _build_pdf(rep: Report):
     margin = 16 * mm
     frame_w = page_w - 2 * margin
     frame_h = page_h - 2 * margin - 8 * mm
-    state = {"pages": 0}
+    state = {"pages": 0, "passes": 0, "draft": False}
+
+    # multiBuild lays the document out twice (the second pass with the table of contents' page
+    # numbers), and the first pass is never the last while there is a section heading (the contents
+    # go from empty to filled). So the first pass only lays out: these flowables skip drawing then,
+    # which was about a third of writing the PDF. Splits keep the class (reportlab splits with
+    # self.__class__), and table cells and list items are drawn by their (skipped) container.
+    class _Draft:
+        def drawOn(self, canvas, x, y, _sW=0):
+            if not state["draft"]:
+                super().drawOn(canvas, x, y, _sW=_sW)
+
+    class Paragraph(_Draft, _Paragraph):
+        pass
+
+    class LongTable(_Draft, _LongTable):
+        pass
+
+    class Image(_Draft, _Image):
+        pass
+
+    class ListFlowable(_Draft, _ListFlowable):
+        pass
 
     def decorate(canvas, doc):
         canvas.saveState()
@@ -463,6 +488,14 @@ def _build_pdf(rep: Report):
         state["pages"] = doc.page
 
     class Doc(BaseDocTemplate):
+        def build(self, *args, **kwargs):
+            state["passes"] += 1
+            state["draft"] = state["passes"] == 1 and bool(rep.sections)
+            try:
+                super().build(*args, **kwargs)
+            finally:
+                state["draft"] = False
+
         def afterFlowable(self, fl):
             key = getattr(fl, "_b1_key", None)
             if key:
@@ -553,7 +586,11 @@ def _build_pdf(rep: Report):
     old_a85 = rl_config.useA85
     rl_config.useA85 = 0
     try:
-        doc.multiBuild(story)
+        if doc.multiBuild(story) == 1 and rep.sections:   # pragma: no cover - see _Draft
+            # the drawn-nothing pass was the last one after all: build again, drawing every pass
+            buf.seek(0)
+            buf.truncate()
+            doc.multiBuild(story)
     finally:
         rl_config.useA85 = old_a85
     return buf.getvalue(), state["pages"]
