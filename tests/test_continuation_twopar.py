@@ -195,3 +195,26 @@ def test_hopf_curve_locates_the_extremum_of_p2_on_either_side_of_the_start(sign,
     plain = cn.hopf_curve(f2, (np.zeros(3), p1_start), p2_start, p1_range=(-1.0, 1.0), p2_range=(-2.0, 2.0),
                           lyapunov=False, ds_max=0.05)
     assert len(plain.special) == 0
+
+
+@pytest.mark.parametrize("k", [12, 80])      # the dict grouping of a few columns, np.unique beyond
+def test_batch_groups_columns_by_parameter_pair(k):
+    """Columns sharing a parameter pair go to one call of a vectorized f, in np.unique's order, and
+    every column gets its own value."""
+    from b1ctrl.continuation.testfunctions import FunctionSystem as System
+
+    calls = []
+
+    def f(x, a, b):
+        a, b = float(a), float(b)     # scalar parameters only: F_batch must group the columns
+        calls.append((a, b))
+        return np.stack([x[0] * a + b, x[1] - b * a])
+
+    rng = np.random.default_rng(1)
+    X = rng.standard_normal((2, k))
+    PR = rng.integers(0, 3, (2, k)).astype(float)
+    Y = System(f, 2, 2, vectorized=True).F_batch(X, PR)
+    pairs = [tuple(r) for r in np.unique(PR.T, axis=0).tolist()]
+    assert calls == pairs
+    ref = np.stack([X[0] * PR[0] + PR[1], X[1] - PR[1] * PR[0]])
+    np.testing.assert_array_equal(Y, ref)

@@ -113,6 +113,14 @@ class FunctionSystem:
             for j, v in enumerate(PR[0].tolist()):
                 cols.setdefault(v, []).append(j)
             groups = [(np.array(cols[v]), np.array([v])) for v in sorted(cols)]
+        elif k <= 64 and np.all(np.isfinite(PR)):
+            # several parameters (a two-parameter curve's difference Jacobian), a few columns: the
+            # groups np.unique(axis=0) would give (lexicographic order), from a dict of tuples,
+            # without unique's sorting of structured views
+            cols = {}
+            for j, v in enumerate(zip(*PR.tolist())):
+                cols.setdefault(v, []).append(j)
+            groups = [(np.array(cols[v]), np.array(v)) for v in sorted(cols)]
         elif PR.shape[0] == 1:
             # one parameter: a plain 1-D unique, far cheaper than axis=0
             uniq, inv = np.unique(PR[0], return_inverse=True)
