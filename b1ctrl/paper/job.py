@@ -299,6 +299,18 @@ def _timed(fn, *args):
     return fn(*args), time.perf_counter() - t0
 
 
+def _preload_shared():
+    """Import and load, before the worker process is forked, what both processes use, so that the
+    worker inherits it instead of paying it again: python-control (1.5-1.9 s of CPU to import on the
+    2-core benchmark machine) and the continuation engine's compiled kernels (numba's start-up and
+    cache loads, 0.7-1.0 s). The main process needs both in its first steps anyway."""
+    import control  # noqa: F401
+
+    from b1ctrl.continuation import _kernels
+
+    _kernels.warm_up()
+
+
 def run_paper(out_dir="reports", quick=False, data=None):
     """Run the studies and write ``b1ctrl_report.html``, ``b1ctrl_report.pdf`` and CSV data to out_dir.
 
@@ -348,6 +360,7 @@ def run_paper(out_dir="reports", quick=False, data=None):
     # step 3 has given its start and which the main process takes back from the end of the queue
     # where it would otherwise wait for the worker (WorkerQueue): the comparison's flexibility margins
     # (SCAS-C0's is the margin study's) and the uncertainty sweep
+    _preload_shared()
     pool = ProcessPoolExecutor(max_workers=1, initializer=limit_blas_threads)
     wq = WorkerQueue(pool)
     sched_future = wq.push(schedules_job, data, quick).future
