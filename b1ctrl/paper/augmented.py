@@ -723,7 +723,8 @@ def _fold_back_curve(cl, periodic, hopf_deg, w1, k_range, ref_deg=11.71):
     t0 = time.perf_counter()
     try:
         c = cn.lpc_curve(f2, po, lpc, 1.0, p1_range=(math.radians(-10.0), math.radians(25.0)),
-                         p2_range=(k_range[0] / ratio, k_range[1] / ratio), dp2=0.02, dp2_max=0.1, max_points=25)
+                         p2_range=(k_range[0] / ratio, k_range[1] / ratio), dp2=0.02, dp2_max=0.1, dp2_min=1e-6,
+                         max_points=25)
     except cn.ContinuationError as exc:
         return None, f"not continued: {exc}"
     finally:
