@@ -288,9 +288,15 @@ def control_laws_job(data=None, quick=False, pending=("scas-c0",), schedules=Non
 
 
 def flexibility_options(quick=False):
-    """The comparison's ``k_scan`` and ``k_check`` of :func:`flexibility_margin` (``quick``: coarser)."""
+    """The comparison's ``k_scan``, ``k_check`` and ``ds_max`` of :func:`flexibility_margin` (``quick``:
+    coarser scans).
+
+    ``ds_max`` 0.3: the comparison reports each curve's margin, which is located (P2EXT) and refined;
+    on SCAS-C1's curve it is the same to 12 digits as with the default 0.1, from 292 points instead
+    of 582 (6.6 -> 3.8 s CPU). The SCAS-C0 margin study keeps its finer 0.05, which its GH points need.
+    """
     return {"k_scan": np.round(np.arange(1.0, 0.1999, -0.1 if quick else -0.05), 4),
-            "k_check": (0.4, 1.0) if quick else (0.4, 0.55, 0.7, 0.85, 1.0)}
+            "k_check": (0.4, 1.0) if quick else (0.4, 0.55, 0.7, 0.85, 1.0), "ds_max": 0.3}
 
 
 def flexibility_job(data=None, quick=False, law="scas-c1", schedule=None):
