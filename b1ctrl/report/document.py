@@ -252,8 +252,7 @@ class Report:
         -------
         list
         """
-        return [(cap, p["overlaps"]) for s in self.sections for kind, p, cap in s.items
-                if kind == "figure" and p.get("overlaps")]
+        return self._figure_findings("overlaps")
 
     def clipped_texts(self) -> list:
         """Figures with texts beyond their canvas (cut off in the image): list of (caption, [text, ...]).
@@ -262,8 +261,10 @@ class Report:
         -------
         list
         """
-        return [(cap, p["outside"]) for s in self.sections for kind, p, cap in s.items
-                if kind == "figure" and p.get("outside")]
+        return self._figure_findings("outside")
+
+    def _figure_findings(self, key):
+        return [(cap, p[key]) for s in self.sections for kind, p, cap in s.items if kind == "figure" and p.get(key)]
 
     def interactive(self, pfig, caption: str = ""):
         """Add an HTML-only interactive figure (the PDF carries its static counterpart elsewhere).
