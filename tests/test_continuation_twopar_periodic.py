@@ -92,6 +92,10 @@ def test_lpc_curve_follows_a_closed_curve_through_its_turning_points():
     # consecutive points stay close (steps of at most dp2_max in the stepped parameter, which switches once
     # the other changes twice as fast): no jump across the circle
     assert np.max(np.hypot(np.diff(P.p1), np.diff(P.p2))) < 2.5 * 0.2
+    # each point's search stops once the fold's test function recedes (_receding_stop), so none runs on
+    # to the fold on the circle's far side, which the far-jump test rejected, halving the step: 243
+    # points without it, 21 with it
+    assert len(P) < 60
 
 
 def test_pd_curve_through_a_turn_in_p2():

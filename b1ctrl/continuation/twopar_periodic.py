@@ -254,6 +254,23 @@ def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p
     return pts, Status.POINT_LIMIT, f"max_points={max_points} reached"
 
 
+def _receding_stop(stop, n=3):
+    """``stop`` of a search run for an LPC, ending it also once the fold's test function (the
+    tangent's parameter component; the tangents are unit vectors of one metric) has grown in
+    magnitude at ``n`` points in a row without a sign change: the run moves away from any fold
+    near it. Where the LPC is lost (the curve's end) every search ran its full 12 points both ways,
+    about two thirds of the fold-back curve's time."""
+    def receding(Q, pts):
+        end = stop(Q, pts)
+        if end is not None or len(pts) < n + 1:
+            return end
+        v = [P.t[-1] for P in pts[-(n + 1):]]
+        if all(a * b > 0 and abs(b) > abs(a) for a, b in zip(v, v[1:])):
+            return Status.POINT_LIMIT, f"no fold ahead (its test function grew at {n} points in a row)"
+        return None
+    return receding
+
+
 class _Tracer:
     """Finds the LPC/PD point on the one-parameter branch in ``p1`` at a given ``p2``."""
 
@@ -286,6 +303,8 @@ class _Tracer:
                  ntst_max=mesh.size - 1, period_weight=1.0)
         pb = _PeriodicProblem(fun, self.n, self.ncol, mesh, o)
         pb.terminal_kinds = (self.kind,)
+        if self.kind == "LPC":
+            pb.stop = _receding_stop(pb.stop)
         opts = ContinuationOptions.build(ds=self.o["ds"], ds_min=1e-9, ds_max=self.o["ds_max"],
                                          max_points=12, newton_tol=self.o["newton_tol"],
                                          max_newton=10, cos_min=0.5, max_dist=np.inf)
