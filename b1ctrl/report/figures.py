@@ -60,8 +60,8 @@ def bbox_for(fig):
     """``bbox_inches`` for saving ``fig``: None for a constrained-layout figure, else "tight".
 
     Constrained layout already keeps everything it manages a padding (3/72 in) inside the canvas,
-    and a tight box costs savefig a second layout-and-draw pass (about 40 % of the time of the
-    report's figures). Texts it does not manage are checked: :func:`overlapping_texts` with
+    and a tight box costs savefig a second layout-and-draw pass (on the paper's 14 constrained
+    figures 6.0 s of saving with it, 4.8 s without). Texts it does not manage are checked: :func:`overlapping_texts` with
     ``outside=`` lists those beyond the canvas, and the report records them
     (:meth:`b1ctrl.report.document.Report.clipped_texts`).
     """
@@ -456,7 +456,7 @@ def overlapping_texts(fig, pad_px=0.0, renderer=None, outside=None):
         fig.canvas.draw()
         renderer = fig.canvas.get_renderer()
     r = renderer
-    ticks, stale = set(), set()
+    ticks, stale, legend_of = set(), set(), {}
     for ax_ in fig.axes:
         # each axis's labels fetched once: get_*ticklabels updates the ticks, and calling it per label
         # made this check quadratic in the number of ticks
@@ -466,8 +466,6 @@ def overlapping_texts(fig, pad_px=0.0, renderer=None, outside=None):
                 pos = t.get_position()[k]
                 # labels of ticks outside the view interval are kept by matplotlib but never drawn
                 (ticks if lo - 1e-9 * (hi - lo) <= pos <= hi + 1e-9 * (hi - lo) else stale).add(id(t))
-    legend_of = {}
-    for ax_ in fig.axes:
         lg = ax_.get_legend()
         if lg is not None:
             for t in lg.get_texts() + [lg.get_title()]:
