@@ -116,3 +116,60 @@ def test_pd_curve_through_a_turn_in_p2():
     assert P.p2.max() > 0.99 and np.all(np.diff(P.p1) < 0) and c.statuses == {"forward": Status.RANGE_LEFT}
     assert P.p2.iloc[-1] == pytest.approx(0.5) and P.p1.iloc[-1] == pytest.approx(-np.sqrt(0.5), abs=1e-8)
     assert np.max(np.abs(np.array(list(P.multiplier)) + 1)) < 1e-7
+
+
+def cusp_cycles(X, p1, p2):
+    """Cycles r^2 = u with h(u) = p1 + p2 (u - 1) - (u - 1)^3 = 0 and angular speed 1 + u (so T =
+    2 pi / (1 + u)): a cusp's normal form in the cycles' radius. For p2 > 0 they fold at
+    u = 1 -+ sqrt(p2 / 3) on p1 = +-(2/3) p2 sqrt(p2 / 3), two arms that meet in a cusp of cycles at
+    p1 = p2 = 0 (u = 1, T = pi); for p2 < 0 there is no fold."""
+    x, y = X[0], X[1]
+    u = x * x + y * y
+    e = u - 1.0
+    h = p1 + p2 * e - e ** 3
+    w = 1.0 + u
+    return np.array([h * x - w * y, h * y + w * x])
+
+
+def _on_cusp_arms(P):
+    s = (2.0 / 3.0) * P.p2 * np.sqrt(np.clip(P.p2, 0.0, None) / 3.0)
+    return np.minimum(np.abs(P.p1 - s), np.abs(P.p1 + s))
+
+
+@pytest.mark.parametrize("mode", ["continue", "stop"])
+def test_lpc_curve_locates_a_cusp_of_cycles_and_turns_back_on_the_other_arm(mode):
+    u0 = 1.0 + np.sqrt(0.3)   # a cycle at p1 = 0, p2 = 0.3, outside the fold's upper arm
+    T = 2 * np.pi / (1 + u0)
+    t = np.linspace(0.0, 1.05 * T, 200)
+    X = np.sqrt(u0) * np.c_[np.cos(2 * np.pi * t / T), np.sin(2 * np.pi * t / T)]
+    po = cn.periodic(lambda x, p: cusp_cycles(x, p, 0.3), orbit=(t, X), p0=0.0, p_min=-0.2, p_max=0.2, ntst=20,
+                     ds=0.02, ds_max=0.05)
+    lpc = next(s for s in po.special_points if s.type == "LPC" and s.p < 0)
+    assert lpc.p == pytest.approx(-(2 / 3) * 0.3 * np.sqrt(0.1), abs=1e-9)
+    c = cn.lpc_curve(cusp_cycles, po, lpc, 0.3, p1_range=(-0.5, 0.5), p2_range=(-0.1, 0.4), direction="backward",
+                     dp2=0.02, cusp=mode)
+    P = c.points
+    assert np.max(_on_cusp_arms(P)) < 1e-9            # every point on one of the two arms
+    assert len(c.special) == 1
+    cp = c.special.iloc[0]
+    # the cusp, located (the extrapolation's own estimate p_tol is honest) to 1e-8
+    assert cp["type"] == "CPC" and cp["stepped"] == "p2"
+    assert abs(cp["p2"]) < 1e-8 and abs(cp["p2"]) <= cp["p_tol"] + 2e-10 and abs(cp["p1"]) < 1e-10
+    assert cp["period"] == pytest.approx(np.pi, abs=1e-7) and cp["amplitude"] == pytest.approx(1.0, abs=1e-6)
+    assert cp["residual"] < 1e-10 and 0 < cp["fold_gap"] < 0.1
+    i = int(cp["index"])   # the last point before the cusp, in the direction followed (backward: reversed)
+    assert P.p2.iloc[i] < 0.02 and P.p1.iloc[i] < 0
+    if mode == "stop":
+        assert c.statuses == {"backward": Status.CUSP} and i == 0 and np.all(P.p1 < 0)
+    else:
+        # on along the other arm (p1 > 0), back up in p2 to its bound
+        assert c.statuses == {"backward": Status.RANGE_LEFT}
+        assert P.p2.iloc[0] == pytest.approx(0.4) and P.p1.iloc[0] > 0 and np.all(P.p1.iloc[:i] > 0)
+        assert np.all(np.diff(P.p2.iloc[:i].to_numpy()) < 0) and np.all(np.diff(P.p2.iloc[i:].to_numpy()) > 0)
+
+
+def test_lpc_curve_cusp_option_is_checked():
+    eq = cn.equilibria(lambda x, p: bautin(x, p, 1.0), [0.0, 0.0], -0.5, p_min=-1, p_max=1)
+    po = cn.periodic(lambda x, p: bautin(x, p, 1.0), eq, eq.special.iloc[0], p_min=-1, p_max=0.5, ntst=20)
+    with pytest.raises(ContinuationError, match="cusp must be"):
+        cn.lpc_curve(bautin, po, po.special_points[0], 1.0, cusp="yes")

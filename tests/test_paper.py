@@ -269,6 +269,12 @@ def test_fold_back_curve_against_stiffness(paper):
     assert min(abs(fb["alpha_com_deg"].iloc[i] - a) for a in c2_lpc) < 0.05
     assert fb["stiffness"].min() < 0.5 < fb["stiffness"].max()
     assert "Bistable region against stiffness" in (out / "b1ctrl_report.html").read_text()
+    # its soft end is a located cusp of cycles (lpc_curve's CPC, cusp="stop"), not a lost fold: at the
+    # curve's softest point, within its location tolerance
+    (cp,) = fb.attrs["cusps"]
+    assert "cusp of cycles" in r.margin.fold_back_status and cp["stiffness_tol"] < 1e-4 and cp["residual"] < 1e-9
+    assert abs(cp["stiffness"] - k.min()) < 1e-3 and 0.3 < cp["stiffness"] < 0.45
+    assert "It ends at a cusp of cycles" in (out / "b1ctrl_report.html").read_text()
 
 
 def test_run_time_appendix_lists_every_step(paper):

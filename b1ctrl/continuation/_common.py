@@ -34,6 +34,7 @@ class Status(str, enum.Enum):
     HOMOCLINIC = "homoclinic orbit (period growing at a fixed parameter)"
     HOPF_REACHED = "reached a Hopf point (amplitude collapsed)"
     TERMINAL_EVENT = "terminal event"
+    CUSP = "cusp of cycles"
 
     def __str__(self) -> str:  # pragma: no cover - trivial
         return self.value

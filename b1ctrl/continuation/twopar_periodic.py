@@ -12,6 +12,12 @@ depend on which parameter the branch is taken in, so the roles switch where the 
 the stepped parameter (a curve closing on itself is followed round); the step collapses only
 where the point is lost in both.
 
+Where an LPC curve runs into a cusp of cycles (CPC: two folds of one branch meet and vanish, the
+curve's two arms leaving the cusp tangent to each other), a step past it finds no fold while the
+last point's branch still has a second fold close by, the other arm's point. The gap between the
+two folds closes as the square root of the distance to the cusp, which locates it (:func:`_cusp`);
+the curve then continues along the other arm, back the way it came (or stops, ``cusp="stop"``).
+
 References
 ----------
 Kuznetsov, Yu. A. (2004). *Elements of Applied Bifurcation Theory*, 3rd ed., sec. 10.3.
@@ -47,14 +53,20 @@ class PeriodicCurve(BranchResult):
         ``residual`` (collocation system) and ``test_value`` (the test function), one row per
         point in curve order.
     special : pandas.DataFrame
-        Empty (no codimension-two points are located on these curves yet).
+        Codimension-two points: on LPC curves the cusps of cycles ('CPC'), with ``p1``, ``p2``
+        (the cusp, located to ``p_tol`` in the stepped parameter ``stepped``), ``period`` and
+        ``amplitude`` (of the two folds that meet there), ``fold_gap`` (the two folds' distance
+        at the curve's last point before the cusp, in the branch's norm: it vanishes at the
+        cusp as the square root of the distance), ``residual`` (the larger of those two folds'
+        collocation residuals) and ``index`` (the row of :attr:`points` last before the cusp in
+        the direction the curve was followed); see :func:`_cusp`.
     orbits : list of (mesh, nodes)
         The located orbits, ``orbits[i]`` belonging to ``points.iloc[i]``.
     """
 
-    def __init__(self, kind, points, statuses, message, orbits, status):
-        super().__init__(points=points, special=pd.DataFrame(columns=["type", "p1", "p2"]),
-                         status=status, statuses=statuses, message=message)
+    def __init__(self, kind, points, statuses, message, orbits, status, special=None):
+        special = pd.DataFrame(special or [], columns=_SPECIAL_COLUMNS)
+        super().__init__(points=points, special=special, status=status, statuses=statuses, message=message)
         self.kind = kind
         self.orbits = orbits
 
@@ -62,7 +74,15 @@ class PeriodicCurve(BranchResult):
         return len(self.points)
 
     def __repr__(self):
-        return f"PeriodicCurve({self.kind}, {len(self.points)} points, status: {self.message})"
+        sp = ", ".join(f"{t} at ({a:.6g}, {b:.6g})" for t, a, b in
+                       zip(self.special["type"], self.special["p1"], self.special["p2"]))
+        return f"PeriodicCurve({self.kind}, {len(self.points)} points, special: [{sp}], status: {self.message})"
+
+
+_SPECIAL_COLUMNS = ["type", "p1", "p2", "period", "amplitude", "fold_gap", "residual", "stepped", "p_tol",
+                    "index"]
+#: Refinements (by 8 each) of the search runs' first step where a step of the curve finds no fold.
+_FINER = 2
 
 
 def lpc_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf, np.inf),
@@ -89,12 +109,14 @@ def lpc_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf
         'forward' = increasing p2 at the start, 'backward'), ``ds``, ``ds_max`` (steps of the
         local runs), ``newton_tol``, ``mesh_tol``, ``jac``, ``p_scale`` (typical sizes of
         ``(p1, p2)``, default (1, 1): the parameter changing faster in these units is the one
-        stepped; the step limits apply to it in its own units).
+        stepped; the step limits apply to it in its own units), ``cusp`` ('continue', the
+        default: at a cusp of cycles the curve goes on along its other arm; 'stop': it ends
+        there with :attr:`Status.CUSP`).
 
     Returns
     -------
     PeriodicCurve
-        ``points`` with ``p1``, ``p2``, ``period``.
+        ``points`` with ``p1``, ``p2``, ``period``; ``special`` with the cusps of cycles ('CPC').
     """
     return _curve("LPC", f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options)
 
@@ -129,7 +151,8 @@ def pd_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf,
 
 
 _DEFAULTS = dict(dp2=None, dp2_min=None, dp2_max=None, max_points=200, direction="both",
-                 ds=0.02, ds_max=0.2, newton_tol=1e-9, mesh_tol=0.1, jac=None, p_scale=(1.0, 1.0))
+                 ds=0.02, ds_max=0.2, newton_tol=1e-9, mesh_tol=0.1, jac=None, p_scale=(1.0, 1.0),
+                 cusp="continue")
 
 #: The stepped parameter switches when the other one changes this many times faster (scaled).
 _SWITCH_RATIO = 2.0
@@ -146,6 +169,8 @@ def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
     if bad:
         raise ContinuationError(f"unknown options {sorted(bad)}")
     o = dict(_DEFAULTS, **options)
+    if o["cusp"] not in ("continue", "stop"):
+        raise ContinuationError(f"cusp must be 'continue' or 'stop', got {o['cusp']!r}")
     row = _get_row(po.special, point, kind)
     idx = int(row["index"])
     sol = po._sols[idx]
@@ -168,19 +193,24 @@ def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
                           search=False)
     if start is None:
         raise ContinuationError(f"the {kind} point could not be refined at p2={p2_0:g}")
-    rows, statuses, messages = {}, {}, []
+    rows, cusps, statuses, messages = {}, {}, {}, []
     names = {1: "forward", -1: "backward"}
     for d in resolve_direction(o["direction"]):
-        pts, status, msg = _follow(tracer, start, d, p1_range, p2_range, h0, h_min, h_max, o["max_points"],
-                                   o["p_scale"])
-        rows[d], statuses[names[d]] = pts, status
+        pts, found, status, msg = _follow(tracer, start, d, p1_range, p2_range, h0, h_min, h_max,
+                                          o["max_points"], o["p_scale"], o["cusp"])
+        rows[d], cusps[d], statuses[names[d]] = pts, found, status
         messages.append(f"{names[d]}: {status.value} ({msg})")
     seq = rows[-1][::-1] if -1 in rows else []
+    # the special rows' indices in curve order (the last point before each cusp, in the direction it
+    # was followed): the backward run is reversed
+    special = [dict(c, index=len(seq) - 1 - c["index"]) for c in cusps.get(-1, [])][::-1]
+    offset = len(seq) - 1 if seq and 1 in rows else 0
+    special += [dict(c, index=c["index"] + offset) for c in cusps.get(1, [])]
     seq += rows[1][1:] if seq and 1 in rows else rows.get(1, [])
     points = pd.DataFrame([r[0] for r in seq])
     first = next(iter(statuses.values()))
     return PeriodicCurve(kind, points, statuses, "; ".join(messages),
-                         [r[1] for r in seq], first)
+                         [r[1] for r in seq], first, special=special)
 
 
 def _onto(sol, ncol_old, mesh, ncol):
@@ -188,21 +218,32 @@ def _onto(sol, ncol_old, mesh, ncol):
     return col.evaluate(sol.mesh, sol.Xn, col.node_times(mesh, ncol), ncol_old)
 
 
-def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p_scale):
+def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p_scale, cusp="continue"):
     """Follow the curve from ``start``, first with ``p2`` stepped in direction ``d``.
 
     ``k`` is the stepped parameter (0: p1, 1: p2) and ``d`` its direction; after every point the
     chord to the previous one decides whether the other parameter now changes faster (scaled by
     ``p_scale``), in which case the roles switch (the step converted by the chord's slope).
+    Returns ``(points, cusps, status, message)``; ``cusps`` are the 'CPC' rows (LPC curves),
+    ``index`` the position in ``points`` of the point before each.
     """
     pts = [start]
+    cusps = []
     rng = (tuple(p1_range), tuple(p2_range))
     sc = np.asarray(p_scale, dtype=float)
     k = 1
+    # right after a cusp the last two points lie on the two arms, at one value of the stepped
+    # parameter: their chord says nothing about the curve's direction
+    turned = False
+    # the search runs' first step is refined (at most _FINER times by 8) where a step finds no
+    # fold: near a cusp the two folds of a branch come closer than one search step, which then
+    # passes both without seeing its test function change sign
+    fine = 0
+    checked, gaps = set(), {}   # points checked for a cusp ahead; other folds found (_cusp)
     while len(pts) < max_points:
         last = pts[-1][0]
         pv = np.array([last["p1"], last["p2"]])
-        if len(pts) > 1:
+        if len(pts) > 1 and not turned:
             prev = pts[-2][0]
             dp = (pv - np.array([prev["p1"], prev["p2"]])) / sc
             o = 1 - k
@@ -214,7 +255,7 @@ def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p
                 d = 1 if dp[k] > 0 else -1
         bound = rng[k][1] if d > 0 else rng[k][0]
         if (bound - pv[k]) * d <= 1e-12 * max(1.0, abs(pv[k])):
-            return pts, Status.RANGE_LEFT, f"p{k + 1} reached {bound:g}"
+            return pts, cusps, Status.RANGE_LEFT, f"p{k + 1} reached {bound:g}"
         new_k = pv[k] + d * h
         if (bound - new_k) * d < 0:
             new_k = bound
@@ -222,7 +263,7 @@ def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p
         z = pts[-1][2].copy()
         o = 1 - k
         slope = 0.0
-        if len(pts) > 1:
+        if len(pts) > 1 and not turned:
             prev = pts[-2][0]
             dk = pv[k] - (prev["p1"], prev["p2"])[k]
             slope = (pv[o] - (prev["p1"], prev["p2"])[o]) / dk if dk != 0.0 else 0.0
@@ -235,23 +276,161 @@ def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p
             new_k = b_o
             k, o = o, k
             d = 1 if b_o > pv[k] else -1
-        new = tracer.locate(pts[-1][1][0], z, pts[-1][3], new_k, fixed=k)
+        # past a cusp both arms are near: the nearest fold, searched both ways, is this arm's
+        ds_run = tracer.o["ds"] / 8.0 ** fine
+        new = tracer.locate(pts[-1][1][0], z, pts[-1][3], new_k, fixed=k, nearest=bool(cusps), ds=ds_run)
         got = None if new is None else (new[0]["p1"], new[0]["p2"])[o]
         # a point on another orbit family (a fold reported where a branch collapses onto its Hopf
         # point, say) is not the curve's next point: the amplitude along the curve changes smoothly
         amp0 = float(pts[-1][0]["amplitude"])
         jump = new is not None and abs(float(new[0]["amplitude"]) - amp0) > 0.5 * abs(amp0)
         if new is None or jump or abs(got - pv[o]) > 20 * max(h, 1e-12) * (1 + abs(slope)):
+            no_fold = new is None and tracer.kind == "LPC" and tracer.failure == "no fold"
+            if no_fold and fine < _FINER:
+                fine += 1      # the same step again with finer searches first
+                continue
+            if no_fold and not turned and len(pts) not in checked:
+                # no fold a step on: is it a cusp, i.e. has the last point's branch a second fold
+                # close by, whose gap closes before the step's end? (checked once per point)
+                checked.add(len(pts))
+                found = _cusp(tracer, pts, k, ds_run, gaps)
+                ahead = None if found is None else (found[0][f"p{k + 1}"] - pv[k]) * d
+                if found is not None and 0.0 < ahead <= abs(new_k - pv[k]) and found[0]["p_tol"] > h_min:
+                    # a cusp ahead, not yet located to h_min: the next point nine tenths of the way
+                    # to it, closer to it than any before (the estimate improves with each)
+                    h = 0.9 * ahead
+                    continue
+                if found is not None and 0.0 < ahead <= abs(new_k - pv[k]):
+                    row, far = found
+                    cusps.append(row)
+                    if cusp == "stop":
+                        return pts, cusps, Status.CUSP, f"CPC at (p1, p2) = ({row['p1']:.8g}, {row['p2']:.8g})"
+                    # on along the other arm, back the way the curve came, from its fold at the
+                    # last point's parameters
+                    pts.append(far)
+                    d, turned = -d, True
+                    continue
             h *= 0.5
             if h < h_min:
-                return pts, Status.STEP_COLLAPSED, (
+                return pts, cusps, Status.STEP_COLLAPSED, (
                     f"the {tracer.kind} point was lost after (p1, p2) = ({pv[0]:.8g}, {pv[1]:.8g})")
             continue
         if not (rng[o][0] <= got <= rng[o][1]):
-            return pts, Status.RANGE_LEFT, f"p{o + 1} left {rng[o]} at p{k + 1}={new_k:.8g}"
+            return pts, cusps, Status.RANGE_LEFT, f"p{o + 1} left {rng[o]} at p{k + 1}={new_k:.8g}"
         pts.append(new)
+        turned = False
         h = min(1.5 * h, h_max)
-    return pts, Status.POINT_LIMIT, f"max_points={max_points} reached"
+    return pts, cusps, Status.POINT_LIMIT, f"max_points={max_points} reached"
+
+
+def _cusp(tracer, pts, k, ds, gaps):
+    """Whether the LPC curve ``pts`` (stepped in ``p{k+1}``) runs into a cusp of cycles after its
+    last point: ``(CPC row, the other arm's point at the last point's parameters)`` or None.
+
+    At a cusp two folds of one branch meet, and their distance ``g`` (in the branch's norm)
+    falls as the square root of the stepped parameter's distance from it (the cusp's normal
+    form; Kuznetsov 2004, sec. 8.2). The other fold is searched for on the last point's branch
+    (:meth:`_Tracer.other_fold`) and followed on its arm back to the parameters of the points
+    before (``gaps`` caches them by position). A cusp needs it at the last two points, with the
+    gap closing towards the last one; it is located where
+    ``g**2``, a smooth function of the stepped parameter ``q``, extrapolates to zero: linearly
+    from the last two points, and by a parabola through the last three where the third has a
+    second fold as well. ``p_tol`` is then the two estimates' difference, otherwise ``|q_c - q1|``
+    (the distance from the last point where both folds were seen). The other parameter,
+    period and amplitude are the pairs' means, extrapolated linearly to ``q_c``.
+    """
+    def other(i):
+        # gaps[i]: (the other fold and its gap, or None; whether it came from a search of the branch)
+        top = i == len(pts) - 1
+        if i in gaps and (gaps[i][0] is not None or not gaps[i][1] or top):
+            return gaps[i][0]
+        if top:
+            gaps[i] = (tracer.other_fold(pts[i], k, ds, ref=pts[i - 1]), True)
+        else:
+            # farther from the cusp the other fold is farther along the branch, where a search
+            # from the point may not reach: follow its arm from the level above
+            gaps[i] = (None, False)
+            above = other(i + 1)
+            if above is not None:
+                far, g_above = above
+                got = tracer.locate(far[1][0], _with_p(far[2], pts[i], k), far[3], q(pts[i]), fixed=k,
+                                    nearest=True, ds=ds)
+                if got is not None and got[2].size == pts[i][2].size:
+                    w = tracer._driver(far[1][0], q(pts[i]), k)[0].w
+                    g = math.sqrt(float(np.sum(w * (got[2] - pts[i][2]) ** 2)))
+                    if g > g_above:     # the arms part away from the cusp (not the point itself)
+                        gaps[i] = ((got, g), False)
+        return gaps[i][0]
+
+    def q(r):
+        return float((r[0]["p1"], r[0]["p2"])[k])
+
+    n = len(pts)
+    if n < 2:
+        return None
+    levels = []
+    for i in (n - 1, n - 2, n - 3):
+        if i < 0:
+            break
+        found = other(i)
+        if found is None:
+            break
+        levels.append((q(pts[i]), found[1] ** 2, pts[i], found[0]))
+    if len(levels) == 1:
+        # the point before is too far from the cusp for its arm to be followed from the last one:
+        # both arms a tenth of the curve's last step back instead (close, so each fold is found
+        # from its own arm's point)
+        q1, near1, far1 = levels[0][0], levels[0][2], levels[0][3]
+        qv = q1 + 0.1 * (q(pts[-2]) - q1)
+        a = tracer.locate(near1[1][0], _with_p(near1[2], near1, k), near1[3], qv, fixed=k, nearest=True, ds=ds)
+        b = tracer.locate(far1[1][0], _with_p(far1[2], far1, k), far1[3], qv, fixed=k, nearest=True, ds=ds)
+        if a is not None and b is not None and a[2].size == b[2].size:
+            w = tracer._driver(a[1][0], qv, k)[0].w
+            g = math.sqrt(float(np.sum(w * (a[2] - b[2]) ** 2)))
+            if g > math.sqrt(levels[0][1]):
+                levels.append((qv, g * g, a, b))
+    if len(levels) < 2:
+        return None
+    (q1, G1, near1, far1), (q0, G0, near0, far0) = levels[:2]
+    if not (G0 > G1 > 0.0) or q1 == q0:
+        return None
+    qc = q1 - G1 * (q0 - q1) / (G0 - G1)
+    p_tol = abs(qc - q1)
+    if len(levels) > 2:
+        qs = np.array([lv[0] for lv in levels])
+        Gs = np.array([lv[1] for lv in levels])
+        if np.unique(qs).size == 3:
+            # the parabola through (q_i - q1, G_i): its root nearest the linear estimate
+            a2, a1, a0 = np.polyfit(qs - q1, Gs, 2)
+            roots = np.roots([a2, a1, a0]) if a2 != 0.0 else np.array([-a0 / a1])
+            roots = roots[np.isreal(roots)].real + q1
+            if roots.size:
+                quad = float(roots[np.argmin(np.abs(roots - qc))])
+                p_tol = abs(quad - qc)
+                qc = quad
+    lam = (qc - q1) / (q1 - q0)
+
+    def mean(name, a, b):
+        return 0.5 * (float(a[0][name]) + float(b[0][name]))
+
+    o = "p2" if k == 0 else "p1"
+    vals = {}
+    for name in (o, "period", "amplitude"):
+        m1, m0 = mean(name, near1, far1), mean(name, near0, far0)
+        vals[name] = m1 + lam * (m1 - m0)
+    p1, p2 = (qc, vals["p2"]) if k == 0 else (vals["p1"], qc)
+    row = dict(type="CPC", p1=float(p1), p2=float(p2), period=vals["period"], amplitude=vals["amplitude"],
+               fold_gap=math.sqrt(G1), residual=max(float(near1[0]["residual"]), float(far1[0]["residual"])),
+               stepped=f"p{k + 1}", p_tol=float(p_tol), index=n - 1)
+    return row, far1
+
+
+def _with_p(z, point, k):
+    """``z`` with its branch parameter (the last entry) set to ``point``'s other parameter
+    (the one not stepped, ``k``): a predictor at a new value of the stepped one."""
+    z = z.copy()
+    z[-1] = float((point[0]["p1"], point[0]["p2"])[1 - k])
+    return z
 
 
 def _receding_stop(stop, n=3):
@@ -279,14 +458,11 @@ class _Tracer:
         self.p1_range = tuple(p1_range)
         self.ranges = (tuple(p1_range), tuple(p2_range))
         self.o = o
+        self.failure = ""
 
-    def locate(self, mesh, z, direction, value, search=True, fixed=1):
-        """The point near ``z`` (on ``mesh``) with parameter ``fixed`` (0: p1, 1: p2) held at
-        ``value``, on the branch in the other one (``z[-1]``): ``(row, (mesh, nodes), z, tangent)``.
-
-        ``search=False``: ``z`` is the point already (the start); only its tangent and data
-        are computed (a run from exactly the point could not see its test function change
-        sign on the first step)."""
+    def _driver(self, mesh, value, fixed, ds=None, ds_max=None, max_points=12, receding=True):
+        """The one-parameter problem on ``mesh`` with parameter ``fixed`` held at ``value``, its
+        driver, and ``pair(p)``, the ``(p1, p2)`` of a branch parameter value ``p``."""
         f2 = self.f2
         if fixed == 1:
             fun = col.ODEFunction(lambda x, p: f2(x, p, value), self.n, False, None)
@@ -303,15 +479,53 @@ class _Tracer:
                  ntst_max=mesh.size - 1, period_weight=1.0)
         pb = _PeriodicProblem(fun, self.n, self.ncol, mesh, o)
         pb.terminal_kinds = (self.kind,)
-        if self.kind == "LPC":
+        if self.kind == "LPC" and receding:
             pb.stop = _receding_stop(pb.stop)
-        opts = ContinuationOptions.build(ds=self.o["ds"], ds_min=1e-9, ds_max=self.o["ds_max"],
-                                         max_points=12, newton_tol=self.o["newton_tol"],
+        opts = ContinuationOptions.build(ds=self.o["ds"] if ds is None else ds, ds_min=1e-9,
+                                         ds_max=self.o["ds_max"] if ds_max is None else ds_max,
+                                         max_points=max_points, newton_tol=self.o["newton_tol"],
                                          max_newton=10, cos_min=0.5, max_dist=np.inf)
-        drv = Driver(pb, opts)
+        return pb, Driver(pb, opts), pair
+
+    def _row(self, pb, pair, Z, sp=None):
+        """The curve row, orbit, state and tangent of the located point ``sp`` at ``Z`` (``sp``
+        None: ``Z`` is the point itself)."""
+        if sp is None:
+            mu = pb.mu(Z)
+            q1, q2 = pair(Z.z[-1])
+            row = dict(p1=q1, p2=q2, period=float(Z.z[pb.nx]),
+                       amplitude=float(Z.data["row"][4]),
+                       multiplier=complex(_critical_multiplier(self.kind, mu)),
+                       residual=float(np.max(np.abs(pb.residual(Z.z)))),
+                       test_value=Z.t[-1] if self.kind == "LPC" else _psi_pd(mu))
+            X = Z.z[:pb.nx].reshape(pb.Nn, self.n)
+        else:
+            q1, q2 = pair(sp.p)
+            row = dict(p1=q1, p2=q2, period=sp.period,
+                       amplitude=float(Z.data["row"][4]), multiplier=sp.multiplier,
+                       residual=sp.residual, test_value=sp.test_value)
+            X = sp.x
+        return row, (pb.mesh.copy(), X.copy()), Z.z.copy(), Z.t.copy()
+
+    def locate(self, mesh, z, direction, value, search=True, fixed=1, nearest=False, ds=None):
+        """The point near ``z`` (on ``mesh``) with parameter ``fixed`` (0: p1, 1: p2) held at
+        ``value``, on the branch in the other one (``z[-1]``): ``(row, (mesh, nodes), z, tangent)``.
+
+        ``search=False``: ``z`` is the point already (the start); only its tangent and data
+        are computed (a run from exactly the point could not see its test function change
+        sign on the first step). ``nearest``: search both ways even when one finds a point
+        close by (next to a cusp, where the other arm's fold is close as well). ``ds``: the
+        search runs' first step (default the ``ds`` option; a smaller one adds the points its
+        steps need to grow to it, by 1.5 per step, so that the runs reach as far)."""
+        extra = 0 if ds is None or ds >= self.o["ds"] else math.ceil(math.log(self.o["ds"] / ds) / math.log(1.5))
+        pb, drv, pair = self._driver(mesh, value, fixed, ds=ds, max_points=12 + extra)
         t = direction / math.sqrt(direction @ (pb.w * direction))
         X = z[:pb.nx].reshape(pb.Nn, self.n)
         pb.set_phase(X, X)
+        # why the last call found nothing: 'no orbit' (the predictor was not corrected onto a
+        # branch) or 'no fold' (the branch was searched both ways; the one case a finer search
+        # or a cusp can explain)
+        self.failure = "no orbit"
         # on the hyperplane through z orthogonal to the branch direction: well posed at a fold
         P, _ = drv.correct(z, pb.w * t, 0.0, t_ref=t, max_newton=20)
         if P is None:
@@ -320,18 +534,13 @@ class _Tracer:
             P0 = drv.start(P.z, P.t, P.J)
         except ContinuationError:
             return None
+        self.failure = "no fold"
         mu0 = pb.mu(P0)
         psi0 = P0.t[-1] if self.kind == "LPC" else _psi_pd(mu0)
         # the corrected point is the point itself when the hyperplane met the curve there (symmetric
         # curves): a run from it could not see its test function change sign, so take it
         if not search or abs(psi0) < _AT_POINT:
-            Xs = P0.z[:pb.nx].reshape(pb.Nn, self.n)
-            q1, q2 = pair(P0.z[-1])
-            row = dict(p1=q1, p2=q2, period=float(P0.z[pb.nx]),
-                       amplitude=float(P0.data["row"][4]),
-                       multiplier=complex(_critical_multiplier(self.kind, mu0)),
-                       residual=float(np.max(np.abs(pb.residual(P0.z)))), test_value=psi0)
-            return row, (pb.mesh.copy(), Xs.copy()), P0.z.copy(), P0.t.copy()
+            return self._row(pb, pair, P0)
         best = None
         for d in (1, -1):
             run = drv.run(replace(P0, t=d * P0.t, data=dict(P0.data)))
@@ -343,13 +552,54 @@ class _Tracer:
                 if best is None or dist < best[0]:
                     best = (dist, sp, Z)
                 break
-            if best is not None and best[0] <= 10.0 * self.o["ds_max"]:
+            if not nearest and best is not None and best[0] <= 10.0 * self.o["ds_max"]:
                 break  # found close by going one way: the other way would only find a farther one
         if best is None:
             return None
         _, sp, Z = best
-        q1, q2 = pair(sp.p)
-        row = dict(p1=q1, p2=q2, period=sp.period,
-                   amplitude=float(Z.data["row"][4]), multiplier=sp.multiplier,
-                   residual=sp.residual, test_value=sp.test_value)
-        return row, (pb.mesh.copy(), sp.x.copy()), Z.z.copy(), Z.t.copy()
+        return self._row(pb, pair, Z, sp)
+
+    def other_fold(self, L, fixed, ds, ref=None):
+        """A second LPC on the branch through the curve point ``L`` (its ``fixed`` parameter held):
+        ``(point, gap)``, the nearest one found and its distance from ``L`` in the branch's norm,
+        or None.
+
+        Next to a cusp of cycles the other arm's fold is this one. The runs start from ``L``
+        itself both ways with the first step ``ds``, or a tenth of ``L``'s distance from the
+        neighbouring curve point ``ref`` (a point tuple) where that is smaller: the curve's steps
+        shrink towards the cusp with the folds' gap. They grow from it, without the receding
+        stop: a run towards the other fold first sees the test function grow."""
+        row, (mesh, X), z, t = L
+        value = (row["p1"], row["p2"])[fixed]
+        if ref is not None and ref[2].size == z.size:
+            w = self._driver(mesh, value, fixed)[0].w
+            step = math.sqrt(float(np.sum(w * (z - ref[2]) ** 2)))
+            if step > 0.0:
+                ds = max(min(ds, 0.1 * step), 1e-9)
+        pb, drv, pair = self._driver(mesh, value, fixed, ds=ds, max_points=20, receding=False)
+        pb.set_phase(X, X)
+        try:
+            P0 = drv.start(z, t)
+        except ContinuationError:
+            return None
+        best = None
+        for d in (1, -1):
+            # the runs start one step away from L: from L itself the rounding of its own test value
+            # could make a run find L again and stop there (its kind is terminal)
+            P1, _ = drv.step(replace(P0, t=d * P0.t, data=dict(P0.data)), ds)
+            if P1 is None:
+                continue
+            pb.describe(P1)
+            run = drv.run(P1)
+            for sp in run.special:
+                if sp.type != "LPC":
+                    continue
+                Z = run.points[sp.index]
+                dist = math.sqrt(float(np.sum(pb.w * (Z.z - P0.z) ** 2)))
+                if dist > 0.5 * ds and (best is None or dist < best[0]):
+                    best = (dist, sp, Z)
+                break
+        if best is None:
+            return None
+        dist, sp, Z = best
+        return self._row(pb, pair, Z, sp), dist

@@ -726,7 +726,7 @@ def _fold_back_curve(cl, periodic, hopf_deg, w1, k_range, ref_deg=11.71):
         # 12-point searches; a stiffness resolved to 1e-6 is plenty (the default went on to 2e-8)
         c = cn.lpc_curve(f2, po, lpc, 1.0, p1_range=(math.radians(-10.0), math.radians(25.0)),
                          p2_range=(k_range[0] / ratio, k_range[1] / ratio), dp2=0.02, dp2_max=0.1, dp2_min=1e-6,
-                         max_points=25)
+                         max_points=25, cusp="stop")
     except cn.ContinuationError as exc:
         return None, f"not continued: {exc}"
     finally:
@@ -735,6 +735,11 @@ def _fold_back_curve(cl, periodic, hopf_deg, w1, k_range, ref_deg=11.71):
     df = pd.DataFrame({"alpha_com_deg": np.degrees(P["p1"].to_numpy(dtype=float)),
                        "stiffness": ratio * P["p2"].to_numpy(dtype=float),
                        "period_s": P["period"].to_numpy(dtype=float)})
+    # cusps of cycles where the curve ends (cusp="stop": beyond one, the curve's other arm bounds only a
+    # sliver of three coexisting LCOs, not the bistable region)
+    df.attrs["cusps"] = [{"alpha_com_deg": math.degrees(r.p1), "stiffness": ratio * r.p2,
+                          "stiffness_tol": ratio * r.p_tol, "period_s": r.period, "residual": r.residual}
+                         for r in c.special.itertuples() if r.type == "CPC"]
     return df, f"{c.message}; {time.perf_counter() - t0:.1f} s"
 
 
@@ -755,6 +760,9 @@ def _plot_fold_back(ax, fb):
     if fb is not None and len(fb):
         ax.plot(fb["alpha_com_deg"], fb["stiffness"], "m-", lw=1.5,
                 label="fold-back periodic fold (lower end of the bistable region)")
+        for i, cp in enumerate(fb.attrs.get("cusps", [])):
+            ax.plot(cp["alpha_com_deg"], cp["stiffness"], "mv", ms=7,
+                    label="cusp of cycles (CPC): the fold-back fold ends" if i == 0 else None)
 
 
 def fold_back_section(report, margin, fleet, position=None):
@@ -797,7 +805,11 @@ def _fold_back_words(out):
             f"{fmt_number(hi['alpha_com_deg'], 2)} deg at k = {fmt_number(hi['stiffness'], 3)} "
             f"({len(fb)} points; {out.fold_back_status})"
             + (": a softer structure moves it to lower alpha_com." if lo["alpha_com_deg"] < hi["alpha_com_deg"]
-               else ": a softer structure moves it to higher alpha_com."))
+               else ": a softer structure moves it to higher alpha_com.")
+            + "".join(f" It ends at a cusp of cycles (CPC: the branch's two folds meet and vanish) at alpha_com "
+                      f"{fmt_number(cp['alpha_com_deg'], 4)} deg, k = {fmt_number(cp['stiffness'], 6)} (located to "
+                      f"{cp['stiffness_tol']:.0e} in k; collocation residual {cp['residual']:.0e}): on a softer "
+                      f"structure C2's LCO branch no longer folds back there." for cp in fb.attrs.get("cusps", [])))
 
 
 def _structure_words(tab, ref_deg=None):
