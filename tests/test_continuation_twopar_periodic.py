@@ -173,3 +173,31 @@ def test_lpc_curve_cusp_option_is_checked():
     po = cn.periodic(lambda x, p: bautin(x, p, 1.0), eq, eq.special.iloc[0], p_min=-1, p_max=0.5, ntst=20)
     with pytest.raises(ContinuationError, match="cusp must be"):
         cn.lpc_curve(bautin, po, po.special_points[0], 1.0, cusp="yes")
+
+
+def test_lpc_curve_uses_an_analytic_jacobian_on_blocks():
+    calls = []
+
+    def bautin_jac(X, p1, p2):
+        x, y = X[0], X[1]
+        r2 = x * x + y * y
+        g = p1 + p2 * r2 - r2 * r2
+        dg = 2.0 * (p2 - 2.0 * r2)
+        J = np.array([[g + dg * x * x, dg * x * y - 1.0], [1.0 + dg * x * y, g + dg * y * y]])
+        calls.append(np.ndim(x))
+        return np.moveaxis(J, (0, 1), (-2, -1)) if J.ndim == 3 else J
+
+    eq = cn.equilibria(lambda x, p: bautin(x, p, 1.0), [0.0, 0.0], -0.5, p_min=-1, p_max=1)
+    po = cn.periodic(lambda x, p: bautin(x, p, 1.0), eq, eq.special.iloc[0], p_min=-1, p_max=0.5, ntst=20,
+                     ds=0.05, ds_max=0.2)
+    lpc = po.special_points[0]
+    ref = cn.lpc_curve(bautin, po, lpc, 1.0, p1_range=(-2.0, 0.0), p2_range=(0.8, 1.3))
+    c = cn.lpc_curve(bautin, po, lpc, 1.0, p1_range=(-2.0, 0.0), p2_range=(0.8, 1.3), jac=bautin_jac,
+                     vectorized=True)
+    # the user's Jacobian was called, on collocation blocks, and gives the curve of the differences
+    assert calls and max(calls) == 1
+    assert len(c.points) == len(ref.points)
+    assert np.max(np.abs(c.points.p1 - ref.points.p1)) < 1e-9
+    assert np.max(np.abs(c.points.p1 + c.points.p2 ** 2 / 4)) < 1e-9
+    with pytest.raises(ContinuationError, match="jac must be callable"):
+        cn.lpc_curve(bautin, po, lpc, 1.0, jac=3.0)

@@ -107,7 +107,10 @@ def lpc_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf
         ``dp2`` (first step in ``p2``, default 1 % of ``max(1, |p2_0|)``), ``dp2_min``,
         ``dp2_max``, ``max_points`` (per direction, default 200), ``direction`` ('both',
         'forward' = increasing p2 at the start, 'backward'), ``ds``, ``ds_max`` (steps of the
-        local runs), ``newton_tol``, ``mesh_tol``, ``jac``, ``p_scale`` (typical sizes of
+        local runs), ``newton_tol``, ``mesh_tol``, ``jac`` (``jac(x, p1, p2) -> (n, n)``, the
+        state Jacobian, or with ``vectorized`` ``(k, n, n)`` on a block ``(n, k)``; default central
+        differences of ``f2``), ``vectorized`` (``f2``, and ``jac`` if given, take state blocks
+        ``(n, k)``: no probe of ``f2`` per search), ``p_scale`` (typical sizes of
         ``(p1, p2)``, default (1, 1): the parameter changing faster in these units is the one
         stepped; the step limits apply to it in its own units), ``cusp`` ('continue', the
         default: at a cusp of cycles the curve goes on along its other arm; 'stop': it ends
@@ -151,8 +154,8 @@ def pd_curve(f2, po, point, p2_0, p1_range=(-np.inf, np.inf), p2_range=(-np.inf,
 
 
 _DEFAULTS = dict(dp2=None, dp2_min=None, dp2_max=None, max_points=200, direction="both",
-                 ds=0.02, ds_max=0.2, newton_tol=1e-9, mesh_tol=0.1, jac=None, p_scale=(1.0, 1.0),
-                 cusp="continue")
+                 ds=0.02, ds_max=0.2, newton_tol=1e-9, mesh_tol=0.1, jac=None, vectorized=False,
+                 p_scale=(1.0, 1.0), cusp="continue")
 
 #: The stepped parameter switches when the other one changes this many times faster (scaled).
 _SWITCH_RATIO = 2.0
@@ -171,6 +174,8 @@ def _curve(kind, f2, po, point, p2_0, p1_range, p2_range, ntst, ncol, options):
     o = dict(_DEFAULTS, **options)
     if o["cusp"] not in ("continue", "stop"):
         raise ContinuationError(f"cusp must be 'continue' or 'stop', got {o['cusp']!r}")
+    if o["jac"] is not None and not callable(o["jac"]):
+        raise ContinuationError("jac must be callable jac(x, p1, p2) or None")
     row = _get_row(po.special, point, kind)
     idx = int(row["index"])
     sol = po._sols[idx]
@@ -463,11 +468,13 @@ class _Tracer:
     def _driver(self, mesh, value, fixed, ds=None, ds_max=None, max_points=12, receding=True):
         """The one-parameter problem on ``mesh`` with parameter ``fixed`` held at ``value``, its
         driver, and ``pair(p)``, the ``(p1, p2)`` of a branch parameter value ``p``."""
-        f2 = self.f2
+        f2, jac2, vec = self.f2, self.o["jac"], bool(self.o["vectorized"])
         if fixed == 1:
-            fun = col.ODEFunction(lambda x, p: f2(x, p, value), self.n, False, None)
+            jac = None if jac2 is None else (lambda x, p: jac2(x, p, value))
+            fun = col.ODEFunction(lambda x, p: f2(x, p, value), self.n, vec, jac)
         else:
-            fun = col.ODEFunction(lambda x, p: f2(x, value, p), self.n, False, None)
+            jac = None if jac2 is None else (lambda x, p: jac2(x, value, p))
+            fun = col.ODEFunction(lambda x, p: f2(x, value, p), self.n, vec, jac)
         lo, hi = self.ranges[1 - fixed]
 
         def pair(p):
