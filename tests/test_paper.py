@@ -117,7 +117,8 @@ def test_every_csv_has_units_and_no_machine_path(paper):
     names = {p.name for p in csvs}
     for f in ("branch_c0_open_loop.csv", "branch_c1_open_loop.csv", "branch_c2_open_loop.csv",
               "branch_c1_scas_c1.csv", "branch_c2_scas_c1.csv", "hopf_curve_stiffness.csv", "history_ramp.csv",
-              "history_a.csv", "hq_scas_c1.csv", "special_points.csv", "data_dictionary.csv"):
+              "history_a.csv", "hq_scas_c1.csv", "special_points.csv", "data_dictionary.csv",
+              "fold_back_stiffness.csv", "fold_back_cusps.csv"):
         assert f in names, f
     assert any(n.startswith("branch_c1x") for n in names)
     readme = (Path(__file__).parents[1] / "README.md").read_text()
@@ -275,6 +276,11 @@ def test_fold_back_curve_against_stiffness(paper):
     assert "cusp of cycles" in r.margin.fold_back_status and cp["stiffness_tol"] < 1e-4 and cp["residual"] < 1e-9
     assert abs(cp["stiffness"] - k.min()) < 1e-3 and 0.3 < cp["stiffness"] < 0.45
     assert "It ends at a cusp of cycles" in (out / "b1ctrl_report.html").read_text()
+    import pandas as pd
+
+    cusps = pd.read_csv(out / "fold_back_cusps.csv")
+    assert len(cusps) == 1 and cusps["stiffness [1]"].iloc[0] == pytest.approx(cp["stiffness"], rel=1e-12)
+    assert len(pd.read_csv(out / "fold_back_stiffness.csv")) == len(fb)
 
 
 def test_run_time_appendix_lists_every_step(paper):

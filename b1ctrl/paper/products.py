@@ -171,6 +171,14 @@ def write_margin(dp: DataProducts, res):
     dp.write("hopf_curve_stiffness.csv", res.curve, "Hopf points of SCAS-C0 in (alpha_com, stiffness factor)")
     if len(res.gh):
         dp.write("gh_points.csv", res.gh, "generalised-Hopf points on the Hopf curve")
+    fb = getattr(res, "fold_back", None)
+    if fb is not None and len(fb):
+        dp.write("fold_back_stiffness.csv", fb, "the fold-back periodic fold (LPC) of C2+SCAS-C0's LCO in "
+                                                "(alpha_com, stiffness factor), cn.lpc_curve")
+        cusps = fb.attrs.get("cusps", [])
+        if cusps:
+            dp.write("fold_back_cusps.csv", pd.DataFrame(cusps).rename(columns={"residual": "collocation_residual"}),
+                     "cusps of cycles (CPC) where the fold-back periodic fold ends: its two folds meet")
 
 
 def write_softer(dp: DataProducts, res):

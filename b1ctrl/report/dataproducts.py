@@ -86,6 +86,8 @@ COLUMNS = {
     "paper_q_degps": ("paper_q [deg/s]", "paper Table 3 value"),
     "t": ("t [s]", "time"),
     "stiffness": ("stiffness [1]", "factor on the C1 modal frequencies (1: C1, 0.5: C2)"),
+    "stiffness_tol": ("stiffness_tol [1]", "location tolerance of the point in the stiffness factor"),
+    "collocation_residual": ("collocation_residual [SI]", "max-norm of the orbits' collocation system"),
     "p1": ("alpha_com [rad]", "first parameter of the two-parameter curve, SI"),
     "p2": ("stiffness [1]", "second parameter of the two-parameter curve"),
     "omega": ("omega [rad/s]", "Hopf frequency"),
