@@ -300,13 +300,13 @@ def _follow(tracer, start, d, p1_range, p2_range, h, h_min, h_max, max_points, p
                 checked.add(len(pts))
                 found = _cusp(tracer, pts, k, ds_run, gaps)
                 ahead = None if found is None else (found[0][f"p{k + 1}"] - pv[k]) * d
-                if found is not None and 0.0 < ahead <= abs(new_k - pv[k]) and found[0]["p_tol"] > h_min:
-                    # a cusp ahead, not yet located to h_min: the next point nine tenths of the way
-                    # to it, closer to it than any before (the estimate improves with each)
-                    h = 0.9 * ahead
-                    continue
                 if found is not None and 0.0 < ahead <= abs(new_k - pv[k]):
                     row, far = found
+                    if row["p_tol"] > h_min:
+                        # not yet located to h_min: the next point nine tenths of the way to it,
+                        # closer to it than any before (the estimate improves with each)
+                        h = 0.9 * ahead
+                        continue
                     cusps.append(row)
                     if cusp == "stop":
                         return pts, cusps, Status.CUSP, f"CPC at (p1, p2) = ({row['p1']:.8g}, {row['p2']:.8g})"
@@ -361,8 +361,7 @@ def _cusp(tracer, pts, k, ds, gaps):
                 got = tracer.locate(far[1][0], _with_p(far[2], pts[i], k), far[3], q(pts[i]), fixed=k,
                                     nearest=True, ds=ds)
                 if got is not None and got[2].size == pts[i][2].size:
-                    w = tracer._driver(far[1][0], q(pts[i]), k)[0].w
-                    g = math.sqrt(float(np.sum(w * (got[2] - pts[i][2]) ** 2)))
+                    g = tracer.distance(far[1][0], q(pts[i]), k, got[2], pts[i][2])
                     if g > g_above:     # the arms part away from the cusp (not the point itself)
                         gaps[i] = ((got, g), False)
         return gaps[i][0]
@@ -390,8 +389,7 @@ def _cusp(tracer, pts, k, ds, gaps):
         a = tracer.locate(near1[1][0], _with_p(near1[2], near1, k), near1[3], qv, fixed=k, nearest=True, ds=ds)
         b = tracer.locate(far1[1][0], _with_p(far1[2], far1, k), far1[3], qv, fixed=k, nearest=True, ds=ds)
         if a is not None and b is not None and a[2].size == b[2].size:
-            w = tracer._driver(a[1][0], qv, k)[0].w
-            g = math.sqrt(float(np.sum(w * (a[2] - b[2]) ** 2)))
+            g = tracer.distance(a[1][0], qv, k, a[2], b[2])
             if g > math.sqrt(levels[0][1]):
                 levels.append((qv, g * g, a, b))
     if len(levels) < 2:
@@ -550,15 +548,9 @@ class _Tracer:
             return self._row(pb, pair, P0)
         best = None
         for d in (1, -1):
-            run = drv.run(replace(P0, t=d * P0.t, data=dict(P0.data)))
-            for sp in run.special:
-                if sp.type != self.kind:
-                    continue
-                Z = run.points[sp.index]
-                dist = math.sqrt(float(np.sum(pb.w * (Z.z - P0.z) ** 2)))
-                if best is None or dist < best[0]:
-                    best = (dist, sp, Z)
-                break
+            found = self._first(drv.run(replace(P0, t=d * P0.t, data=dict(P0.data))), pb.w, P0)
+            if found is not None and (best is None or found[0] < best[0]):
+                best = found
             if not nearest and best is not None and best[0] <= 10.0 * self.o["ds_max"]:
                 break  # found close by going one way: the other way would only find a farther one
         if best is None:
@@ -579,8 +571,7 @@ class _Tracer:
         row, (mesh, X), z, t = L
         value = (row["p1"], row["p2"])[fixed]
         if ref is not None and ref[2].size == z.size:
-            w = self._driver(mesh, value, fixed)[0].w
-            step = math.sqrt(float(np.sum(w * (z - ref[2]) ** 2)))
+            step = self.distance(mesh, value, fixed, z, ref[2])
             if step > 0.0:
                 ds = max(min(ds, 0.1 * step), 1e-9)
         pb, drv, pair = self._driver(mesh, value, fixed, ds=ds, max_points=20, receding=False)
@@ -597,16 +588,29 @@ class _Tracer:
             if P1 is None:
                 continue
             pb.describe(P1)
-            run = drv.run(P1)
-            for sp in run.special:
-                if sp.type != "LPC":
-                    continue
-                Z = run.points[sp.index]
-                dist = math.sqrt(float(np.sum(pb.w * (Z.z - P0.z) ** 2)))
-                if dist > 0.5 * ds and (best is None or dist < best[0]):
-                    best = (dist, sp, Z)
-                break
+            found = self._first(drv.run(P1), pb.w, P0)
+            if found is not None and found[0] > 0.5 * ds and (best is None or found[0] < best[0]):
+                best = found
         if best is None:
             return None
         dist, sp, Z = best
         return self._row(pb, pair, Z, sp), dist
+
+    def _first(self, run, w, P0):
+        """``(distance from P0, special point, its branch point)`` of the run's first point of the
+        curve's kind, or None."""
+        sp = next((s for s in run.special if s.type == self.kind), None)
+        if sp is None:
+            return None
+        Z = run.points[sp.index]
+        return _wdist(w, Z.z, P0.z), sp, Z
+
+    def distance(self, mesh, value, fixed, za, zb):
+        """Distance of two branch points ``za``, ``zb`` (orbits on ``mesh``) in the norm of the
+        branch's arclength."""
+        return _wdist(self._driver(mesh, value, fixed)[0].w, za, zb)
+
+
+def _wdist(w, a, b):
+    """The weighted distance ``sqrt(sum w (a - b)^2)``."""
+    return math.sqrt(float(np.sum(w * (a - b) ** 2)))
