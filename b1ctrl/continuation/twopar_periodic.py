@@ -463,7 +463,7 @@ class _Tracer:
         self.o = o
         self.failure = ""
 
-    def _driver(self, mesh, value, fixed, ds=None, ds_max=None, max_points=12, receding=True):
+    def _driver(self, mesh, value, fixed, ds=None, max_points=12, receding=True):
         """The one-parameter problem on ``mesh`` with parameter ``fixed`` held at ``value``, its
         driver, and ``pair(p)``, the ``(p1, p2)`` of a branch parameter value ``p``."""
         f2, jac2, vec = self.f2, self.o["jac"], bool(self.o["vectorized"])
@@ -487,7 +487,7 @@ class _Tracer:
         if self.kind == "LPC" and receding:
             pb.stop = _receding_stop(pb.stop)
         opts = ContinuationOptions.build(ds=self.o["ds"] if ds is None else ds, ds_min=1e-9,
-                                         ds_max=self.o["ds_max"] if ds_max is None else ds_max,
+                                         ds_max=self.o["ds_max"],
                                          max_points=max_points, newton_tol=self.o["newton_tol"],
                                          max_newton=10, cos_min=0.5, max_dist=np.inf)
         return pb, Driver(pb, opts), pair

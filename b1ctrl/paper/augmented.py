@@ -726,8 +726,9 @@ def _fold_back_curve(cl, periodic, hopf_deg, w1, k_range, ref_deg=11.71):
 
     t0 = time.perf_counter()
     try:
-        # dp2_min: the curve ends where its LPC is lost, and each halving of the step there costs two
-        # 12-point searches; a stiffness resolved to 1e-6 is plenty (the default went on to 2e-8)
+        # dp2_min: the curve's soft end is a cusp of cycles, located until its tolerance is below dp2_min,
+        # and every halving of a step that finds no fold costs two searches; a stiffness resolved to 1e-6
+        # is plenty (the default went on to 2e-8)
         c = cn.lpc_curve(f2, po, lpc, 1.0, p1_range=(math.radians(-10.0), math.radians(25.0)),
                          p2_range=(k_range[0] / ratio, k_range[1] / ratio), dp2=0.02, dp2_max=0.1, dp2_min=1e-6,
                          max_points=25, cusp="stop", jac=jac2, vectorized=True)
