@@ -144,3 +144,66 @@ def test_gain_schedule_pickles_with_its_fast_tables():
         np.testing.assert_array_equal(back.dgains(a), sched.dgains(a))
         for u, v in zip(back.at_point(a), sched.at_point(a)):
             np.testing.assert_array_equal(u, v)
+
+
+@pytest.mark.parametrize("config", ["C0", "C2"])
+def test_compiled_point_jacobian_equals_the_array_code(config):
+    """Aircraft.jacobian_point's numba kernel against its numpy code, inside the table, beyond
+    both ends (the tangent continuation) and after a stiffness study replaced the frequencies."""
+    ac = b1ctrl.aircraft(config)
+    rng = np.random.default_rng(7)
+    for a_deg in np.linspace(-60.0, 70.0, 27):
+        x = rng.normal(0, 0.05, ac.n)
+        x[0] = math.radians(a_deg)
+        u = np.radians(rng.uniform(-20, 10, 2))
+        A, B = ac.jacobian_point(x, u)
+        assert ac._jk, "the compiled kernel is used when numba is on"
+        kernel, ac._jk = ac._jk, ()        # () = no kernel: the numpy code
+        A2, B2 = ac.jacobian_point(x, u)
+        ac._jk = kernel
+        np.testing.assert_allclose(A, A2, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(B, B2, rtol=1e-14, atol=1e-14)
+    if config == "C2":
+        ac.omega = 0.6 * ac.omega
+        A, _ = ac.jacobian_point(x, u)
+        kernel, ac._jk = ac._jk, ()
+        np.testing.assert_allclose(A, ac.jacobian_point(x, u)[0], rtol=1e-14, atol=1e-14)
+        # the rows of the modes: -omega^2 on eta, -2 zeta omega on eta_dot
+        nm = ac.n_modes
+        assert A[2 + nm, 2] != ac._jacobian_templates()[0][2 + nm, 2]
+
+
+def test_compiled_closed_loop_columns_equal_the_array_code():
+    """ClosedLoop.rhs on columns through the compiled loop equals the array code (one command
+    per column and one for all), and follows a stiffness study's new frequencies."""
+    c0, c1, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C1"), b1ctrl.aircraft("C2")
+    rng = np.random.default_rng(8)
+    for law, ac, design in (("scas-c0", c2, c0), ("scas-c0", c0, c0), ("scas-c1", c2, c1)):
+        cl = closed_loop(ac, law, schedule=design_schedule(law, design, alpha_com_deg=np.arange(-10, 20.1, 2.0)))
+        x, _ = cl.trim(12.0)
+        X = x[:, None] + rng.normal(0, 0.05, (cl.n, 30))
+        X[0] = np.radians(rng.uniform(-40, 50, 30))
+        P = np.radians(rng.uniform(-20, 30, 30))
+        for p in (P, float(P[4])):
+            F = cl.rhs(X, p)
+            assert cl._rhs_kernel, "the compiled loop is used when numba is on"
+            kernel, cl._rhs_kernel = cl._rhs_kernel, ()
+            F_array = cl.rhs(X, p)
+            cl._rhs_kernel = kernel
+            np.testing.assert_allclose(F, F_array, rtol=1e-13, atol=1e-13)
+        # a view with strides (every other column) and one column
+        np.testing.assert_allclose(cl.rhs(X[:, ::2], P[::2]), _rhs_per_column(cl, X[:, ::2], P[::2]), rtol=1e-13,
+                                   atol=1e-13)
+        if ac.flexible:
+            ac.omega = 0.5 * ac.omega
+            F = cl.rhs(X, P)
+            kernel, cl._rhs_kernel = cl._rhs_kernel, ()
+            np.testing.assert_allclose(F, cl.rhs(X, P), rtol=1e-13, atol=1e-13)
+            cl._rhs_kernel = kernel
+            ac.omega = 2.0 * ac.omega
+            np.testing.assert_allclose(cl.rhs(X, P), _rhs_per_column(cl, X, P), rtol=1e-13, atol=1e-13)
+
+
+def _rhs_per_column(cl, X, P):
+    """The array code's columns, one rhs_point per column."""
+    return np.column_stack([cl.rhs(np.ascontiguousarray(X[:, j]), float(P[j])) for j in range(X.shape[1])])

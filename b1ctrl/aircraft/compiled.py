@@ -1,16 +1,19 @@
-"""The aircraft right-hand side (Eqs. 1-6) as a numba function, for compiled integrators.
+"""The aircraft right-hand side (Eqs. 1-6) and its one-point Jacobian as numba functions.
 
 :meth:`Aircraft.rhs_point` in a form a compiled loop can call: the model's constants and its
 spline table are packed into arrays by :func:`point_params` (built per run: stiffness studies
 change the modal frequencies in place), and :func:`aircraft_rhs` evaluates the same regrouped
 equations. tests/test_simulation_compiled.py checks both agree to rounding.
+:func:`aircraft_jacobian` is :meth:`Aircraft.jacobian_point`'s kernel (equilibrium branches and
+two-parameter curves take one Jacobian per point; tests/test_fast_paths.py checks it).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-__all__ = ["point_params", "aircraft_rhs", "table_params", "table_values"]
+__all__ = ["point_params", "aircraft_rhs", "table_params", "table_values", "table_values_slopes",
+           "aircraft_jacobian"]
 
 _jit = njit(cache=True, nogil=True)
 
@@ -131,3 +134,72 @@ def aircraft_rhs(x, u0, u1, prm, v, out):
         out[2 + i] = x[2 + nm + i]
         out[2 + nm + i] = (modal[2, i] * (acc + modal[3, i] * adot) - 2.0 * modal[1, i] * w * x[2 + nm + i]
                            - w * w * x[2 + i])
+
+
+@_jit
+def table_values_slopes(a, tab, v, d):
+    """Values and alpha-derivatives of a packed piecewise polynomial at ``a`` into ``v``, ``d`` (T,)
+    (continued by the end tangents outside its ends, as :func:`table_values`)."""
+    xi, x, cT, ends = tab
+    lo = ends[0, 0]
+    hi = ends[0, 1]
+    T = v.size
+    if a < lo:
+        for j in range(T):
+            v[j] = ends[1, j] + (a - lo) * ends[2, j]
+            d[j] = ends[2, j]
+        return
+    if a > hi:
+        for j in range(T):
+            v[j] = ends[3, j] + (a - hi) * ends[4, j]
+            d[j] = ends[4, j]
+        return
+    i = np.searchsorted(xi, a, side="right")
+    dx = a - x[i]
+    nc = cT.shape[2]
+    for j in range(T):
+        # value and derivative by one Horner pass
+        val = cT[i, j, 0]
+        der = 0.0
+        for p in range(1, nc):
+            der = der * dx + val
+            val = val * dx + cT[i, j, p]
+        v[j] = val
+        d[j] = der
+
+
+@_jit
+def aircraft_jacobian(x, u0, u1, table, A0, B0, sc, coupling, omega, zeta, v, d, A, B):
+    """``A = df/dx`` (n, n) and ``B = df/du`` (n, 2) of Eqs. (1)-(6) at one point into ``A``, ``B``
+    (:meth:`Aircraft.jacobian_point`: the alpha-independent template ``A0``, ``B0`` with the
+    alpha-dependent entries and the modal frequencies filled in).
+
+    ``sc`` is ``[chat, kz, km]``, ``coupling`` d(eta_ddot)/d(alpha_dot) per mode, ``v``, ``d`` work
+    arrays of the table's width (10).
+    """
+    chat, kz, km = sc[0], sc[1], sc[2]
+    a = x[0]
+    q = x[1]
+    table_values_slopes(a, table, v, d)
+    A[:, :] = A0
+    B[:, :] = B0
+    dcz = d[0] + d[1] * a + v[1] + d[2] * u0 + d[3] * u1 + chat * d[4] * q
+    dcm = d[5] + d[6] * a + v[6] + d[7] * u0 + d[8] * u1 + chat * d[9] * q
+    A[0, 0] = kz * dcz
+    A[0, 1] = 1.0 + kz * chat * v[4]
+    A[1, 0] = km * dcm
+    A[1, 1] = km * chat * v[9]
+    B[0, 0] = kz * v[2]
+    B[0, 1] = kz * v[3]
+    B[1, 0] = km * v[7]
+    B[1, 1] = km * v[8]
+    nm = omega.size
+    for i in range(nm):
+        r = 2 + nm + i
+        c = coupling[i]
+        A[r, 0] += c * A[0, 0]
+        A[r, 1] += c * A[0, 1]
+        A[r, 2 + i] -= omega[i] ** 2
+        A[r, r] -= 2.0 * zeta[i] * omega[i]
+        B[r, 0] += c * B[0, 0]
+        B[r, 1] += c * B[0, 1]

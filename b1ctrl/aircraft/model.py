@@ -101,6 +101,15 @@ class _NaturalSplineTable:
             return self.v_hi + (a - self.a1) * self.s_hi
         return self._pp(a)
 
+    def point(self, a):
+        """Values and alpha-derivatives at one float ``a``, shapes (ncol,) (the one-point
+        Jacobian: the scalar pieces, a quarter of the cost of a one-element :meth:`__call__`)."""
+        if a < self.a0:
+            return self.v_lo + (a - self.a0) * self.s_lo, self.s_lo
+        if a > self.a1:
+            return self.v_hi + (a - self.a1) * self.s_hi, self.s_hi
+        return self._pp(a), self._pp(a, 1)
+
     def values(self, alpha):
         """Values only, shape (k, ncol) (the right-hand side needs no derivatives)."""
         a = np.atleast_1d(np.asarray(alpha, dtype=float))
@@ -201,6 +210,15 @@ class Aircraft:
             self.states = ["alpha", "q"]
         self.inputs = ["delta_sht", "delta_cv"]
         self.n = len(self.states)
+
+    #: the compiled one-point Jacobian's packed arguments (:meth:`_jacobian_kernel`), built on first use
+    _jk = None
+
+    def __getstate__(self):
+        # the compiled kernel's bundle stays behind (a copy or another process builds its own)
+        state = dict(self.__dict__)
+        state.pop("_jk", None)
+        return state
 
     # ------------------------------------------------------------------------------------
     @property
@@ -437,6 +455,23 @@ class Aircraft:
             return A[0], B[0]
         return A, B
 
+    def _jacobian_kernel(self):
+        """``(aircraft_jacobian, packed table, [chat, kz, km], work arrays)`` for
+        :meth:`jacobian_point`, or ``()`` without numba (``B1CTRL_NUMBA=0``); built once."""
+        from b1ctrl.interp import _kernel
+
+        self._jk = ()
+        if _kernel() is not None:
+            from b1ctrl.aircraft.compiled import aircraft_jacobian, table_params
+
+            tbl = self.table
+            table = table_params(tbl._pp, tbl.a0, tbl.a1, v_lo=tbl.v_lo, v_hi=tbl.v_hi, s_lo=tbl.s_lo,
+                                 s_hi=tbl.s_hi)
+            T = table[2].shape[1]
+            self._jk = (aircraft_jacobian, table, np.array([self.chat, self.kz, self.km], dtype=float),
+                        np.zeros((2, T)))
+        return self._jk
+
     def _jacobian_templates(self):
         """The alpha-independent entries of ``A`` and ``B`` (frequencies excluded), built once."""
         n = self.n
@@ -476,8 +511,21 @@ class Aircraft:
         a = float(x[0])
         if not self.extrapolate:
             self._check_alpha(a)
-        v, dv = self.table(np.array([a]))
-        v, dv = v[0].tolist(), dv[0].tolist()
+        jk = self._jk if self._jk is not None else self._jacobian_kernel()
+        if jk:
+            # the compiled kernel: about 3 us against 50 for the array operations below, on a
+            # call made once per point of every equilibrium branch and two-parameter curve
+            fn, table, sc, work = jk
+            A = np.empty_like(A0)
+            B = np.empty_like(B0)
+            if self.flexible:
+                cpl, zeta = self._jt_coupling, self.zeta
+            else:
+                cpl = zeta = self.omega   # no modes: empty
+            fn(x, float(u[0]), float(u[1]), table, A0, B0, sc, cpl, self.omega, zeta, work[0], work[1], A, B)
+            return A, B
+        v, dv = self.table.point(a)
+        v, dv = v.tolist(), dv.tolist()
         d, dcv, q = float(u[0]), float(u[1]), float(x[1])
         ch, kz, km = self.chat, self.kz, self.km
         dCZ_da = dv[0] + dv[1] * a + v[1] + dv[2] * d + dv[3] * dcv + ch * dv[4] * q

@@ -92,6 +92,7 @@ class ClosedLoop:
         self.wo_w = np.array([w for _, w in self.law.washouts], dtype=float)
         self._law_memo = None
         self._jac_template = None
+        self._rhs_kernel = None   # (kernel, packed loop, omega and zeta packed) or (): see _compiled_rhs
         self._B = np.zeros((self.n, na))
         self._B[self.act_idx, np.arange(na)] = self.act_w
         self._B[self.wo_idx, self.wo_ch] = self.wo_w
@@ -197,6 +198,13 @@ class ClosedLoop:
             return self.rhs_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         p = np.asarray(alpha_com_rad, dtype=float)
+        ker = self._compiled_rhs()
+        if ker is not None and p.ndim <= 1 and p.size in (1, X.shape[1]):
+            # the compiled loop (laws/compiled.py): a difference Jacobian's or a collocation
+            # mesh's columns at about 0.3 us each, against 150 us a call for the array code
+            F = np.empty(X.shape)
+            ker[0](np.ascontiguousarray(X), np.ascontiguousarray(p.reshape(-1)), ker[1], F)
+            return F[:, 0] if single else F
         F = np.empty_like(X)
         F[:self.n_plant] = self.aircraft.rhs_columns(X[:self.n_plant], U)  # shapes checked by _split
         uc = self.command(X, p)
@@ -207,6 +215,34 @@ class ClosedLoop:
             F[self.wo_idx] = self.wo_w[:, None] * (uc[self.wo_ch] - Z)
         F[self.i_int] = p - X[0]
         return F[:, 0] if single else F
+
+    def _compiled_rhs(self):
+        """``(closed_loop_rhs_columns, packed loop)``, or None (numba off, gains designed on the
+        fly, a plant that does not extrapolate); packed once, the modal frequencies and
+        damping refreshed when a stiffness study has replaced them."""
+        ker = self._rhs_kernel
+        if ker is None:
+            from b1ctrl.interp import _kernel
+
+            ker = ()
+            if _kernel() is not None:
+                from b1ctrl.laws.compiled import closed_loop_params, closed_loop_rhs_columns
+
+                prm = closed_loop_params(self, 0.0, 0.0, 0.0)
+                if prm is not None:
+                    ac = self.aircraft
+                    ker = (closed_loop_rhs_columns, prm, ac.omega, getattr(ac, "zeta", None))
+            self._rhs_kernel = ker
+        if not ker:
+            return None
+        ac = self.aircraft
+        if ac.omega is not ker[2] or getattr(ac, "zeta", None) is not ker[3]:
+            modal = ker[1][0][3]   # point_params: rows omega, zeta, s_eta, g_adot
+            if modal.shape[1]:
+                modal[0] = ac.omega
+                modal[1] = ac.zeta
+            ker = self._rhs_kernel = (ker[0], ker[1], ac.omega, getattr(ac, "zeta", None))
+        return ker
 
     def _law_point(self, p):
         """``(K, u_trim, y_trim)`` at one alpha_com (rad), memoised on the last value.

@@ -17,7 +17,8 @@ from numba import njit
 from b1ctrl.aircraft.compiled import aircraft_rhs, point_params, table_params, table_values
 from b1ctrl.dop853 import initial_step, run_chunk
 
-__all__ = ["closed_loop_params", "closed_loop_rhs", "closed_loop_chunk", "closed_loop_initial_step"]
+__all__ = ["closed_loop_params", "closed_loop_rhs", "closed_loop_rhs_columns", "closed_loop_chunk",
+           "closed_loop_initial_step"]
 
 _jit = njit(cache=True, nogil=True)
 _DEG = 180.0 / math.pi
@@ -119,10 +120,32 @@ def command_rad(t, cmd):
 @_jit
 def closed_loop_rhs(t, x, prm, out):
     """Closed-loop state derivative at time ``t`` into ``out`` (the signature of :mod:`b1ctrl.dop853`)."""
+    _rhs_at(command_rad(t, prm[10]), x, prm, out)
+
+
+@_jit
+def closed_loop_rhs_columns(X, P, prm, F):
+    """:meth:`ClosedLoop.rhs` on columns: ``F[:, j]`` the derivative at state ``X[:, j]`` and
+    command ``P[j]`` (rad; ``P`` of length 1: one command for every column)."""
+    n, k = X.shape
+    x = np.empty(n)
+    out = np.empty(n)
+    one = P.size == 1
+    for j in range(k):
+        for i in range(n):
+            x[i] = X[i, j]
+        _rhs_at(P[0] if one else P[j], x, prm, out)
+        for i in range(n):
+            F[i, j] = out[i]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rhs_at(p, x, prm, out):
+    """Closed-loop state derivative at command ``p`` (rad) into ``out`` (inlined into its callers:
+    a call per integrator stage cost the Fig. 19 ramp a third more time)."""
     acp, tab, dims, act_idx, act_in, act_w, wo_idx, wo_ch, wo_w, sig_idx, cmd, work = prm
     wv, wl, wuc = work
     i_int, nK, m, s = dims[2], dims[3], dims[4], dims[5]
-    p = command_rad(t, cmd)
     table_values(p * _DEG, tab, wl)
     u0 = 0.0
     u1 = 0.0
