@@ -8,7 +8,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator, make_interp_spline
 
 import b1ctrl
 from b1ctrl.analysis.simulation import Ramp, simulate
-from b1ctrl.interp import PiecewisePolynomial
+from b1ctrl.interp import PiecewisePolynomial, _kernel
 from b1ctrl.laws import closed_loop, design_schedule
 
 
@@ -146,6 +146,10 @@ def test_gain_schedule_pickles_with_its_fast_tables():
             np.testing.assert_array_equal(u, v)
 
 
+needs_numba = pytest.mark.skipif(_kernel() is None, reason="numba off or not installed")
+
+
+@needs_numba
 @pytest.mark.parametrize("config", ["C0", "C2"])
 def test_compiled_point_jacobian_equals_the_array_code(config):
     """Aircraft.jacobian_point's numba kernel against its numpy code, inside the table, beyond
@@ -173,6 +177,7 @@ def test_compiled_point_jacobian_equals_the_array_code(config):
         assert A[2 + nm, 2] != ac._jacobian_templates()[0][2 + nm, 2]
 
 
+@needs_numba
 def test_compiled_closed_loop_columns_equal_the_array_code():
     """ClosedLoop.rhs on columns through the compiled loop equals the array code (one command
     per column and one for all), and follows a stiffness study's new frequencies."""

@@ -504,8 +504,10 @@ class Aircraft:
     def jacobian_point(self, x, u):
         """:meth:`jacobian` at one point already validated: ``x`` (n,), ``u`` (2,) float arrays.
 
-        Fills only the alpha-dependent entries into a precomputed template (tests/test_fast_paths.py
-        checks it against the column path). Returns ``A`` (n, n), ``B`` (n, 2).
+        Fills only the alpha-dependent entries into a precomputed template, by a numba kernel
+        (:func:`b1ctrl.aircraft.compiled.aircraft_jacobian`) or, without numba, by array operations
+        (tests/test_fast_paths.py checks both against the column path). Returns ``A`` (n, n),
+        ``B`` (n, 2).
         """
         A0, B0 = getattr(self, "_jt", None) or self._jacobian_templates()
         a = float(x[0])
