@@ -93,6 +93,7 @@ class ClosedLoop:
         self._law_memo = None
         self._jac_template = None
         self._rhs_kernel = None   # (kernel, packed loop, omega and zeta packed) or (): see _compiled_rhs
+        self._jac_kernel = None   # see _compiled_jacobian
         self._B = np.zeros((self.n, na))
         self._B[self.act_idx, np.arange(na)] = self.act_w
         self._B[self.wo_idx, self.wo_ch] = self.wo_w
@@ -244,6 +245,29 @@ class ClosedLoop:
             ker = self._rhs_kernel = (ker[0], ker[1], ac.omega, getattr(ac, "zeta", None))
         return ker
 
+    def _compiled_jacobian(self):
+        """``(closed_loop_jacobian_columns, packed loop, packed Jacobian data)`` or None (as
+        :meth:`_compiled_rhs`, whose packed loop it shares)."""
+        ker = self._compiled_rhs()
+        if ker is None:
+            return None
+        jk = self._jac_kernel
+        if jk is None or jk[1] is not ker[1]:
+            from b1ctrl.laws.compiled import closed_loop_jacobian_columns
+
+            ac = self.aircraft
+            A0, B0 = getattr(ac, "_jt", None) or ac._jacobian_templates()
+            if self._jac_template is None:
+                self.jacobian_point(np.zeros(self.n), 0.0)   # builds the loop's template
+            tmpl = np.ascontiguousarray(self._jac_template)
+            cpl = ac._jt_coupling if ac.flexible else np.zeros(0)
+            T = ker[1][0][0][2].shape[1]
+            jprm = (tmpl, np.ascontiguousarray(self._B), np.ascontiguousarray(A0), np.ascontiguousarray(B0),
+                    np.array([ac.chat, ac.kz, ac.km], dtype=float), np.ascontiguousarray(cpl, dtype=float),
+                    np.empty(T), np.empty(T), np.empty_like(A0), np.empty_like(B0))
+            jk = self._jac_kernel = (closed_loop_jacobian_columns, ker[1], jprm)
+        return jk
+
     def _law_point(self, p):
         """``(K, u_trim, y_trim)`` at one alpha_com (rad), memoised on the last value.
 
@@ -305,6 +329,13 @@ class ClosedLoop:
             return self.jacobian_point(xa, float(alpha_com_rad))
         X, U, single = self._split(x)
         k = X.shape[1]
+        p = np.asarray(alpha_com_rad, dtype=float)
+        jk = self._compiled_jacobian()
+        if jk is not None and p.ndim <= 1 and p.size in (1, k):
+            # the compiled loop: a collocation mesh's 320 columns in about a fifth of the array code's time
+            J = np.empty((k, self.n, self.n))
+            jk[0](np.ascontiguousarray(X), np.ascontiguousarray(p.reshape(-1)), jk[1], jk[2], J)
+            return J[0] if single else J
         J = self.open_loop_jacobian(X, U)
         K = np.asarray(self._K(alpha_com_rad))
         if K.ndim == 2:

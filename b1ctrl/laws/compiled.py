@@ -14,11 +14,11 @@ import math
 import numpy as np
 from numba import njit
 
-from b1ctrl.aircraft.compiled import aircraft_rhs, point_params, table_params, table_values
+from b1ctrl.aircraft.compiled import aircraft_jacobian, aircraft_rhs, point_params, table_params, table_values
 from b1ctrl.dop853 import initial_step, run_chunk
 
-__all__ = ["closed_loop_params", "closed_loop_rhs", "closed_loop_rhs_columns", "closed_loop_chunk",
-           "closed_loop_initial_step"]
+__all__ = ["closed_loop_params", "closed_loop_rhs", "closed_loop_rhs_columns", "closed_loop_jacobian_columns",
+           "closed_loop_chunk", "closed_loop_initial_step"]
 
 _jit = njit(cache=True, nogil=True)
 _DEG = 180.0 / math.pi
@@ -137,6 +137,52 @@ def closed_loop_rhs_columns(X, P, prm, F):
         _rhs_at(P[0] if one else P[j], x, prm, out)
         for i in range(n):
             F[i, j] = out[i]
+
+
+@_jit
+def closed_loop_jacobian_columns(X, P, prm, jprm, J):
+    """:meth:`ClosedLoop.jacobian` on columns: ``J[j]`` (n, n) at state ``X[:, j]`` and command
+    ``P[j]`` (rad; ``P`` of length 1: one command for every column).
+
+    ``jprm`` is ``(template, B, A0, B0, [chat, kz, km], coupling, v, d, Ap, Bp)``: the loop's
+    Jacobian with the plant block and its inputs zeroed, ``d f / d u_cmd``, the plant's templates
+    and work arrays (:meth:`ClosedLoop._compiled_jacobian`).
+    """
+    acp, tab, dims, act_idx, act_in, act_w, wo_idx, wo_ch, wo_w, sig_idx, cmd, work = prm
+    tmpl, Bu, A0, B0, sc3, cpl, v, d, Ap, Bp = jprm
+    wv, wl, wuc = work
+    modal = acp[3]
+    npl, nK, m, s = dims[1], dims[3], dims[4], dims[5]
+    n, k = X.shape
+    x = np.empty(n)
+    one = P.size == 1
+    for j in range(k):
+        for i in range(n):
+            x[i] = X[i, j]
+        p = P[0] if one else P[j]
+        table_values(p * _DEG, tab, wl)
+        u0 = 0.0
+        u1 = 0.0
+        for a in range(act_idx.size):
+            if act_in[a] == 0:
+                u0 = x[act_idx[a]]
+            else:
+                u1 = x[act_idx[a]]
+        aircraft_jacobian(x, u0, u1, acp[0], A0, B0, sc3, cpl, modal[0], modal[1], v, d, Ap, Bp)
+        Jj = J[j]
+        Jj[:, :] = tmpl
+        for r in range(npl):
+            for c in range(npl):
+                Jj[r, c] = Ap[r, c]
+            for a in range(act_idx.size):
+                Jj[r, act_idx[a]] = Bp[r, act_in[a]]
+        # u_cmd = u_trim - K (y - y_trim): d f / d y = -B K
+        for r in range(n):
+            for q in range(s):
+                acc = 0.0
+                for c in range(m):
+                    acc += Bu[r, c] * wl[c * s + q]
+                Jj[r, sig_idx[q]] -= acc
 
 
 @njit(cache=True, nogil=True, inline="always")
