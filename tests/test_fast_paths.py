@@ -177,68 +177,44 @@ def test_compiled_point_jacobian_equals_the_array_code(config):
         assert A[2 + nm, 2] != ac._jacobian_templates()[0][2 + nm, 2]
 
 
+def _array_code(cl, method, *args):
+    """``cl.<method>(*args)`` with the compiled loop switched off (the numpy code)."""
+    kernel, cl._rhs_kernel = cl._rhs_kernel, ()
+    try:
+        return getattr(cl, method)(*args)
+    finally:
+        cl._rhs_kernel = kernel
+
+
+def _per_column(cl, method, X, P):
+    """The one-point code, column by column: (n, k) for rhs, (k, n, n) for jacobian."""
+    cols = [getattr(cl, method)(np.ascontiguousarray(X[:, j]), float(P[j])) for j in range(X.shape[1])]
+    return np.column_stack(cols) if method == "rhs" else np.stack(cols)
+
+
 @needs_numba
-def test_compiled_closed_loop_columns_equal_the_array_code():
-    """ClosedLoop.rhs on columns through the compiled loop equals the array code (one command
-    per column and one for all), and follows a stiffness study's new frequencies."""
+@pytest.mark.parametrize("method", ["rhs", "jacobian"])
+def test_compiled_closed_loop_columns_equal_the_array_code(method):
+    """ClosedLoop.rhs and .jacobian on columns through the compiled loop equal the array code
+    (one command per column and one for all) and the one-point code (also on a strided view),
+    and follow a stiffness study's new frequencies."""
     c0, c1, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C1"), b1ctrl.aircraft("C2")
     rng = np.random.default_rng(8)
+    tol = {"rtol": 1e-13, "atol": 1e-13}
     for law, ac, design in (("scas-c0", c2, c0), ("scas-c0", c0, c0), ("scas-c1", c2, c1)):
         cl = closed_loop(ac, law, schedule=design_schedule(law, design, alpha_com_deg=np.arange(-10, 20.1, 2.0)))
+        fn = getattr(cl, method)
         x, _ = cl.trim(12.0)
         X = x[:, None] + rng.normal(0, 0.05, (cl.n, 30))
         X[0] = np.radians(rng.uniform(-40, 50, 30))
         P = np.radians(rng.uniform(-20, 30, 30))
         for p in (P, float(P[4])):
-            F = cl.rhs(X, p)
-            assert cl._rhs_kernel, "the compiled loop is used when numba is on"
-            kernel, cl._rhs_kernel = cl._rhs_kernel, ()
-            F_array = cl.rhs(X, p)
-            cl._rhs_kernel = kernel
-            np.testing.assert_allclose(F, F_array, rtol=1e-13, atol=1e-13)
-        # a view with strides (every other column) and one column
-        np.testing.assert_allclose(cl.rhs(X[:, ::2], P[::2]), _rhs_per_column(cl, X[:, ::2], P[::2]), rtol=1e-13,
-                                   atol=1e-13)
+            out = fn(X, p)
+            assert cl._rhs_kernel and (method == "rhs" or cl._jac_kernel), "compiled when numba is on"
+            np.testing.assert_allclose(out, _array_code(cl, method, X, p), **tol)
+        np.testing.assert_allclose(fn(X[:, ::2], P[::2]), _per_column(cl, method, X[:, ::2], P[::2]), **tol)
         if ac.flexible:
             ac.omega = 0.5 * ac.omega
-            F = cl.rhs(X, P)
-            kernel, cl._rhs_kernel = cl._rhs_kernel, ()
-            np.testing.assert_allclose(F, cl.rhs(X, P), rtol=1e-13, atol=1e-13)
-            cl._rhs_kernel = kernel
+            np.testing.assert_allclose(fn(X, P), _array_code(cl, method, X, P), **tol)
             ac.omega = 2.0 * ac.omega
-            np.testing.assert_allclose(cl.rhs(X, P), _rhs_per_column(cl, X, P), rtol=1e-13, atol=1e-13)
-
-
-@needs_numba
-def test_compiled_closed_loop_jacobian_columns_equal_the_array_code():
-    """ClosedLoop.jacobian on columns through the compiled loop equals the array code, and the
-    one-point Jacobian, and follows a stiffness study's new frequencies."""
-    c0, c1, c2 = b1ctrl.aircraft("C0"), b1ctrl.aircraft("C1"), b1ctrl.aircraft("C2")
-    rng = np.random.default_rng(9)
-    for law, ac, design in (("scas-c0", c2, c0), ("scas-c0", c0, c0), ("scas-c1", c2, c1)):
-        cl = closed_loop(ac, law, schedule=design_schedule(law, design, alpha_com_deg=np.arange(-10, 20.1, 2.0)))
-        x, _ = cl.trim(12.0)
-        X = x[:, None] + rng.normal(0, 0.05, (cl.n, 25))
-        X[0] = np.radians(rng.uniform(-40, 50, 25))
-        P = np.radians(rng.uniform(-20, 30, 25))
-        for p in (P, float(P[2])):
-            J = cl.jacobian(X, p)
-            assert cl._jac_kernel, "the compiled loop is used when numba is on"
-            kernel, cl._rhs_kernel = cl._rhs_kernel, ()
-            np.testing.assert_allclose(J, cl.jacobian(X, p), rtol=1e-13, atol=1e-13)
-            cl._rhs_kernel = kernel
-        for j in (0, 7, 24):
-            np.testing.assert_allclose(J[j], cl.jacobian(np.ascontiguousarray(X[:, j]), float(P[2])), rtol=1e-13,
-                                       atol=1e-13)
-        if ac.flexible:
-            ac.omega = 0.5 * ac.omega
-            J = cl.jacobian(X, P)
-            kernel, cl._rhs_kernel = cl._rhs_kernel, ()
-            np.testing.assert_allclose(J, cl.jacobian(X, P), rtol=1e-13, atol=1e-13)
-            cl._rhs_kernel = kernel
-            ac.omega = 2.0 * ac.omega
-
-
-def _rhs_per_column(cl, X, P):
-    """The array code's columns, one rhs_point per column."""
-    return np.column_stack([cl.rhs(np.ascontiguousarray(X[:, j]), float(P[j])) for j in range(X.shape[1])])
+            np.testing.assert_allclose(fn(X, P), _per_column(cl, method, X, P), **tol)

@@ -138,33 +138,22 @@ def aircraft_rhs(x, u0, u1, prm, v, out):
 
 @_jit
 def table_values_slopes(a, tab, v, d):
-    """Values and alpha-derivatives of a packed piecewise polynomial at ``a`` into ``v``, ``d`` (T,)
-    (continued by the end tangents outside its ends, as :func:`table_values`)."""
+    """Values (:func:`table_values`) and alpha-derivatives of a packed piecewise polynomial at ``a``
+    into ``v``, ``d`` (T,); outside its ends the slopes of the end tangents."""
+    table_values(a, tab, v)
     xi, x, cT, ends = tab
-    lo = ends[0, 0]
-    hi = ends[0, 1]
-    T = v.size
-    if a < lo:
-        for j in range(T):
-            v[j] = ends[1, j] + (a - lo) * ends[2, j]
-            d[j] = ends[2, j]
-        return
-    if a > hi:
-        for j in range(T):
-            v[j] = ends[3, j] + (a - hi) * ends[4, j]
-            d[j] = ends[4, j]
+    if a < ends[0, 0] or a > ends[0, 1]:
+        row = 2 if a < ends[0, 0] else 4
+        for j in range(d.size):
+            d[j] = ends[row, j]
         return
     i = np.searchsorted(xi, a, side="right")
     dx = a - x[i]
     nc = cT.shape[2]
-    for j in range(T):
-        # value and derivative by one Horner pass
-        val = cT[i, j, 0]
+    for j in range(d.size):
         der = 0.0
-        for p in range(1, nc):
-            der = der * dx + val
-            val = val * dx + cT[i, j, p]
-        v[j] = val
+        for p in range(nc - 1):
+            der = der * dx + (nc - 1 - p) * cT[i, j, p]
         d[j] = der
 
 

@@ -161,13 +161,7 @@ def closed_loop_jacobian_columns(X, P, prm, jprm, J):
             x[i] = X[i, j]
         p = P[0] if one else P[j]
         table_values(p * _DEG, tab, wl)
-        u0 = 0.0
-        u1 = 0.0
-        for a in range(act_idx.size):
-            if act_in[a] == 0:
-                u0 = x[act_idx[a]]
-            else:
-                u1 = x[act_idx[a]]
+        u0, u1 = _surfaces(x, act_idx, act_in)
         aircraft_jacobian(x, u0, u1, acp[0], A0, B0, sc3, cpl, modal[0], modal[1], v, d, Ap, Bp)
         Jj = J[j]
         Jj[:, :] = tmpl
@@ -186,6 +180,19 @@ def closed_loop_jacobian_columns(X, P, prm, jprm, J):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _surfaces(x, act_idx, act_in):
+    """The plant's inputs ``(delta_sht, delta_cv)`` from the actuator states (zero if absent)."""
+    u0 = 0.0
+    u1 = 0.0
+    for a in range(act_idx.size):
+        if act_in[a] == 0:
+            u0 = x[act_idx[a]]
+        else:
+            u1 = x[act_idx[a]]
+    return u0, u1
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _rhs_at(p, x, prm, out):
     """Closed-loop state derivative at command ``p`` (rad) into ``out`` (inlined into its callers:
     a call per integrator stage cost the Fig. 19 ramp a third more time)."""
@@ -193,13 +200,7 @@ def _rhs_at(p, x, prm, out):
     wv, wl, wuc = work
     i_int, nK, m, s = dims[2], dims[3], dims[4], dims[5]
     table_values(p * _DEG, tab, wl)
-    u0 = 0.0
-    u1 = 0.0
-    for j in range(act_idx.size):
-        if act_in[j] == 0:
-            u0 = x[act_idx[j]]
-        else:
-            u1 = x[act_idx[j]]
+    u0, u1 = _surfaces(x, act_idx, act_in)
     aircraft_rhs(x, u0, u1, acp, wv, out)
     for c in range(m):
         acc = 0.0
