@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["point_params", "aircraft_rhs", "table_params", "table_values", "table_values_slopes",
-           "aircraft_jacobian"]
+__all__ = ["point_params", "packed_table", "plant_scalars", "aircraft_rhs", "table_params", "table_values",
+           "table_values_slopes", "aircraft_jacobian"]
 
 _jit = njit(cache=True, nogil=True)
 
@@ -86,16 +86,27 @@ def point_params(ac):
     """
     if not ac.extrapolate:
         return None
-    tbl = ac.table
-    table = table_params(tbl._pp, tbl.a0, tbl.a1, v_lo=tbl.v_lo, v_hi=tbl.v_hi, s_lo=tbl.s_lo, s_hi=tbl.s_hi)
+    table = packed_table(ac)
     if ac.flexible:
         M = np.array(ac._M_point, dtype=float)
         modal = np.vstack([ac.omega, ac.zeta, ac.s_eta, ac._g_adot]).astype(float)
     else:
         M = np.zeros((2, 5))
         modal = np.zeros((4, 0))
-    scalars = np.array([ac.chat, ac.kz, ac.km, ac.M_T / ac.Iyy])
-    return (table, np.ascontiguousarray(M), scalars, np.ascontiguousarray(modal))
+    return (table, np.ascontiguousarray(M), plant_scalars(ac), np.ascontiguousarray(modal))
+
+
+def packed_table(ac):
+    """The aircraft's rigid-coefficient table for :func:`table_values` (continued by its end
+    tangents, as :class:`~b1ctrl.aircraft.model._NaturalSplineTable`)."""
+    tbl = ac.table
+    return table_params(tbl._pp, tbl.a0, tbl.a1, v_lo=tbl.v_lo, v_hi=tbl.v_hi, s_lo=tbl.s_lo, s_hi=tbl.s_hi)
+
+
+def plant_scalars(ac):
+    """``[chat, kz, km, M_T / Iyy]`` (s, 1/s, 1/s^2, 1/s^2) of :func:`aircraft_rhs` and
+    :func:`aircraft_jacobian`."""
+    return np.array([ac.chat, ac.kz, ac.km, ac.M_T / ac.Iyy])
 
 
 @_jit
@@ -163,8 +174,8 @@ def aircraft_jacobian(x, u0, u1, table, A0, B0, sc, coupling, omega, zeta, v, d,
     (:meth:`Aircraft.jacobian_point`: the alpha-independent template ``A0``, ``B0`` with the
     alpha-dependent entries and the modal frequencies filled in).
 
-    ``sc`` is ``[chat, kz, km]``, ``coupling`` d(eta_ddot)/d(alpha_dot) per mode, ``v``, ``d`` work
-    arrays of the table's width (10).
+    ``sc`` is :func:`plant_scalars`, ``coupling`` d(eta_ddot)/d(alpha_dot) per mode, ``v``, ``d``
+    work arrays of the table's width (10).
     """
     chat, kz, km = sc[0], sc[1], sc[2]
     a = x[0]

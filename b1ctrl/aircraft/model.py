@@ -456,20 +456,15 @@ class Aircraft:
         return A, B
 
     def _jacobian_kernel(self):
-        """``(aircraft_jacobian, packed table, [chat, kz, km], work arrays)`` for
-        :meth:`jacobian_point`, or ``()`` without numba (``B1CTRL_NUMBA=0``); built once."""
+        """``(aircraft_jacobian, packed table, plant scalars)`` for :meth:`jacobian_point`, or
+        ``()`` without numba (``B1CTRL_NUMBA=0``); built once."""
         from b1ctrl.interp import _kernel
 
         self._jk = ()
         if _kernel() is not None:
-            from b1ctrl.aircraft.compiled import aircraft_jacobian, table_params
+            from b1ctrl.aircraft.compiled import aircraft_jacobian, packed_table, plant_scalars
 
-            tbl = self.table
-            table = table_params(tbl._pp, tbl.a0, tbl.a1, v_lo=tbl.v_lo, v_hi=tbl.v_hi, s_lo=tbl.s_lo,
-                                 s_hi=tbl.s_hi)
-            T = table[2].shape[1]
-            self._jk = (aircraft_jacobian, table, np.array([self.chat, self.kz, self.km], dtype=float),
-                        np.zeros((2, T)))
+            self._jk = (aircraft_jacobian, packed_table(self), plant_scalars(self))
         return self._jk
 
     def _jacobian_templates(self):
@@ -517,13 +512,16 @@ class Aircraft:
         if jk:
             # the compiled kernel: about 3 us against 50 for the array operations below, on a
             # call made once per point of every equilibrium branch and two-parameter curve
-            fn, table, sc, work = jk
+            fn, table, sc = jk
             A = np.empty_like(A0)
             B = np.empty_like(B0)
             if self.flexible:
                 cpl, zeta = self._jt_coupling, self.zeta
             else:
                 cpl = zeta = self.omega   # no modes: empty
+            # work arrays per call: the kernel releases the GIL, so a model shared by threads must
+            # not share them
+            work = np.empty((2, table[2].shape[1]))
             fn(x, float(u[0]), float(u[1]), table, A0, B0, sc, cpl, self.omega, zeta, work[0], work[1], A, B)
             return A, B
         v, dv = self.table.point(a)

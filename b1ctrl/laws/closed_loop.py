@@ -259,12 +259,8 @@ class ClosedLoop:
             A0, B0 = getattr(ac, "_jt", None) or ac._jacobian_templates()
             if self._jac_template is None:
                 self.jacobian_point(np.zeros(self.n), 0.0)   # builds the loop's template
-            tmpl = np.ascontiguousarray(self._jac_template)
             cpl = ac._jt_coupling if ac.flexible else np.zeros(0)
-            T = ker[1][0][0][2].shape[1]
-            jprm = (tmpl, np.ascontiguousarray(self._B), np.ascontiguousarray(A0), np.ascontiguousarray(B0),
-                    np.array([ac.chat, ac.kz, ac.km], dtype=float), np.ascontiguousarray(cpl, dtype=float),
-                    np.empty(T), np.empty(T), np.empty_like(A0), np.empty_like(B0))
+            jprm = tuple(np.ascontiguousarray(a, dtype=float) for a in (self._jac_template, self._B, A0, B0, cpl))
             jk = self._jac_kernel = (closed_loop_jacobian_columns, ker[1], jprm)
         return jk
 

@@ -120,7 +120,7 @@ def command_rad(t, cmd):
 @_jit
 def closed_loop_rhs(t, x, prm, out):
     """Closed-loop state derivative at time ``t`` into ``out`` (the signature of :mod:`b1ctrl.dop853`)."""
-    _rhs_at(command_rad(t, prm[10]), x, prm, out)
+    _rhs_at(command_rad(t, prm[10]), x, prm, prm[11], out)
 
 
 @_jit
@@ -130,11 +130,14 @@ def closed_loop_rhs_columns(X, P, prm, F):
     n, k = X.shape
     x = np.empty(n)
     out = np.empty(n)
+    w = prm[11]
+    # work arrays of its own: the caller's packed loop may be shared by threads (the GIL is released)
+    work = (np.empty(w[0].size), np.empty(w[1].size), np.empty(w[2].size))
     one = P.size == 1
     for j in range(k):
         for i in range(n):
             x[i] = X[i, j]
-        _rhs_at(P[0] if one else P[j], x, prm, out)
+        _rhs_at(P[0] if one else P[j], x, prm, work, out)
         for i in range(n):
             F[i, j] = out[i]
 
@@ -144,16 +147,21 @@ def closed_loop_jacobian_columns(X, P, prm, jprm, J):
     """:meth:`ClosedLoop.jacobian` on columns: ``J[j]`` (n, n) at state ``X[:, j]`` and command
     ``P[j]`` (rad; ``P`` of length 1: one command for every column).
 
-    ``jprm`` is ``(template, B, A0, B0, [chat, kz, km], coupling, v, d, Ap, Bp)``: the loop's
-    Jacobian with the plant block and its inputs zeroed, ``d f / d u_cmd``, the plant's templates
-    and work arrays (:meth:`ClosedLoop._compiled_jacobian`).
+    ``jprm`` is ``(template, B, A0, B0, coupling)``: the loop's Jacobian with the plant block and
+    its inputs zeroed, ``d f / d u_cmd``, the plant's templates and d(eta_ddot)/d(alpha_dot)
+    (:meth:`ClosedLoop._compiled_jacobian`).
     """
-    acp, tab, dims, act_idx, act_in, act_w, wo_idx, wo_ch, wo_w, sig_idx, cmd, work = prm
-    tmpl, Bu, A0, B0, sc3, cpl, v, d, Ap, Bp = jprm
-    wv, wl, wuc = work
+    acp, tab, dims, act_idx, act_in = prm[0], prm[1], prm[2], prm[3], prm[4]
+    sig_idx = prm[9]
+    tmpl, Bu, A0, B0, cpl = jprm
     modal = acp[3]
-    npl, nK, m, s = dims[1], dims[3], dims[4], dims[5]
+    npl, m, s = dims[1], dims[4], dims[5]
     n, k = X.shape
+    wl = np.empty(tab[2].shape[1])
+    v = np.empty(acp[0][2].shape[1])
+    d = np.empty(v.size)
+    Ap = np.empty(A0.shape)
+    Bp = np.empty(B0.shape)
     x = np.empty(n)
     one = P.size == 1
     for j in range(k):
@@ -162,7 +170,7 @@ def closed_loop_jacobian_columns(X, P, prm, jprm, J):
         p = P[0] if one else P[j]
         table_values(p * _DEG, tab, wl)
         u0, u1 = _surfaces(x, act_idx, act_in)
-        aircraft_jacobian(x, u0, u1, acp[0], A0, B0, sc3, cpl, modal[0], modal[1], v, d, Ap, Bp)
+        aircraft_jacobian(x, u0, u1, acp[0], A0, B0, acp[2], cpl, modal[0], modal[1], v, d, Ap, Bp)
         Jj = J[j]
         Jj[:, :] = tmpl
         for r in range(npl):
@@ -193,10 +201,11 @@ def _surfaces(x, act_idx, act_in):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _rhs_at(p, x, prm, out):
-    """Closed-loop state derivative at command ``p`` (rad) into ``out`` (inlined into its callers:
-    a call per integrator stage cost the Fig. 19 ramp a third more time)."""
-    acp, tab, dims, act_idx, act_in, act_w, wo_idx, wo_ch, wo_w, sig_idx, cmd, work = prm
+def _rhs_at(p, x, prm, work, out):
+    """Closed-loop state derivative at command ``p`` (rad) into ``out``, ``work`` shaped as
+    ``prm[11]`` (inlined into its callers: a call per integrator stage cost the Fig. 19 ramp a
+    third more time)."""
+    acp, tab, dims, act_idx, act_in, act_w, wo_idx, wo_ch, wo_w, sig_idx = prm[:10]
     wv, wl, wuc = work
     i_int, nK, m, s = dims[2], dims[3], dims[4], dims[5]
     table_values(p * _DEG, tab, wl)
