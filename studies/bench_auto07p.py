@@ -25,6 +25,9 @@ same invocation, and the script prints
   recomputed too, on the same finer mesh at the tight tolerances (untimed), and the two codes'
   converged values are compared (column "converged: AUTO vs b1ctrl"): the comparison free of
   both codes' demo-NTST discretisation errors;
+* with ``--user-time`` (separate passes, untimed by the comparison), the time b1ctrl spends
+  inside the demo's own numpy right-hand side and Jacobian, and that time as a multiple of
+  AUTO's whole run: where it approaches 1, no engine around a numpy ``f`` can match AUTO's time;
 * for every periodic special point that b1ctrl reports and AUTO does not, an independent check
   (untimed): the monodromy matrix integrated over one period from b1ctrl's orbit (scipy DOP853,
   rtol 1e-12; :func:`ivp_check`), its closure error and the distance of the multiplier the
@@ -100,7 +103,7 @@ Usage::
     python studies/bench_auto07p.py [--demos ab,abc,...] [--repeat 3]
         [--auto-demos DIR] [--auto-dir DIR] [--python PYTHON3] [--json FILE]
         [--markdown FILE] [--po-points-factor F] [--period-weight W] [--refine-mesh] [--auto-tight]
-        [--converged F] [--b1ctrl-only]
+        [--converged F] [--user-time] [--b1ctrl-only]
 
 Exit status 2 (with a one-line message) when AUTO-07p or the demo files are not found,
 unless ``--b1ctrl-only`` is given (b1ctrl's side alone; its points are printed).
@@ -114,6 +117,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
     os.environ[_v] = "1"
 
 import argparse
+import contextlib
 import json
 import math
 import shutil
@@ -709,6 +713,68 @@ def run_b1ctrl(name, demos_dir, repeat, record=True):
     return best, rows, "", npts
 
 
+_RHS_FACTORIES = ("rhs_ab", "rhs_abc", "rhs_lorenz", "rhs_pp2", "rhs_tor", "rhs_chua")
+
+
+@contextlib.contextmanager
+def _timed_user_functions(acc):
+    """Wrap every right-hand side and Jacobian the demos build so that ``acc`` collects the
+    wall time spent inside them (``acc["seconds"]``) and their number of calls."""
+    saved = {name: globals()[name] for name in _RHS_FACTORIES}
+
+    def timed(g):
+        def h(*args, **kw):
+            t0 = time.perf_counter()
+            try:
+                return g(*args, **kw)
+            finally:
+                acc["seconds"] += time.perf_counter() - t0
+                acc["calls"] += 1
+        return h
+
+    def factory(make):
+        def build(*args, **kw):
+            r = make(*args, **kw)
+            return tuple(timed(g) for g in r) if isinstance(r, tuple) else timed(r)
+        return build
+
+    try:
+        for name, make in saved.items():
+            globals()[name] = factory(make)
+        yield acc
+    finally:
+        globals().update(saved)
+
+
+def user_function_time(name, demos_dir, repeat):
+    """Time b1ctrl spends in the demo's own numpy right-hand side and Jacobian.
+
+    Untimed by the benchmark proper (the wrappers add about 0.3 us a call): ``repeat``
+    instrumented passes after a warm one; the pass with the least total time is kept.
+
+    Returns ``(total_seconds, user_seconds, user_calls)`` or None when b1ctrl fails.
+    """
+    from b1ctrl import continuation as cn
+    fn = DEMOS[name]["b1ctrl"]
+    _OFF[0] = set(DEMOS[name]["off"])
+    call = (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
+    best = None
+    acc = {"seconds": 0.0, "calls": 0}
+    try:
+        with _timed_user_functions(acc):
+            call()
+            for _ in range(max(1, repeat)):
+                acc.update(seconds=0.0, calls=0)
+                t0 = time.perf_counter()
+                call()
+                total = time.perf_counter() - t0
+                if best is None or total < best[0]:
+                    best = (total, acc["seconds"], acc["calls"])
+    except Exception:  # noqa: BLE001 - the timed pass reports b1ctrl's failures
+        return None
+    return best
+
+
 # ================================================================ comparison
 def rel(a, b):
     if a is None or b is None or not (np.isfinite(a) and np.isfinite(b)):
@@ -776,6 +842,9 @@ def main(argv=None):
                     help="also run b1ctrl's periodic branches, and AUTO's at the tight tolerances, "
                          "(untimed) on F times AUTO's NTST: the discretisation-converged reference "
                          "of the periodic special points")
+    ap.add_argument("--user-time", action="store_true",
+                    help="also measure (in separate, untimed passes) how much of b1ctrl's time "
+                         "is spent in the demo's own numpy right-hand side and Jacobian")
     ap.add_argument("--json", metavar="FILE", help="write the results as JSON")
     ap.add_argument("--markdown", metavar="FILE", help="write the tables as Markdown")
     a = ap.parse_args(argv)
@@ -852,6 +921,12 @@ def main(argv=None):
         if t_tight:
             head += f"; tight AUTO {t_tight:.3g} s ({n_tight} points), ratio {ratio_t:.1f}"
         lines = [head]
+        user = user_function_time(name, demos_dir, a.repeat) if a.user_time else None
+        if user is not None:
+            total, t_user, n_user = user
+            lines.append(f"   b1ctrl in the demo's own f/jac: {t_user:.3g} s in {n_user} calls "
+                         f"({100 * t_user / total:.0f} % of its {total:.3g} s"
+                         + (f"; {t_user / t_auto:.2f} x AUTO's whole time)" if t_auto else ")"))
         if au_msg:
             lines.append(f"   AUTO: {au_msg}")
         if b1_msg:
@@ -906,20 +981,38 @@ def main(argv=None):
                             "auto_tight_points": n_tight,
                             "auto_runs": au["runs"] if au else None, "b1ctrl_seconds": t_b1,
                             "auto_points": n_au, "b1ctrl_points": n_b1,
-                            "ratio": ratio, "auto_message": au_msg, "b1ctrl_message": b1_msg,
+                            "ratio": ratio, "auto_message": au_msg,
+                            "b1ctrl_user_seconds": user[1] if user else None,
+                            "b1ctrl_user_calls": user[2] if user else None, "b1ctrl_message": b1_msg,
                             "points": rows_out, "b1ctrl_branch_ends": ends})
         md.append((name, t_auto, t_wall, t_b1, ratio, rows_out, ends, au_msg, b1_msg, n_au, n_b1,
-                   t_tight, ratio_t, n_tight))
+                   t_tight, ratio_t, n_tight, user))
 
     if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(results, fh, indent=2, default=str)
+        _write_atomic(a.json, json.dumps(results, indent=2, default=str))
         print(f"wrote {a.json}")
     if a.markdown:
-        with open(a.markdown, "w") as fh:
-            fh.write(markdown(md))
+        _write_atomic(a.markdown, markdown(md))
         print(f"wrote {a.markdown}")
     return 0
+
+
+def _write_atomic(path, text):
+    """Write ``text`` to ``path`` through a temporary file in the same folder, so that an
+    interrupted run never leaves a truncated result behind."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)        # mkstemp's 0600 would hide the result from others
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 def markdown(md):
@@ -929,9 +1022,9 @@ def markdown(md):
             "| b1ctrl/tight AUTO | points AUTO / b1ctrl "
            "| special points matched | max rel. diff (matched) | max rel. diff to tight AUTO "
             "| periodic, to converged: AUTO / b1ctrl | converged: AUTO vs b1ctrl "
-            "| b1ctrl only: IVP check |"),
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt, nt in md:
+            "| b1ctrl only: IVP check | b1ctrl in the demo's f/jac: s (x AUTO's time) |"),
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, ta, tw, tb, ratio, rows, ends, am, bm, n_au, n_b1, tt, rt, nt, user in md:
         sp = [r for r in rows if r["type"] != "end"]
         both = [r for r in sp if r["p_auto"] is not None and r["p_b1ctrl"] is not None]
         na = sum(r["p_auto"] is not None for r in sp)
@@ -955,7 +1048,9 @@ def markdown(md):
                    f"{len(both)} of {na} AUTO "
                    f"/ {nb} b1ctrl | {e(mx)} | {e(mt)} ({len(bt)} points) | {conv} | {conv_ab} | "
                    + (f"{only}: {len(chk)} with closure <= {IVP_CLOSURE:g}, multiplier within "
-                      f"{e(max(chk))} |" if chk else f"{only}: none checked |"))
+                      f"{e(max(chk))} |" if chk else f"{only}: none checked |")
+                   + (f" {user[1]:.3g} ({user[1] / ta:.2f}) |" if user and ta
+                      else f" {user[1]:.3g} |" if user else " - |"))
     out.append("")
     for name, ta, tw, tb, ratio, rows, ends, am, bm, *_ in md:
         out += [f"### {name}", ""]
