@@ -749,7 +749,7 @@ def _timed_user_functions(acc):
 def user_function_time(name, demos_dir, repeat):
     """Time b1ctrl spends in the demo's own numpy right-hand side and Jacobian.
 
-    Untimed by the benchmark proper (the wrappers add about 0.3 us a call): ``repeat``
+    Untimed by the benchmark proper (the wrappers add about 0.6 us a call): ``repeat``
     instrumented passes after a warm one; the pass with the least total time is kept.
 
     Returns ``(total_seconds, user_seconds, user_calls)`` or None when b1ctrl fails.
