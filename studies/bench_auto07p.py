@@ -688,11 +688,16 @@ def run_auto(name, auto_dir, demos_dir, repeat, python="python3", extra=None, nt
 
 
 # ================================================================ the b1ctrl side
-def run_b1ctrl(name, demos_dir, repeat, record=True):
+def _demo_call(name, demos_dir):
+    """The demo's b1ctrl side as a call without arguments (its switched-off types set)."""
     from b1ctrl import continuation as cn
     fn = DEMOS[name]["b1ctrl"]
     _OFF[0] = set(DEMOS[name]["off"])
-    call = (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
+    return (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
+
+
+def run_b1ctrl(name, demos_dir, repeat, record=True):
+    call = _demo_call(name, demos_dir)
     try:
         _NPOINTS[0] = 0
         _RECORD[0] = record
@@ -754,10 +759,7 @@ def user_function_time(name, demos_dir, repeat):
 
     Returns ``(total_seconds, user_seconds, user_calls)`` or None when b1ctrl fails.
     """
-    from b1ctrl import continuation as cn
-    fn = DEMOS[name]["b1ctrl"]
-    _OFF[0] = set(DEMOS[name]["off"])
-    call = (lambda: fn(cn, demos_dir)) if name == "lor" else (lambda: fn(cn))
+    call = _demo_call(name, demos_dir)
     best = None
     acc = {"seconds": 0.0, "calls": 0}
     try:
