@@ -192,7 +192,9 @@ def test_property_exact_entries(sys_, data):
         if lam.imag < 0:
             vectors[i], masks[i] = np.conj(vectors[i - 1]), masks[i - 1].copy()
     try:
-        res = ea.assign(A, B, lams, vectors=vectors, masks=masks)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)   # ill-conditioned draws warn, by design
+            res = ea.assign(A, B, lams, vectors=vectors, masks=masks)
     except ea.EAError as exc:
         # random specifications may make V singular; that must be the reported cause
         assert "linearly dependent" in str(exc)
