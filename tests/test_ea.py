@@ -153,15 +153,21 @@ MAX_ERR = {"eig": 0.0, "exact": 0.0, "ls": 0.0}   # measured accuracies (printed
 systems = st.tuples(st.integers(0, 2**32 - 1), st.integers(2, 8), st.integers(1, 3))
 
 
+def assign_random_draw(A, B, lams, **kw):
+    """``ea.assign`` on a random draw. Ill-conditioned draws warn by design (a test below checks
+    the warning); the property tests' perturbation bounds cover them."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return ea.assign(A, B, lams, **kw)
+
+
 @settings(max_examples=80, deadline=None)
 @given(systems)
 def test_property_eigenvalues_assigned(sys_):
     seed, n, m = sys_
     rng, A, B = random_plant(seed, n, m)
     lams = random_targets(rng, n)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)   # ill-conditioned cases warn, by design
-        res = ea.assign(A, B, lams)
+    res = assign_random_draw(A, B, lams)
     assert np.isrealobj(res.K) and res.K.shape == (m, n)
     # always: within the first-order perturbation bound of the computed eigenvalues
     bound = perturbation_bound(res, A, B)
@@ -192,9 +198,7 @@ def test_property_exact_entries(sys_, data):
         if lam.imag < 0:
             vectors[i], masks[i] = np.conj(vectors[i - 1]), masks[i - 1].copy()
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)   # ill-conditioned draws warn, by design
-            res = ea.assign(A, B, lams, vectors=vectors, masks=masks)
+        res = assign_random_draw(A, B, lams, vectors=vectors, masks=masks)
     except ea.EAError as exc:
         # random specifications may make V singular; that must be the reported cause
         assert "linearly dependent" in str(exc)
@@ -225,7 +229,7 @@ def test_property_least_squares_residual_is_optimal(sys_, data):
     masks = [None] * n
     vectors[i], masks[i] = vd, mk
     try:
-        res = ea.assign(A, B, lams, vectors=vectors, masks=masks)
+        res = assign_random_draw(A, B, lams, vectors=vectors, masks=masks)
     except ea.EAError as exc:
         assert "linearly dependent" in str(exc)
         assume(False)
