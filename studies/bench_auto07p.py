@@ -823,6 +823,7 @@ def fmtr(v):
 
 
 def main(argv=None):
+    from b1ctrl.fileio import write_atomic     # b1ctrl is imported where used, as in run_b1ctrl
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--demos", default=",".join(DEMOS), help="comma-separated list")
     ap.add_argument("--repeat", type=int, default=3, help="best of N timed runs")
@@ -991,30 +992,12 @@ def main(argv=None):
                    t_tight, ratio_t, n_tight, user))
 
     if a.json:
-        _write_atomic(a.json, json.dumps(results, indent=2, default=str))
+        write_atomic(a.json, json.dumps(results, indent=2, default=str))
         print(f"wrote {a.json}")
     if a.markdown:
-        _write_atomic(a.markdown, markdown(md))
+        write_atomic(a.markdown, markdown(md))
         print(f"wrote {a.markdown}")
     return 0
-
-
-def _write_atomic(path, text):
-    """Write ``text`` to ``path`` through a temporary file in the same folder, so that an
-    interrupted run never leaves a truncated result behind."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)        # mkstemp's 0600 would hide the result from others
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def markdown(md):

@@ -1,10 +1,10 @@
-"""studies/bench_auto07p.py without AUTO: the user-function timing and the atomic result files.
+"""studies/bench_auto07p.py without AUTO: the user-function timing and its result files.
 
 The benchmark itself (AUTO against b1ctrl) is not a test; these check the script's plumbing on
-b1ctrl's side alone, on the cheapest demo.
+b1ctrl's side alone, on the cheapest demo. The files are written by ``b1ctrl.fileio.write_atomic``
+(tested in test_adversarial.py).
 """
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -32,21 +32,3 @@ def test_user_time_is_measured_and_the_wrappers_are_removed(tmp_path):
     # the timing wrappers are gone after the pass, and no temporary file is left behind
     assert {name: getattr(bench, name) for name in bench._RHS_FACTORIES} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json", "bench.md"]
-
-
-def test_write_atomic_keeps_the_old_file_when_writing_fails(tmp_path):
-    path = tmp_path / "result.json"
-    path.write_text("old")
-    with pytest.raises(TypeError):
-        bench._write_atomic(str(path), object())       # not a str: the write itself fails
-    assert path.read_text() == "old"
-    assert [p.name for p in tmp_path.iterdir()] == ["result.json"]
-    bench._write_atomic(str(path), "new")
-    assert path.read_text() == "new"
-    assert oct(path.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
-
-
-def _umask():
-    u = os.umask(0)
-    os.umask(u)
-    return u
